@@ -1,0 +1,185 @@
+//! Dense and 1-D convolution layers over a flat parameter array.
+//!
+//! ## Weight layout (the trainer's gradients and `FORMAT.md` depend on it)
+//! * [`Dense`] `input -> output`: the weight matrix **input-major**, `W[i][j]` at
+//!   `i * output + j`, then the `output` biases. Input-major puts the values one input
+//!   contributes to all outputs side by side, so the inner loop runs over outputs.
+//! * [`Conv1d`] along the time axis, kernel [`KERNEL`] = 3, stride 1, "same" zero padding:
+//!   `K[k][c][o]` at `(k * in_ch + c) * out_ch + o`, then the `out_ch` biases. Inputs and
+//!   outputs are time-major: `x[t][c]` at `t * in_ch + c`.
+//!
+//! ## Summation order
+//! * Dense: `y[j] = b[j] + x[0] W[0][j] + x[1] W[1][j] + ...`, left to right.
+//! * Conv: `y[t][o] = b[o] + sum over k = 0, 1, 2 (tap at time t + k - 1), then over c`,
+//!   left to right; taps that fall in the padding are skipped (they would add `0 * w`).
+//!
+//! Both are exactly the order of a naive double loop; the code only batches independent
+//! outputs (see [`Params::gemv`]) so it vectorises.
+
+use crate::params::Params;
+
+/// Kernel width of every convolution (the paper's).
+pub const KERNEL: usize = 3;
+
+/// A fully connected layer `input -> output`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Dense {
+    /// Inputs.
+    pub input: usize,
+    /// Outputs.
+    pub output: usize,
+}
+
+impl Dense {
+    /// Parameters: `input * output` weights then `output` biases.
+    pub const fn param_count(&self) -> usize {
+        self.input * self.output + self.output
+    }
+
+    /// Offset of the biases within the layer's parameters.
+    pub const fn bias_offset(&self) -> usize {
+        self.input * self.output
+    }
+
+    /// `y = b + x W` for the layer whose parameters start at `offset` in `p`.
+    /// `x` must have `input` values and `y` `output` values (the networks check this).
+    #[inline]
+    pub fn forward<P: Params + ?Sized>(&self, p: &P, offset: usize, x: &[f32], y: &mut [f32]) {
+        let out = self.output;
+        let Some(y) = y.get_mut(..out) else { return };
+        p.copy_to(offset + self.bias_offset(), y);
+        p.gemv(offset, x.get(..self.input).unwrap_or(x), y);
+    }
+}
+
+/// A 1-D convolution along time: `length` steps, `in_ch -> out_ch` channels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Conv1d {
+    /// Time steps (the window length `n`).
+    pub length: usize,
+    /// Input channels.
+    pub in_ch: usize,
+    /// Output channels (filters).
+    pub out_ch: usize,
+}
+
+impl Conv1d {
+    /// Parameters: `KERNEL * in_ch * out_ch` weights then `out_ch` biases.
+    pub const fn param_count(&self) -> usize {
+        KERNEL * self.in_ch * self.out_ch + self.out_ch
+    }
+
+    /// Offset of the biases within the layer's parameters.
+    pub const fn bias_offset(&self) -> usize {
+        KERNEL * self.in_ch * self.out_ch
+    }
+
+    /// Input time step read by output step `t` through tap `k`, or `None` in the padding.
+    #[inline]
+    pub const fn tap(&self, t: usize, k: usize) -> Option<usize> {
+        let src = t + k;
+        if src == 0 || src > self.length {
+            None
+        } else {
+            Some(src - 1)
+        }
+    }
+
+    /// The convolution for the layer whose parameters start at `offset` in `p`.
+    /// `x` holds `length * in_ch` values, `y` `length * out_ch` (the networks check this).
+    pub fn forward<P: Params + ?Sized>(&self, p: &P, offset: usize, x: &[f32], y: &mut [f32]) {
+        let (ic, oc) = (self.in_ch, self.out_ch);
+        for (t, yt) in y.chunks_exact_mut(oc).take(self.length).enumerate() {
+            p.copy_to(offset + self.bias_offset(), yt);
+            for k in 0..KERNEL {
+                let Some(src) = self.tap(t, k) else { continue };
+                let Some(xs) = x.get(src * ic..(src + 1) * ic) else {
+                    continue;
+                };
+                for (c, &xc) in xs.iter().enumerate() {
+                    p.axpy(offset + (k * ic + c) * oc, xc, yt);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dense_hand_values() {
+        // 5 inputs -> 2 outputs exercises the 4-row block and the remainder.
+        let d = Dense {
+            input: 5,
+            output: 2,
+        };
+        #[rustfmt::skip]
+        let p = [
+            1.0, 2.0,   // W[0]
+            3.0, 4.0,   // W[1]
+            -1.0, 0.5,  // W[2]
+            0.0, 1.0,   // W[3]
+            2.0, -2.0,  // W[4]
+            0.5, -0.5,  // b
+        ];
+        assert_eq!(d.param_count(), p.len());
+        let x = [1.0, 1.0, 2.0, 3.0, 0.5];
+        let mut y = [0.0; 2];
+        d.forward(&p[..], 0, &x, &mut y);
+        // y0 = 0.5 + 1 + 3 - 2 + 0 + 1 = 3.5; y1 = -0.5 + 2 + 4 + 1 + 3 - 1 = 8.5
+        assert_eq!(y, [3.5, 8.5]);
+    }
+
+    #[test]
+    fn conv_hand_values_with_same_padding() {
+        // length 3, 1 channel -> 1 filter, kernel [1, 10, 100], bias 0.5
+        let c = Conv1d {
+            length: 3,
+            in_ch: 1,
+            out_ch: 1,
+        };
+        let p = [1.0, 10.0, 100.0, 0.5];
+        assert_eq!(c.param_count(), 4);
+        let x = [1.0, 2.0, 3.0];
+        let mut y = [0.0; 3];
+        c.forward(&p[..], 0, &x, &mut y);
+        // y[t] = 0.5 + 1*x[t-1] + 10*x[t] + 100*x[t+1]
+        assert_eq!(
+            y,
+            [
+                0.5 + 10.0 + 200.0,
+                0.5 + 1.0 + 20.0 + 300.0,
+                0.5 + 2.0 + 30.0
+            ]
+        );
+    }
+
+    #[test]
+    fn conv_two_channels_layout() {
+        // length 1: only the centre tap (k = 1) is inside; K[1][c][o] at (1*2 + c)*2 + o.
+        let c = Conv1d {
+            length: 1,
+            in_ch: 2,
+            out_ch: 2,
+        };
+        let mut p = [0.0f32; 14];
+        p[(2) * 2] = 1.0; // K[1][0][0]
+        p[(2) * 2 + 1] = 2.0; // K[1][0][1]
+        p[(3) * 2] = 3.0; // K[1][1][0]
+        p[(3) * 2 + 1] = 4.0; // K[1][1][1]
+        p[12] = 0.25;
+        p[13] = -0.25;
+        // Taps k = 0 and 2 are padding; fill them with garbage that must be ignored.
+        for v in &mut p[..4] {
+            *v = 1e9;
+        }
+        for v in &mut p[8..12] {
+            *v = 1e9;
+        }
+        let mut y = [0.0; 2];
+        c.forward(&p[..], 0, &[1.0, 2.0], &mut y);
+        assert_eq!(y, [0.25 + 1.0 + 6.0, -0.25 + 2.0 + 8.0]);
+    }
+}
