@@ -65,6 +65,29 @@ impl fmt::Display for Error {
 
 impl core::error::Error for Error {}
 
+/// The most parameters one model may hold: their count, and their byte size (4 per value),
+/// must fit a `u32`, so that no count or offset can overflow even on 16- and 32-bit targets.
+pub const MAX_PARAMS: u64 = (u32::MAX / 4) as u64;
+
+/// Parameters of a discriminator-shaped network counted in u64 (no overflow for any sizes).
+pub(crate) fn total_params(d: &crate::discriminator::DiscShape) -> Result<u64, Error> {
+    let k = crate::layers::KERNEL as u64;
+    let (n, o, f1, f2, h, out) = (
+        d.window as u64,
+        d.obs_dim as u64,
+        d.filters[0] as u64,
+        d.filters[1] as u64,
+        d.hidden as u64,
+        d.outputs as u64,
+    );
+    let total = k * o * f1 + f1 + k * f1 * f2 + f2 + n * f2 * h + h + h * out + out;
+    if total > MAX_PARAMS {
+        Err(Error::BadShape("network has too many parameters"))
+    } else {
+        Ok(total)
+    }
+}
+
 /// Checks that `v` is a usable dimension (1..=[`MAX_DIM`]).
 pub(crate) fn check_dim(v: usize, what: &'static str) -> Result<(), Error> {
     if v == 0 || v > MAX_DIM {

@@ -46,6 +46,15 @@ impl PolicyShape {
         if self.n_actions < 2 {
             return Err(Error::BadShape("policy needs at least 2 actions"));
         }
+        let (o, h1, h2, a) = (
+            self.obs_dim as u64,
+            self.hidden[0] as u64,
+            self.hidden[1] as u64,
+            self.n_actions as u64,
+        );
+        if (o + 1) * h1 + (h1 + 1) * h2 + (h2 + 1) * a > error::MAX_PARAMS {
+            return Err(Error::BadShape("policy has too many parameters"));
+        }
         Ok(())
     }
 

@@ -184,7 +184,13 @@ impl RewardShape {
             (Combine::Single, _) => Err(Error::BadShape("single combine needs one option")),
             (_, 1) => Err(Error::BadShape("a gate needs at least two options")),
             _ => self.gate().validate(),
+        }?;
+        // Ω networks plus the gate must be countable in 32 bits.
+        let total = (self.options as u64 + 1) * error::total_params(&self.gate())?;
+        if total > error::MAX_PARAMS {
+            return Err(Error::BadShape("reward model has too many parameters"));
         }
+        Ok(())
     }
 
     /// Whether the model has a gate.
@@ -258,7 +264,9 @@ impl RewardShape {
         let omega = self.options;
         let split = self.scratch_len() - 2 * omega;
         let (net, tail) = scratch.split_at_mut(split.min(scratch.len()));
-        let (z, g) = tail.split_at_mut(omega.min(tail.len()));
+        // Exactly Ω values each, whatever the scratch's length beyond `scratch_len()`.
+        let tail_len = tail.len().min(2 * omega);
+        let (z, g) = tail[..tail_len].split_at_mut(omega.min(tail_len));
         let out_at = self.disc.scratch_len() - 1;
         for (i, zi) in z.iter_mut().enumerate() {
             let at = OffsetParams(p, self.option_offset(i));
@@ -414,6 +422,30 @@ mod tests {
         assert_eq!(gs, &g);
         assert_eq!(v.reward, Combine::Mixture.reward(RewardForm::D, &z, &g));
         assert_eq!(v.top_option, math::argmax(&g));
+    }
+
+    #[test]
+    fn a_longer_scratch_gives_the_same_result() {
+        let disc = DiscShape::paper(2, 2);
+        let shape = RewardShape {
+            disc,
+            options: 3,
+            combine: Combine::Top1,
+            form: RewardForm::D,
+        };
+        let n = shape.param_count();
+        let mut p = [0.0f32; 8192];
+        for (i, v) in p.iter_mut().enumerate().take(n) {
+            *v = libm::cosf(i as f32 * 0.11) * 0.3;
+        }
+        let w = [0.1, 0.2, -0.3, 0.4];
+        let mut exact = [0.0f32; 512];
+        let len = shape.scratch_len();
+        let a = shape.forward(&p[..n], &w, &mut exact[..len]).unwrap();
+        let mut long = [f32::NAN; 512];
+        let b = shape.forward(&p[..n], &w, &mut long).unwrap();
+        assert_eq!(a, b);
+        assert!(b.top_option < 3);
     }
 
     #[test]

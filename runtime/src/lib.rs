@@ -1,1 +1,78 @@
+//! # gairl-runtime
+//!
+//! Loads a gairl model file (a policy, a learned reward model, or both; `FORMAT.md` is the
+//! specification) and evaluates it on firmware: `no_std`, no allocation, no `unsafe`, and
+//! no panic on any input.
+//!
+//! * [`load`] checks the whole file (header, checksum, version, schema, every size, every
+//!   weight) before anything is evaluated, and borrows the weights in place: a firmware
+//!   keeps the file in flash (`&'static [u8]`, e.g. `include_bytes!`) and needs no RAM
+//!   copy of it.
+//! * [`PolicyRunner`] and [`RewardRunner`] evaluate with fixed-size buffers;
+//!   [`Policy::probs_with`] and [`Reward::value_of_window`] with the caller's. All of them
+//!   call `gairl-core`'s forward passes, the ones the trainer uses, so actions,
+//!   probabilities and rewards are the trainer's bit for bit.
+//! * Feature `alloc`: `encode()`, the writer the trainer uses.
+//!
+//! ```
+//! use gairl_runtime::{load, PaperPolicyRunner, PaperRewardRunner};
+//!
+//! fn control(file: &'static [u8], obs: &[f32]) -> Result<(), Box<dyn core::error::Error>> {
+//!     let model = load(file)?;
+//!     if let Some(policy) = model.policy() {
+//!         let mut pi = PaperPolicyRunner::new(policy)?;
+//!         let _action = pi.act(obs)?;
+//!     }
+//!     if let Some(reward) = model.reward() {
+//!         let mut r = PaperRewardRunner::new(reward)?;
+//!         r.reset(); // at each episode start
+//!         r.observe(obs)?;
+//!         let v = r.value()?;
+//!         let (_reward, _gate) = (v.reward, v.gate);
+//!     }
+//!     Ok(())
+//! }
+//! # let _ = control;
+//! ```
+//!
+//! ## Modules
+//! * [`schema`]: magic, version, schema description and hash.
+//! * [`header`]: the 28-byte header. [`crc`]: its CRC-32.
+//! * [`model`]: [`load`] and the loaded [`Model`].
+//! * [`policy`], [`reward`]: evaluation and the runners. [`presets`]: buffer sizes for the
+//!   paper's networks.
+//! * [`error`]: [`LoadError`] and [`EvalError`].
 #![no_std]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
+pub mod crc;
+#[cfg(feature = "alloc")]
+pub mod encode;
+pub mod error;
+#[cfg(feature = "fuzzing")]
+pub mod fuzzing;
+pub mod header;
+pub mod model;
+pub mod policy;
+pub mod presets;
+pub mod reward;
+pub mod schema;
+mod sizes;
+mod wire;
+
+#[cfg(feature = "alloc")]
+pub use encode::{EncodeError, MetaSpec, ModelSpec, PolicySpec, RewardSpec, encode};
+pub use error::{DecodeError, EvalError, LoadError, Section};
+pub use header::Header;
+pub use model::{Meta, Model, load};
+pub use policy::{Policy, PolicyRunner};
+pub use presets::{
+    PAPER_POLICY_SCRATCH, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP, PaperPolicyRunner,
+    PaperRewardRunner,
+};
+pub use reward::{Reward, RewardOutput, RewardRunner};
+pub use schema::{HEADER_LEN, MAGIC, MAX_META_LEN, SCHEMA, SCHEMA_HASH, VERSION};

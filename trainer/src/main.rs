@@ -1,1 +1,59 @@
-fn main() {}
+//! `gairl`: train, evaluate and export policies and learned rewards. `gairl --help` lists
+//! the commands; each has its own `--help`.
+
+use anyhow::{Context, Result};
+use clap::{Args, Parser, Subcommand};
+use gairl_trainer::{cli, par};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "gairl", version, about = "Adversarial inverse RL from expert states: GAIRL, MixGan, OptionGan, TRPO experts and behavioural cloning", long_about = None)]
+struct Cli {
+    /// Worker threads (0 = one per core). Results do not depend on it.
+    #[arg(long, global = true, default_value_t = 0)]
+    threads: usize,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Train an expert policy with TRPO on the true reward.
+    Expert(cli::ExpertArgs),
+    /// Record demonstrations from a policy, or convert them to and from NumPy .npz.
+    Demos(cli::DemosArgs),
+    /// Behavioural cloning from demonstrations (uses their actions).
+    Bc(cli::BcArgs),
+    /// Evaluate a policy on the true reward.
+    Eval(cli::EvalArgs),
+    /// Write a model file as a C header or a Rust source file for firmware.
+    Export(cli::ExportArgs),
+    /// Print what a model file holds and check it.
+    Inspect(InspectArgs),
+}
+
+#[derive(Args)]
+struct InspectArgs {
+    /// The model file.
+    file: PathBuf,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result: Result<()> = par::with_threads(cli.threads, || match cli.command {
+        Command::Expert(a) => cli::expert(a),
+        Command::Demos(a) => cli::demos(a),
+        Command::Bc(a) => cli::bc(a),
+        Command::Eval(a) => cli::eval(a),
+        Command::Export(a) => cli::export(a),
+        Command::Inspect(a) => cli::inspect(&a.file).context("inspect"),
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", cli::one_line(&e));
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,224 @@
+//! Loading: from a file's bytes to a [`Model`] whose every size has been checked.
+//!
+//! [`load`] never copies weights: a [`Policy`] or [`Reward`] borrows its weight bytes from
+//! the file (flash, on firmware) and reads them as little-endian `f32`s at each evaluation.
+
+use gairl_core::discriminator::DiscShape;
+use gairl_core::env::EnvId;
+use gairl_core::math::Activation;
+use gairl_core::params::LeBytes;
+use gairl_core::policy::PolicyShape;
+use gairl_core::reward::{Combine, RewardForm, RewardShape};
+
+use crate::error::{LoadError, Section};
+use crate::header::Header;
+use crate::policy::Policy;
+use crate::reward::Reward;
+use crate::schema::{self, MAX_META_LEN};
+use crate::sizes;
+use crate::wire::{self, MetaWire, Payload, PolicyWire, RewardWire};
+
+/// Where a model came from. Informational only: nothing in the evaluation reads it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Meta<'a> {
+    /// Training algorithm, e.g. `"gairl"`, `"mixgan"`, `"optiongan"`.
+    pub algorithm: &'a str,
+    /// Version of the program that wrote the file.
+    pub trainer_version: &'a str,
+    /// The training seed.
+    pub seed: u64,
+    /// Training iterations done.
+    pub iterations: u64,
+}
+
+/// A loaded, fully validated model file.
+#[derive(Debug, Clone, Copy)]
+pub struct Model<'a> {
+    header: Header,
+    env: EnvId,
+    meta: Meta<'a>,
+    policy: Option<Policy<'a>>,
+    reward: Option<Reward<'a>>,
+}
+
+impl<'a> Model<'a> {
+    /// The file's header.
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+
+    /// The environment the model was trained on.
+    pub fn env(&self) -> EnvId {
+        self.env
+    }
+
+    /// Observation length (the environment's; both networks take raw observations).
+    pub fn obs_dim(&self) -> usize {
+        self.env.obs_dim()
+    }
+
+    /// Number of actions (the environment's).
+    pub fn n_actions(&self) -> usize {
+        self.env.n_actions()
+    }
+
+    /// Provenance.
+    pub fn meta(&self) -> &Meta<'a> {
+        &self.meta
+    }
+
+    /// The policy, if the file holds one.
+    pub fn policy(&self) -> Option<Policy<'a>> {
+        self.policy
+    }
+
+    /// The reward model, if the file holds one.
+    pub fn reward(&self) -> Option<Reward<'a>> {
+        self.reward
+    }
+}
+
+/// Reads a model file, checking everything before any evaluation: header (length, magic,
+/// version, schema hash, payload length, CRC-32), the payload's encoding (valid postcard,
+/// canonical, no trailing bytes), then its meaning (known tags, sizes equal to the
+/// environment's, every network shape accepted by `gairl-core`, weight lengths equal to
+/// 4 bytes per parameter, every weight finite). See [`LoadError`] for each failure.
+pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
+    let header = Header::parse(bytes)?;
+    let payload = header.payload(bytes)?;
+    let (p, rest) = postcard::take_from_bytes::<Payload<'_>>(payload)
+        .map_err(|e| LoadError::Decode(e.into()))?;
+    if !rest.is_empty() {
+        return Err(LoadError::TrailingBytes {
+            extra: rest.len() as u64,
+        });
+    }
+    if !wire::is_canonical(&p, payload) {
+        return Err(LoadError::NonCanonical);
+    }
+    let env = schema::env_from_tag(p.env).ok_or(LoadError::UnknownEnv(p.env))?;
+    same_as_env("obs_dim", env.obs_dim(), p.obs_dim)?;
+    same_as_env("n_actions", env.n_actions(), p.n_actions)?;
+    let meta = meta(p.meta)?;
+    if p.policy.is_none() && p.reward.is_none() {
+        return Err(LoadError::Empty);
+    }
+    let policy = p.policy.map(|w| policy(w, env)).transpose()?;
+    let reward = p.reward.map(|w| reward(w, env)).transpose()?;
+    Ok(Model {
+        header,
+        env,
+        meta,
+        policy,
+        reward,
+    })
+}
+
+fn same_as_env(what: &'static str, expected: usize, found: u32) -> Result<(), LoadError> {
+    if expected as u64 == u64::from(found) {
+        Ok(())
+    } else {
+        Err(LoadError::EnvMismatch {
+            what,
+            expected: expected as u64,
+            found: found.into(),
+        })
+    }
+}
+
+fn meta(m: MetaWire<'_>) -> Result<Meta<'_>, LoadError> {
+    for (field, s) in [
+        ("algorithm", m.algorithm),
+        ("trainer_version", m.trainer_version),
+    ] {
+        if s.len() > MAX_META_LEN {
+            return Err(LoadError::MetaTooLong {
+                field,
+                len: s.len(),
+            });
+        }
+    }
+    Ok(Meta {
+        algorithm: m.algorithm,
+        trainer_version: m.trainer_version,
+        seed: m.seed,
+        iterations: m.iterations,
+    })
+}
+
+/// A file size as `usize`; one too large for this target saturates, and the core's
+/// `MAX_DIM` check then refuses it.
+fn dim(v: u32) -> usize {
+    usize::try_from(v).unwrap_or(usize::MAX)
+}
+
+fn activation(tag: u8) -> Result<Activation, LoadError> {
+    Activation::from_tag(tag).ok_or(LoadError::UnknownActivation(tag))
+}
+
+fn policy(w: PolicyWire<'_>, env: EnvId) -> Result<Policy<'_>, LoadError> {
+    let section = Section::Policy;
+    let shape = PolicyShape {
+        obs_dim: env.obs_dim(),
+        hidden: w.hidden.map(dim),
+        n_actions: env.n_actions(),
+        activation: activation(w.activation)?,
+    };
+    shape
+        .validate()
+        .map_err(|error| LoadError::Shape { section, error })?;
+    let weights = weights(section, sizes::policy_params(&shape), w.weights.0)?;
+    Ok(Policy::new(shape, weights))
+}
+
+fn reward(w: RewardWire<'_>, env: EnvId) -> Result<Reward<'_>, LoadError> {
+    let section = Section::Reward;
+    let disc = DiscShape {
+        window: dim(w.window),
+        obs_dim: env.obs_dim(),
+        filters: w.filters.map(dim),
+        conv_activation: activation(w.conv_activation)?,
+        hidden: dim(w.hidden),
+        outputs: 1,
+    };
+    let shape = RewardShape {
+        disc,
+        options: dim(w.options),
+        combine: Combine::from_tag(w.combine).ok_or(LoadError::UnknownCombine(w.combine))?,
+        form: RewardForm::from_tag(w.form).ok_or(LoadError::UnknownForm(w.form))?,
+    };
+    shape
+        .validate()
+        .map_err(|error| LoadError::Shape { section, error })?;
+    let weights = weights(section, sizes::reward_params(&shape), w.weights.0)?;
+    Ok(Reward::new(shape, weights))
+}
+
+/// Checks a section's weight bytes: exactly 4 per parameter, every value finite.
+fn weights(section: Section, params: Option<u64>, bytes: &[u8]) -> Result<LeBytes<'_>, LoadError> {
+    let expected = params.and_then(|n| n.checked_mul(4)).unwrap_or(u64::MAX);
+    let got = bytes.len() as u64;
+    if expected != got {
+        return Err(LoadError::WeightLen {
+            section,
+            expected,
+            got,
+        });
+    }
+    let bad = bytes.chunks_exact(4).position(|c| {
+        let bits = match c {
+            [a, b, c, d] => u32::from_le_bytes([*a, *b, *c, *d]),
+            _ => 0,
+        };
+        // All exponent bits set: infinity or NaN.
+        bits & 0x7f80_0000 == 0x7f80_0000
+    });
+    if let Some(index) = bad {
+        return Err(LoadError::NonFinite { section, index });
+    }
+    LeBytes::new(bytes).ok_or(LoadError::WeightLen {
+        section,
+        expected,
+        got,
+    })
+}

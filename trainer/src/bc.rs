@@ -1,0 +1,160 @@
+//! Behavioural cloning: supervised learning of the expert's actions from its observations.
+//!
+//! Cross-entropy on the policy's logits is the default; the authors' mean squared error
+//! between the softmax output and the one-hot action is an option. Every step of every
+//! demonstration is a sample, so episodes of any length mix freely.
+
+use crate::adam::{Adam, AdamConfig};
+use crate::demos::Demos;
+use crate::grad::policy::PolicyGrad;
+use crate::init;
+use crate::par;
+use crate::pg::PolicyConfig;
+use crate::rng::{Purpose, Streams};
+use anyhow::{Result, bail};
+use gairl_core::policy::PolicyShape;
+use serde::{Deserialize, Serialize};
+
+/// The loss between the policy and the demonstrated action.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BcLoss {
+    /// `-log pi(a | s)`.
+    CrossEntropy,
+    /// `sum_j (pi_j(s) - onehot(a)_j)^2`, the authors' choice.
+    MseOneHot,
+}
+
+/// Settings of `gairl bc`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BcConfig {
+    /// Run seed (initialisation and minibatches).
+    pub seed: u64,
+    /// Gradient steps.
+    pub steps: usize,
+    /// Samples per minibatch.
+    pub batch_size: usize,
+    /// Loss.
+    pub loss: BcLoss,
+    /// Adam settings.
+    pub adam: AdamConfig,
+    /// Network (only `hidden` and `activation` are used).
+    pub policy: PolicyConfig,
+}
+
+impl Default for BcConfig {
+    fn default() -> Self {
+        BcConfig {
+            seed: 1,
+            steps: 2000,
+            batch_size: 100,
+            loss: BcLoss::CrossEntropy,
+            adam: AdamConfig {
+                lr: 1e-3,
+                ..AdamConfig::default()
+            },
+            policy: PolicyConfig::default(),
+        }
+    }
+}
+
+/// The trained policy and its training curve.
+#[derive(Debug, Clone)]
+pub struct BcResult {
+    /// Network shape.
+    pub shape: PolicyShape,
+    /// Trained parameters.
+    pub params: Vec<f32>,
+    /// `(step, mean minibatch loss)` every 100 steps.
+    pub curve: Vec<(usize, f64)>,
+    /// Fraction of all demonstrated steps whose action is the policy's most likely one.
+    pub train_accuracy: f64,
+}
+
+/// Trains a policy on `demos`.
+pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
+    demos.validate()?;
+    if cfg.steps == 0 || cfg.batch_size == 0 {
+        bail!("bc needs steps >= 1 and batch_size >= 1");
+    }
+    let env = demos.env;
+    let shape = cfg.policy.shape(env);
+    let streams = Streams::new(cfg.seed);
+    let mut params = init::init_policy(&shape, &mut streams.get(Purpose::Init, 0, 0));
+    // Every (observation, action) pair of every episode.
+    let d = env.obs_dim();
+    let mut obs = Vec::with_capacity(demos.steps() * d);
+    let mut acts = Vec::with_capacity(demos.steps());
+    for ep in &demos.episodes {
+        obs.extend_from_slice(&ep.obs[..ep.len() * d]);
+        acts.extend_from_slice(&ep.actions);
+    }
+    let n = acts.len();
+    let mut adam = Adam::new(cfg.adam, params.len());
+    let mut curve = Vec::new();
+    let mut running = 0.0;
+    let np = params.len();
+    let sl = shape.scratch_len();
+    for step in 0..cfg.steps {
+        let mut rng = streams.get(Purpose::Shuffle, step as u64, 0);
+        let batch: Vec<usize> = (0..cfg.batch_size)
+            .map(|_| rng.below(n as u64) as usize)
+            .collect();
+        let mut sums = par::chunked_sum(batch.len(), np + 1, |range| {
+            let mut pg = PolicyGrad::new(&shape, &params);
+            let mut grad = vec![0.0; np + 1];
+            let mut s = vec![0.0f32; sl];
+            let mut dl = vec![0.0; shape.n_actions];
+            for &i in &batch[range] {
+                let o = &obs[i * d..(i + 1) * d];
+                shape.forward_unchecked(&params[..], o, &mut s);
+                let p = &s[sl - shape.n_actions..];
+                let a = acts[i] as usize;
+                match cfg.loss {
+                    BcLoss::CrossEntropy => {
+                        grad[np] -= libm::log((p[a] as f64).max(1e-30));
+                        for (j, g) in dl.iter_mut().enumerate() {
+                            *g = p[j] as f64 - if j == a { 1.0 } else { 0.0 };
+                        }
+                    }
+                    BcLoss::MseOneHot => {
+                        // dL/dp_j = 2 (p_j - y_j); through the softmax: p_j (g_j - p . g).
+                        let g: Vec<f64> = (0..p.len())
+                            .map(|j| 2.0 * (p[j] as f64 - if j == a { 1.0 } else { 0.0 }))
+                            .collect();
+                        grad[np] += g.iter().map(|v| v * v / 4.0).sum::<f64>();
+                        let pg_dot: f64 = p.iter().zip(&g).map(|(&pj, gj)| pj as f64 * gj).sum();
+                        for (j, out) in dl.iter_mut().enumerate() {
+                            *out = p[j] as f64 * (g[j] - pg_dot);
+                        }
+                    }
+                }
+                pg.backward(o, &s, &dl, &mut grad[..np]);
+            }
+            grad
+        });
+        let inv = 1.0 / batch.len() as f64;
+        sums.iter_mut().for_each(|v| *v *= inv);
+        running += sums[np];
+        adam.step(&mut params, &sums[..np]);
+        if (step + 1) % 100 == 0 || step + 1 == cfg.steps {
+            let k = (step % 100) + 1;
+            curve.push((step + 1, running / k as f64));
+            running = 0.0;
+        }
+    }
+    let mut s = vec![0.0f32; sl];
+    let correct = (0..n)
+        .filter(|&i| {
+            shape.forward_unchecked(&params[..], &obs[i * d..(i + 1) * d], &mut s);
+            gairl_core::policy::greedy(&s[sl - shape.n_actions..]) == acts[i] as usize
+        })
+        .count();
+    Ok(BcResult {
+        shape,
+        params,
+        curve,
+        train_accuracy: correct as f64 / n as f64,
+    })
+}

@@ -1,0 +1,475 @@
+//! The `gairl` command line: argument types and what each command does. `main.rs` only
+//! parses and dispatches, so tests can drive the same functions.
+
+use crate::bc::{self, BcConfig, BcLoss};
+use crate::demos::{self, Demos};
+use crate::eval;
+use crate::expert::{self, ExpertConfig};
+use crate::fsio;
+use crate::model;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use gairl_core::env::EnvId;
+use serde::de::DeserializeOwned;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// An error and its causes on one line: `outer: inner: root`.
+pub fn one_line(e: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if !parts.iter().any(|p| p.contains(&s)) {
+            parts.push(s);
+        }
+    }
+    parts.join(": ")
+}
+
+/// Reads a TOML config file into `T` (unknown keys are errors), or `T::default()`.
+pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result<T> {
+    let Some(path) = path else {
+        return Ok(T::default());
+    };
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read config", path.display()))?;
+    toml::from_str(&text).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: {}",
+            path.display(),
+            e.to_string().trim().replace('\n', " ")
+        )
+    })
+}
+
+fn parse_env(name: &str) -> Result<EnvId> {
+    EnvId::parse(name).with_context(|| {
+        format!(
+            "unknown environment '{name}' (expected cartpole-v0, cartpole-v1 or mountaincar-v0)"
+        )
+    })
+}
+
+/// `gairl expert`.
+#[derive(Args, Debug)]
+pub struct ExpertArgs {
+    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0.
+    #[arg(long)]
+    pub env: Option<String>,
+    /// Run seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// TRPO iterations.
+    #[arg(long)]
+    pub iterations: Option<u64>,
+    /// Minimum steps per batch (whole episodes).
+    #[arg(long)]
+    pub batch_steps: Option<usize>,
+    /// Episodes of the final evaluation.
+    #[arg(long)]
+    pub eval_episodes: Option<usize>,
+    /// TOML file with any of the settings (flags override it).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Continue an interrupted run in --out.
+    #[arg(long)]
+    pub resume: bool,
+}
+
+impl ExpertArgs {
+    /// The resolved configuration.
+    pub fn config(&self) -> Result<ExpertConfig> {
+        let mut c: ExpertConfig = read_config(self.config.as_deref())?;
+        if let Some(v) = &self.env {
+            c.env = v.clone();
+        }
+        if let Some(v) = self.seed {
+            c.seed = v;
+        }
+        if let Some(v) = self.iterations {
+            c.iterations = v;
+        }
+        if let Some(v) = self.batch_steps {
+            c.batch_steps = v;
+        }
+        if let Some(v) = self.eval_episodes {
+            c.eval_episodes = v;
+        }
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+/// Runs `gairl expert`.
+pub fn expert(a: ExpertArgs) -> Result<()> {
+    let c = a.config()?;
+    let s = expert::run(&a.out, &c, a.resume)?;
+    println!("{}", s.eval);
+    println!(
+        "trained {} iterations in {:.1} s; wrote {}/policy.gairl, log.csv, log.jsonl, curve.svg, summary.json",
+        s.iterations,
+        s.train_time_s,
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// `gairl demos`.
+#[derive(Args, Debug)]
+pub struct DemosArgs {
+    /// Policy model to record (mutually exclusive with --from).
+    #[arg(long, conflicts_with = "from")]
+    pub model: Option<PathBuf>,
+    /// Convert an existing demonstrations file (.json or .npz) instead of recording.
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// Environment (defaults to the model's).
+    #[arg(long)]
+    pub env: Option<String>,
+    /// Episodes to record.
+    #[arg(long, default_value_t = 100)]
+    pub episodes: usize,
+    /// Seed of the recording streams.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Record the most likely actions instead of sampling (the paper sampled).
+    #[arg(long)]
+    pub greedy: bool,
+    /// Output file: .json (gairl's format) or .npz (NumPy).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs `gairl demos`.
+pub fn demos(a: DemosArgs) -> Result<()> {
+    let env = a.env.as_deref().map(parse_env).transpose()?;
+    let d = match (&a.model, &a.from) {
+        (Some(m), None) => {
+            if a.episodes == 0 {
+                bail!("--episodes must be at least 1");
+            }
+            let (env, p) = model::load_policy(m, env)?;
+            demos::record(
+                env,
+                &p.shape,
+                &p.weights,
+                a.episodes,
+                a.seed,
+                a.greedy,
+                format!("gairl demos --model {} --seed {}", m.display(), a.seed),
+            )
+        }
+        (None, Some(f)) => Demos::load(f)?,
+        _ => bail!("give either --model (record) or --from (convert)"),
+    };
+    if a.out.extension().is_some_and(|e| e == "npz") {
+        d.save_npz(&a.out)?;
+    } else {
+        d.save(&a.out)?;
+    }
+    let (m, s) = d.return_stats();
+    println!(
+        "{} episodes ({} steps) of {}, return {m:.2} +/- {s:.2}; wrote {}",
+        d.episodes.len(),
+        d.steps(),
+        d.env.name(),
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// `gairl bc`.
+#[derive(Args, Debug)]
+pub struct BcArgs {
+    /// Demonstrations (.json or .npz).
+    #[arg(long)]
+    pub demos: PathBuf,
+    /// Environment to evaluate on (defaults to the demonstrations').
+    #[arg(long)]
+    pub env: Option<String>,
+    /// Use only this many demonstrations, chosen at random with --seed.
+    #[arg(long)]
+    pub n_demos: Option<usize>,
+    /// Seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Gradient steps.
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Loss: cross-entropy or mse-one-hot (the authors').
+    #[arg(long, value_parser = ["cross-entropy", "mse-one-hot"])]
+    pub loss: Option<String>,
+    /// Evaluation episodes.
+    #[arg(long, default_value_t = 20)]
+    pub eval_episodes: usize,
+    /// TOML file with any of the settings (flags override it).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs `gairl bc`.
+pub fn bc(a: BcArgs) -> Result<()> {
+    let mut c: BcConfig = read_config(a.config.as_deref())?;
+    if let Some(v) = a.seed {
+        c.seed = v;
+    }
+    if let Some(v) = a.steps {
+        c.steps = v;
+    }
+    if let Some(l) = &a.loss {
+        c.loss = if l == "mse-one-hot" {
+            BcLoss::MseOneHot
+        } else {
+            BcLoss::CrossEntropy
+        };
+    }
+    let mut d = Demos::load(&a.demos)?;
+    let env = match &a.env {
+        Some(e) => parse_env(e)?,
+        None => d.env,
+    };
+    if env.obs_dim() != d.env.obs_dim() || env.n_actions() != d.env.n_actions() {
+        bail!(
+            "{}: demonstrations of {} do not fit {}",
+            a.demos.display(),
+            d.env.name(),
+            env.name()
+        );
+    }
+    d.env = env;
+    if let Some(n) = a.n_demos {
+        d = d.choose(n, c.seed)?.0;
+    }
+    let r = bc::train(&d, &c)?;
+    let ev = eval::evaluate(
+        env,
+        &r.shape,
+        &r.params,
+        a.eval_episodes.max(1),
+        c.seed,
+        true,
+    );
+    let spec = model::ModelSpec {
+        env,
+        policy: Some(model::PolicySpec {
+            shape: r.shape,
+            weights: r.params.clone(),
+        }),
+        reward: None,
+        meta: model::meta("bc", c.seed, c.steps as u64),
+    };
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("{}: cannot create folder", a.out.display()))?;
+    model::save(&a.out.join("policy.gairl"), &spec)?;
+    fsio::write_atomic(&a.out.join("config.toml"), toml::to_string(&c)?.as_bytes())?;
+    let mut csv = String::from("step,loss\n");
+    for (s, l) in &r.curve {
+        let _ = writeln!(csv, "{s},{l}");
+    }
+    fsio::write_atomic(&a.out.join("log.csv"), csv.as_bytes())?;
+    fsio::write_json(
+        &a.out.join("summary.json"),
+        &serde_json::json!({ "eval": ev, "train_accuracy": r.train_accuracy, "demos": d.episodes.len() }),
+    )?;
+    println!("{ev}");
+    println!(
+        "train accuracy {:.4} on {} demonstrations; wrote {}/policy.gairl",
+        r.train_accuracy,
+        d.episodes.len(),
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// `gairl eval`.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// Model file holding a policy.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Environment (defaults to the model's; must have the same sizes).
+    #[arg(long)]
+    pub env: Option<String>,
+    /// Episodes.
+    #[arg(long, default_value_t = 20)]
+    pub episodes: usize,
+    /// Seed of the evaluation streams.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Most likely actions instead of samples.
+    #[arg(long)]
+    pub greedy: bool,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `gairl eval`.
+pub fn eval(a: EvalArgs) -> Result<()> {
+    if a.episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    let (menv, p) = model::load_policy(&a.model, None)?;
+    let env = match &a.env {
+        Some(e) => parse_env(e)?,
+        None => menv,
+    };
+    if env.obs_dim() != menv.obs_dim() || env.n_actions() != menv.n_actions() {
+        bail!(
+            "{}: a policy for {} cannot act in {}",
+            a.model.display(),
+            menv.name(),
+            env.name()
+        );
+    }
+    let r = eval::evaluate(env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        println!("{r}");
+    }
+    Ok(())
+}
+
+/// `gairl export`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// Model file.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Write a C header with the bytes as `const uint8_t NAME[]`.
+    #[arg(long)]
+    pub c_header: Option<PathBuf>,
+    /// Write a Rust file with the bytes as `pub static NAME: [u8; N]`.
+    #[arg(long)]
+    pub rust: Option<PathBuf>,
+    /// Symbol name.
+    #[arg(long, default_value = "GAIRL_MODEL")]
+    pub name: String,
+}
+
+/// Runs `gairl export`.
+pub fn export(a: ExportArgs) -> Result<()> {
+    if a.c_header.is_none() && a.rust.is_none() {
+        bail!("give --c-header FILE and/or --rust FILE");
+    }
+    if !a
+        .name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '_')
+        || a.name.starts_with(|c: char| c.is_ascii_digit())
+    {
+        bail!("--name '{}' is not a valid C and Rust identifier", a.name);
+    }
+    let bytes = std::fs::read(&a.model)
+        .with_context(|| format!("{}: cannot read model", a.model.display()))?;
+    gairl_runtime::load(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", a.model.display()))?;
+    let hex = |per_line: usize| -> String {
+        bytes
+            .chunks(per_line)
+            .map(|c| {
+                c.iter()
+                    .map(|b| format!("0x{b:02x},"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
+            .collect::<Vec<_>>()
+            .join("\n    ")
+    };
+    let source = a
+        .model
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if let Some(p) = &a.c_header {
+        let guard = format!("{}_H", a.name.to_ascii_uppercase());
+        let text = format!(
+            "/* Generated by `gairl export` from {source}; load with gairl_runtime::load. */\n#ifndef {guard}\n#define {guard}\n#include <stdint.h>\n\n/* Aligned for DMA/flash reads; the runtime itself needs no alignment. */\nstatic const uint8_t {name}[{n}] __attribute__((aligned(4))) = {{\n    {body}\n}};\n#define {name}_LEN {n}u\n\n#endif\n",
+            name = a.name,
+            n = bytes.len(),
+            body = hex(12)
+        );
+        fsio::write_atomic(p, text.as_bytes())?;
+    }
+    if let Some(p) = &a.rust {
+        let text = format!(
+            "// Generated by `gairl export` from {source}; load with `gairl_runtime::load(&{name})`.\n#[rustfmt::skip]\npub static {name}: [u8; {n}] = [\n    {body}\n];\n",
+            name = a.name,
+            n = bytes.len(),
+            body = hex(12)
+        );
+        fsio::write_atomic(p, text.as_bytes())?;
+    }
+    println!("exported {} bytes from {}", bytes.len(), a.model.display());
+    Ok(())
+}
+
+/// Runs `gairl inspect`: prints what the file holds, after the runtime's full check.
+pub fn inspect(path: &Path) -> Result<()> {
+    let bytes =
+        std::fs::read(path).with_context(|| format!("{}: cannot read model", path.display()))?;
+    let m = gairl_runtime::load(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let h = m.header();
+    println!(
+        "{}: valid gairl model, {} bytes",
+        path.display(),
+        bytes.len()
+    );
+    println!(
+        "  format version {}, schema hash {:#x}, payload {} bytes, crc32 {:#010x}",
+        h.version, h.schema_hash, h.payload_len, h.payload_crc
+    );
+    println!(
+        "  environment {} (obs_dim {}, {} actions)",
+        m.env().name(),
+        m.obs_dim(),
+        m.n_actions()
+    );
+    let meta = m.meta();
+    println!(
+        "  trained by {} ({}), seed {}, {} iterations",
+        meta.algorithm, meta.trainer_version, meta.seed, meta.iterations
+    );
+    match m.policy() {
+        Some(p) => {
+            let s = p.shape();
+            println!(
+                "  policy: {} -> {} -> {} -> {} ({:?}), {} parameters",
+                s.obs_dim,
+                s.hidden[0],
+                s.hidden[1],
+                s.n_actions,
+                s.activation,
+                s.param_count()
+            );
+        }
+        None => println!("  policy: none"),
+    }
+    match m.reward() {
+        Some(r) => {
+            let s = r.shape();
+            let d = s.disc;
+            println!(
+                "  reward: {} option(s), {:?}, form {:?}; each: window {} x {} -> conv {} -> conv {} ({:?}) -> {} ReLU -> 1; {} parameters in all",
+                s.options,
+                s.combine,
+                s.form,
+                d.window,
+                d.obs_dim,
+                d.filters[0],
+                d.filters[1],
+                d.conv_activation,
+                d.hidden,
+                s.param_count()
+            );
+        }
+        None => println!("  reward: none"),
+    }
+    Ok(())
+}

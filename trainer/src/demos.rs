@@ -1,0 +1,491 @@
+//! Expert demonstrations: recording, the file format, validation, and NumPy `.npz` exchange.
+//!
+//! ## File format (`.json`, version 1)
+//! ```json
+//! { "format": "gairl-demos", "version": 1, "env": "cartpole-v0", "obs_dim": 4,
+//!   "n_actions": 2, "source": "free text",
+//!   "episodes": [ { "obs": [..], "actions": [..], "return": 200.0, "terminated": false } ] }
+//! ```
+//! Episode `k` with `T` steps holds `obs`, `T + 1` observations flattened row by row
+//! (`s_0 .. s_T`, the last one after the final step), and `actions`, `T` integers.
+//! `return` is the sum of the true rewards. f32 values are written in their shortest
+//! round-trip decimal form, so a file read back gives the same bits.
+//!
+//! ## NumPy (`.npz`)
+//! Arrays `obs` (float32, `[sum(T_k + 1), obs_dim]`), `acts` (int64, `[sum(T_k)]`),
+//! `ep_lengths` (int64, `[episodes]`, the `T_k`), and optionally `returns` (float64) and
+//! `terminated` (bool), one per episode, and `env_id` (uint8, the environment's name in
+//! UTF-8; without it the observation size and episode lengths decide). This is the layout
+//! of `imitation`'s trajectories concatenated.
+//!
+//! The adversarial methods use only `obs`; behavioural cloning uses `actions` too.
+
+use crate::fsio;
+use crate::npz::{self, NpyArray, NpyData};
+use crate::rng::{Purpose, Streams};
+use crate::rollout::{self, Actor, BatchSize, Path};
+use anyhow::{Context, Result, bail};
+use gairl_core::env::EnvId;
+use gairl_core::policy::PolicyShape;
+use serde::{Deserialize, Serialize};
+use std::path::Path as FsPath;
+
+/// One demonstrated episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DemoEpisode {
+    /// `T + 1` observations, flattened.
+    pub obs: Vec<f32>,
+    /// `T` actions.
+    pub actions: Vec<u32>,
+    /// Sum of true rewards.
+    #[serde(rename = "return")]
+    pub ret: f64,
+    /// Whether the episode ended in a terminal state.
+    #[serde(default)]
+    pub terminated: bool,
+}
+
+impl DemoEpisode {
+    /// Steps `T`.
+    pub fn len(&self) -> usize {
+        self.actions.len()
+    }
+
+    /// `true` without steps.
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+}
+
+/// A set of demonstrations for one environment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Demos {
+    /// Environment.
+    pub env: EnvId,
+    /// Where they came from (free text).
+    pub source: String,
+    /// Episodes.
+    pub episodes: Vec<DemoEpisode>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DemoFile {
+    format: String,
+    version: u32,
+    env: String,
+    obs_dim: usize,
+    n_actions: usize,
+    #[serde(default)]
+    source: String,
+    episodes: Vec<DemoEpisode>,
+}
+
+const FORMAT: &str = "gairl-demos";
+const VERSION: u32 = 1;
+
+impl Demos {
+    /// Checks sizes, finiteness and actions; names the first problem found.
+    pub fn validate(&self) -> Result<()> {
+        if self.episodes.is_empty() {
+            bail!("no episodes");
+        }
+        let d = self.env.obs_dim();
+        for (k, ep) in self.episodes.iter().enumerate() {
+            if ep.is_empty() {
+                bail!("episode {k} has no steps");
+            }
+            if ep.obs.len() != (ep.len() + 1) * d {
+                bail!(
+                    "episode {k}: {} observation values, expected (steps + 1) * obs_dim = ({} + 1) * {d}; is this a demo of another environment?",
+                    ep.obs.len(),
+                    ep.len()
+                );
+            }
+            if let Some(i) = ep.obs.iter().position(|v| !v.is_finite()) {
+                bail!(
+                    "episode {k}: observation {} (step {}) is {} (not finite)",
+                    i % d,
+                    i / d,
+                    ep.obs[i]
+                );
+            }
+            if let Some(a) = ep
+                .actions
+                .iter()
+                .find(|&&a| a as usize >= self.env.n_actions())
+            {
+                bail!(
+                    "episode {k}: action {a} out of range for {} ({} actions)",
+                    self.env.name(),
+                    self.env.n_actions()
+                );
+            }
+            if !ep.ret.is_finite() {
+                bail!("episode {k}: return is not finite");
+            }
+        }
+        Ok(())
+    }
+
+    /// Total steps.
+    pub fn steps(&self) -> usize {
+        self.episodes.iter().map(DemoEpisode::len).sum()
+    }
+
+    /// Mean and standard deviation of the returns.
+    pub fn return_stats(&self) -> (f64, f64) {
+        let r: Vec<f64> = self.episodes.iter().map(|e| e.ret).collect();
+        let (m, s, _, _) = crate::eval::stats(&r);
+        (m, s)
+    }
+
+    /// The first `n` episodes chosen at random with `seed` (the authors' code took the
+    /// first `n` of the file, which for MountainCar are the shortest). Returns the chosen
+    /// indices too, to be recorded.
+    pub fn choose(&self, n: usize, seed: u64) -> Result<(Demos, Vec<usize>)> {
+        if n == 0 || n > self.episodes.len() {
+            bail!(
+                "asked for {n} demonstrations but the file holds {}",
+                self.episodes.len()
+            );
+        }
+        let mut idx: Vec<usize> = (0..self.episodes.len()).collect();
+        Streams::new(seed)
+            .get(Purpose::DemoChoice, 0, 0)
+            .shuffle(&mut idx);
+        idx.truncate(n);
+        idx.sort_unstable();
+        let episodes = idx.iter().map(|&i| self.episodes[i].clone()).collect();
+        Ok((
+            Demos {
+                env: self.env,
+                source: self.source.clone(),
+                episodes,
+            },
+            idx,
+        ))
+    }
+
+    /// The episodes as rollout paths (rewards are unknown to the learner: zeros).
+    pub fn to_paths(&self) -> Vec<Path> {
+        self.episodes
+            .iter()
+            .map(|e| Path {
+                obs: e.obs.clone(),
+                actions: e.actions.clone(),
+                rewards: vec![0.0; e.len()],
+                probs: vec![],
+                terminated: e.terminated,
+            })
+            .collect()
+    }
+
+    /// Writes the JSON format atomically.
+    pub fn save(&self, path: &FsPath) -> Result<()> {
+        self.validate().with_context(|| {
+            format!(
+                "{}: refusing to write invalid demonstrations",
+                path.display()
+            )
+        })?;
+        let file = DemoFile {
+            format: FORMAT.into(),
+            version: VERSION,
+            env: self.env.name().into(),
+            obs_dim: self.env.obs_dim(),
+            n_actions: self.env.n_actions(),
+            source: self.source.clone(),
+            episodes: self.episodes.clone(),
+        };
+        fsio::write_json(path, &file)
+    }
+
+    /// Reads demonstrations (JSON, or `.npz` by extension) and validates them, naming the
+    /// file in every error.
+    pub fn load(path: &FsPath) -> Result<Demos> {
+        let demos = if path.extension().is_some_and(|e| e == "npz") {
+            Self::load_npz(path)?
+        } else {
+            let f: DemoFile = fsio::read_json(path)?;
+            if f.format != FORMAT {
+                bail!(
+                    "{}: not a gairl demonstrations file (format '{}')",
+                    path.display(),
+                    f.format
+                );
+            }
+            if f.version > VERSION {
+                bail!(
+                    "{}: format version {} is newer than this gairl reads ({VERSION})",
+                    path.display(),
+                    f.version
+                );
+            }
+            let Some(env) = EnvId::parse(&f.env) else {
+                bail!("{}: unknown environment '{}'", path.display(), f.env);
+            };
+            if f.obs_dim != env.obs_dim() || f.n_actions != env.n_actions() {
+                bail!(
+                    "{}: obs_dim {} / n_actions {} do not fit {} ({} / {})",
+                    path.display(),
+                    f.obs_dim,
+                    f.n_actions,
+                    env.name(),
+                    env.obs_dim(),
+                    env.n_actions()
+                );
+            }
+            Demos {
+                env,
+                source: f.source,
+                episodes: f.episodes,
+            }
+        };
+        demos
+            .validate()
+            .with_context(|| path.display().to_string())?;
+        Ok(demos)
+    }
+
+    fn load_npz(path: &FsPath) -> Result<Demos> {
+        let arrays = npz::read_npz(path).with_context(|| path.display().to_string())?;
+        let get = |name: &str| {
+            arrays
+                .get(name)
+                .with_context(|| format!("{}: no '{name}' array", path.display()))
+        };
+        let obs = get("obs")?;
+        let acts = get("acts")?;
+        let lens = get("ep_lengths")?;
+        if obs.shape.len() != 2 {
+            bail!(
+                "{}: 'obs' must be 2-D [steps, obs_dim], has shape {:?}",
+                path.display(),
+                obs.shape
+            );
+        }
+        let d = obs.shape[1];
+        let lens = lens
+            .to_i64_vec()
+            .map_err(|e| anyhow::anyhow!("{}: 'ep_lengths': {e}", path.display()))?;
+        let env = match arrays.get("env_id").map(npz_string) {
+            Some(Some(name)) => EnvId::parse(&name)
+                .with_context(|| format!("{}: unknown environment '{name}'", path.display()))?,
+            Some(None) => bail!(
+                "{}: 'env_id' must be a uint8 array of the name's UTF-8 bytes",
+                path.display()
+            ),
+            // Without a name, the observation size tells the task (and the lengths the limit).
+            None => match d {
+                2 => EnvId::MountainCarV0,
+                4 if lens.iter().any(|&l| l > 200) => EnvId::CartPoleV1,
+                4 => EnvId::CartPoleV0,
+                _ => bail!(
+                    "{}: observations of {d} values fit no supported environment",
+                    path.display()
+                ),
+            },
+        };
+        if d != env.obs_dim() {
+            bail!(
+                "{}: observations have {d} values but {} has {}",
+                path.display(),
+                env.name(),
+                env.obs_dim()
+            );
+        }
+        if !matches!(obs.data, NpyData::F32(_) | NpyData::F64(_)) {
+            bail!(
+                "{}: 'obs' must be float32 or float64, is {}",
+                path.display(),
+                obs.data.dtype_name()
+            );
+        }
+        let obs = obs.to_f32_vec();
+        let acts = acts
+            .to_i64_vec()
+            .map_err(|e| anyhow::anyhow!("{}: 'acts': {e}", path.display()))?;
+        let returns = arrays.get("returns").map(|a| a.to_f64_vec());
+        let terminated = match arrays.get("terminated").map(|a| &a.data) {
+            Some(NpyData::Bool(b)) => Some(b.clone()),
+            Some(_) => bail!("{}: 'terminated' must be a bool array", path.display()),
+            None => None,
+        };
+        let total_steps: i64 = lens.iter().sum();
+        if lens.iter().any(|&l| l <= 0) || total_steps as usize != acts.len() {
+            bail!(
+                "{}: 'ep_lengths' must be positive and sum to len(acts) = {}",
+                path.display(),
+                acts.len()
+            );
+        }
+        let want_rows = total_steps as usize + lens.len();
+        if obs.len() != want_rows * d {
+            bail!(
+                "{}: 'obs' has {} rows; expected sum(ep_lengths + 1) = {want_rows} (every step's observation plus each episode's final one)",
+                path.display(),
+                obs.len() / d
+            );
+        }
+        let (mut o, mut a) = (0, 0);
+        let mut episodes = Vec::with_capacity(lens.len());
+        for (k, &l) in lens.iter().enumerate() {
+            let l = l as usize;
+            let ep_obs = obs[o * d..(o + l + 1) * d].to_vec();
+            let mut ep_acts = Vec::with_capacity(l);
+            for &v in &acts[a..a + l] {
+                if v < 0 || v as usize >= env.n_actions() {
+                    bail!("{}: episode {k}: action {v} out of range", path.display());
+                }
+                ep_acts.push(v as u32);
+            }
+            episodes.push(DemoEpisode {
+                obs: ep_obs,
+                actions: ep_acts,
+                ret: returns
+                    .as_ref()
+                    .and_then(|r| r.get(k).copied())
+                    .unwrap_or(f64::NAN),
+                terminated: terminated
+                    .as_ref()
+                    .and_then(|t| t.get(k).copied())
+                    .unwrap_or(false),
+            });
+            o += l + 1;
+            a += l;
+        }
+        // Without stored returns, recompute them from the dynamics' reward per step.
+        for ep in &mut episodes {
+            if ep.ret.is_nan() {
+                ep.ret = ep.len() as f64 * env_step_reward(env);
+            }
+        }
+        Ok(Demos {
+            env,
+            source: format!("imported from {}", path.display()),
+            episodes,
+        })
+    }
+
+    /// Writes the `.npz` layout described in the module docs.
+    pub fn save_npz(&self, path: &FsPath) -> Result<()> {
+        self.validate()?;
+        let d = self.env.obs_dim();
+        let obs: Vec<f32> = self
+            .episodes
+            .iter()
+            .flat_map(|e| e.obs.iter().copied())
+            .collect();
+        let rows = obs.len() / d;
+        let arrays = [
+            (
+                "obs",
+                NpyArray {
+                    shape: vec![rows, d],
+                    data: NpyData::F32(obs),
+                },
+            ),
+            (
+                "acts",
+                NpyArray {
+                    shape: vec![self.steps()],
+                    data: NpyData::I64(
+                        self.episodes
+                            .iter()
+                            .flat_map(|e| e.actions.iter().map(|&a| a as i64))
+                            .collect(),
+                    ),
+                },
+            ),
+            (
+                "ep_lengths",
+                NpyArray {
+                    shape: vec![self.episodes.len()],
+                    data: NpyData::I64(self.episodes.iter().map(|e| e.len() as i64).collect()),
+                },
+            ),
+            (
+                "returns",
+                NpyArray {
+                    shape: vec![self.episodes.len()],
+                    data: NpyData::F64(self.episodes.iter().map(|e| e.ret).collect()),
+                },
+            ),
+            (
+                "terminated",
+                NpyArray {
+                    shape: vec![self.episodes.len()],
+                    data: NpyData::Bool(self.episodes.iter().map(|e| e.terminated).collect()),
+                },
+            ),
+            ("env_id", npz_string_array(self.env.name())),
+        ];
+        let refs: Vec<(&str, &NpyArray)> = arrays.iter().map(|(n, a)| (*n, a)).collect();
+        npz::write_npz(path, &refs).with_context(|| path.display().to_string())
+    }
+}
+
+/// The reward every step of `env` pays (both tasks pay a constant per step).
+fn env_step_reward(env: EnvId) -> f64 {
+    match env {
+        EnvId::MountainCarV0 => gairl_core::env::mountaincar::REWARD,
+        _ => gairl_core::env::cartpole::REWARD,
+    }
+}
+
+/// A string stored as a uint8 array of its UTF-8 bytes (shape `[len]`).
+fn npz_string_array(s: &str) -> NpyArray {
+    NpyArray {
+        shape: vec![s.len()],
+        data: NpyData::U8(s.as_bytes().to_vec()),
+    }
+}
+
+fn npz_string(a: &NpyArray) -> Option<String> {
+    match &a.data {
+        NpyData::U8(b) => String::from_utf8(b.clone()).ok(),
+        _ => None,
+    }
+}
+
+/// Records `episodes` episodes of a policy (sampled actions unless `greedy`) from the
+/// `(Eval, 0, k)` streams of `seed`.
+pub fn record(
+    env: EnvId,
+    shape: &PolicyShape,
+    params: &[f32],
+    episodes: usize,
+    seed: u64,
+    greedy: bool,
+    source: String,
+) -> Demos {
+    let actor = Actor::Policy {
+        shape,
+        params,
+        greedy,
+    };
+    let paths = rollout::collect(
+        env,
+        actor,
+        &Streams::new(seed),
+        Purpose::Eval,
+        0,
+        BatchSize::Episodes(episodes),
+    );
+    let episodes = paths
+        .into_iter()
+        .map(|p| DemoEpisode {
+            ret: p.true_return(),
+            obs: p.obs,
+            actions: p.actions,
+            terminated: p.terminated,
+        })
+        .collect();
+    Demos {
+        env,
+        source,
+        episodes,
+    }
+}

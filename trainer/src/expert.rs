@@ -1,0 +1,361 @@
+//! The expert: TRPO on the environment's true reward.
+//!
+//! MountainCar needs exploration: a uniformly random policy never reaches the flag in 200
+//! steps, so every return is -200 and the policy gradient is zero. The expert therefore
+//! trains with potential-based shaping on the car's mechanical energy (Ng et al. 1999:
+//! adding `gamma Phi(s') - Phi(s)` leaves the optimal policy unchanged), which rewards
+//! pumping energy into the swing. Evaluation and the logged returns always use the true
+//! reward.
+
+use crate::eval::{self, EvalResult};
+use crate::fsio;
+use crate::model;
+use crate::pg::{PolicyConfig, PolicyLearner};
+use crate::plot;
+use crate::rng::{Purpose, Streams};
+use crate::rollout::{self, Actor, BatchSize, Path};
+use crate::run::{self, Checkpoint};
+use anyhow::{Result, bail};
+use gairl_core::env::{EnvId, mountaincar};
+use serde::{Deserialize, Serialize};
+use std::path::Path as FsPath;
+use std::time::Instant;
+
+/// Reward shaping used while training the expert (never in evaluation).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "kind", deny_unknown_fields)]
+pub enum Shaping {
+    /// The true reward alone.
+    None,
+    /// `gamma Phi(s') - Phi(s)` with `Phi = scale * (v^2 / 2 + g/3 sin(3 p))`, the
+    /// MountainCar's mechanical energy.
+    Energy {
+        /// Multiplier of the energy.
+        scale: f64,
+    },
+}
+
+/// Settings of `gairl expert`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExpertConfig {
+    /// Environment name (`cartpole-v0`, `cartpole-v1`, `mountaincar-v0`).
+    pub env: String,
+    /// Run seed.
+    pub seed: u64,
+    /// TRPO iterations.
+    pub iterations: u64,
+    /// Whole episodes per iteration until at least this many steps.
+    pub batch_steps: usize,
+    /// Policy and TRPO settings.
+    pub policy: PolicyConfig,
+    /// Training-time shaping; by default energy shaping on MountainCar, none elsewhere.
+    pub shaping: Option<Shaping>,
+    /// Episodes of the final evaluation.
+    pub eval_episodes: usize,
+}
+
+impl Default for ExpertConfig {
+    fn default() -> Self {
+        ExpertConfig {
+            env: "cartpole-v0".into(),
+            seed: 1,
+            iterations: 60,
+            batch_steps: 4000,
+            policy: PolicyConfig::default(),
+            shaping: None,
+            eval_episodes: 20,
+        }
+    }
+}
+
+impl ExpertConfig {
+    /// Parses the environment and checks every setting.
+    pub fn validate(&self) -> Result<EnvId> {
+        let Some(env) = EnvId::parse(&self.env) else {
+            bail!(
+                "unknown environment '{}' (expected cartpole-v0, cartpole-v1 or mountaincar-v0)",
+                self.env
+            );
+        };
+        if self.iterations == 0 {
+            bail!("iterations must be at least 1");
+        }
+        if self.batch_steps == 0 {
+            bail!("batch_steps must be at least 1");
+        }
+        if self.eval_episodes == 0 {
+            bail!("eval_episodes must be at least 1");
+        }
+        if let Some(Shaping::Energy { scale }) = self.shaping {
+            if !scale.is_finite() {
+                bail!("shaping.scale must be finite");
+            }
+        }
+        self.policy.validate().map_err(anyhow::Error::msg)?;
+        Ok(env)
+    }
+
+    /// The shaping in force: the configured one, or the environment's default.
+    pub fn effective_shaping(&self, env: EnvId) -> Shaping {
+        match (self.shaping, env) {
+            (Some(s), _) => s,
+            (None, EnvId::MountainCarV0) => Shaping::Energy { scale: 1e4 },
+            (None, _) => Shaping::None,
+        }
+    }
+}
+
+/// MountainCar's mechanical energy per unit mass (up to a constant) at an observation.
+fn energy(obs: &[f32]) -> f64 {
+    let (p, v) = (obs[0] as f64, obs[1] as f64);
+    0.5 * v * v + mountaincar::GRAVITY / 3.0 * libm::sin(3.0 * p)
+}
+
+/// Per-step training rewards of `path`: true reward plus shaping.
+pub fn training_rewards(path: &Path, env: EnvId, shaping: Shaping, gamma: f64) -> Vec<f64> {
+    match shaping {
+        Shaping::None => path.rewards.clone(),
+        Shaping::Energy { scale } => {
+            let d = env.obs_dim();
+            (0..path.len())
+                .map(|t| {
+                    let phi = scale * energy(&path.obs[t * d..(t + 1) * d]);
+                    let phi_next = scale * energy(&path.obs[(t + 1) * d..(t + 2) * d]);
+                    path.rewards[t] + gamma * phi_next - phi
+                })
+                .collect()
+        }
+    }
+}
+
+/// One line of the per-iteration log.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExpertLogRow {
+    /// Iteration (0-based).
+    pub iteration: u64,
+    /// Steps in the batch.
+    pub steps: usize,
+    /// Episodes in the batch.
+    pub episodes: usize,
+    /// Mean true return of the batch's episodes.
+    pub return_mean: f64,
+    /// Standard deviation of the true return.
+    pub return_std: f64,
+    /// Smallest true return.
+    pub return_min: f64,
+    /// Largest true return.
+    pub return_max: f64,
+    /// Mean KL of the accepted TRPO step.
+    pub kl: f64,
+    /// Surrogate improvement of the step.
+    pub surrogate_gain: f64,
+    /// Whether TRPO accepted a step.
+    pub accepted: bool,
+    /// Wall time since the run started, in seconds (excluded from determinism checks).
+    pub wall_time_s: f64,
+}
+
+/// What a checkpoint of the expert holds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ExpertState {
+    /// Policy and baseline.
+    pub learner: PolicyLearner,
+    /// Log rows so far.
+    pub log: Vec<ExpertLogRow>,
+}
+
+/// The result of a finished expert run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ExpertSummary {
+    /// Final evaluation with sampled actions (the paper's protocol).
+    pub eval: EvalResult,
+    /// Wall time of training, in seconds.
+    pub train_time_s: f64,
+    /// Iterations run.
+    pub iterations: u64,
+}
+
+/// Writes the per-iteration log as CSV and JSON Lines, and the learning curve as SVG.
+pub fn write_logs(
+    out: &FsPath,
+    log: &[ExpertLogRow],
+    title: &str,
+    reference: Option<f64>,
+) -> Result<()> {
+    let mut csv = String::from(
+        "iteration,steps,episodes,return_mean,return_std,return_min,return_max,kl,surrogate_gain,accepted,wall_time_s\n",
+    );
+    let mut jsonl = String::new();
+    for r in log {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            r.iteration,
+            r.steps,
+            r.episodes,
+            r.return_mean,
+            r.return_std,
+            r.return_min,
+            r.return_max,
+            r.kl,
+            r.surrogate_gain,
+            r.accepted,
+            r.wall_time_s
+        ));
+        jsonl.push_str(&serde_json::to_string(r)?);
+        jsonl.push('\n');
+    }
+    fsio::write_atomic(&out.join("log.csv"), csv.as_bytes())?;
+    fsio::write_atomic(&out.join("log.jsonl"), jsonl.as_bytes())?;
+    let x: Vec<f64> = log.iter().map(|r| r.iteration as f64).collect();
+    let mean: Vec<f64> = log.iter().map(|r| r.return_mean).collect();
+    let lo: Vec<f64> = log.iter().map(|r| r.return_mean - r.return_std).collect();
+    let hi: Vec<f64> = log.iter().map(|r| r.return_mean + r.return_std).collect();
+    let panel = plot::Panel {
+        title: title.into(),
+        x_label: "iteration".into(),
+        y_label: "true return (batch mean +/- std)".into(),
+        series: vec![plot::Series {
+            name: "return".into(),
+            x,
+            y: mean,
+            band: Some((lo, hi)),
+            dashed: false,
+        }],
+        hlines: reference
+            .map(|r| vec![("solved".to_string(), r)])
+            .unwrap_or_default(),
+        y_range: None,
+    };
+    let fig = plot::Figure {
+        title: String::new(),
+        panels: vec![panel],
+        columns: 1,
+    };
+    plot::write_svg(&out.join("curve.svg"), &fig)?;
+    Ok(())
+}
+
+/// Trains an expert into `out` (resuming from its checkpoint if `resume`).
+pub fn run(out: &FsPath, config: &ExpertConfig, resume: bool) -> Result<ExpertSummary> {
+    let env = config.validate()?;
+    let shaping = config.effective_shaping(env);
+    let streams = Streams::new(config.seed);
+    let restored: Option<Checkpoint<ExpertConfig, ExpertState>> = run::open(out, resume, config)?;
+    fsio::write_atomic(
+        &out.join("config.toml"),
+        toml::to_string(config)?.as_bytes(),
+    )?;
+    let (mut start, mut state, elapsed0) = match restored {
+        Some(c) => (c.iteration, c.state, c.elapsed_s),
+        None => {
+            let learner =
+                PolicyLearner::new(env, config.policy, &mut streams.get(Purpose::Init, 0, 0));
+            (
+                0,
+                ExpertState {
+                    learner,
+                    log: Vec::new(),
+                },
+                0.0,
+            )
+        }
+    };
+    let interrupt = run::interrupt_flag();
+    let t0 = Instant::now();
+    let pb = run::progress(config.iterations, "expert iterations");
+    pb.set_position(start);
+    while start < config.iterations {
+        let it = start;
+        let l = &mut state.learner;
+        let actor = Actor::Policy {
+            shape: &l.shape,
+            params: &l.params,
+            greedy: false,
+        };
+        let paths = rollout::collect(
+            env,
+            actor,
+            &streams,
+            Purpose::Rollout,
+            it,
+            BatchSize::MinSteps(config.batch_steps),
+        );
+        let rewards: Vec<Vec<f64>> = paths
+            .iter()
+            .map(|p| training_rewards(p, env, shaping, l.config.gamma))
+            .collect();
+        let returns: Vec<f64> = paths.iter().map(Path::true_return).collect();
+        let stats = l.update(&paths, &rewards);
+        let (mean, std, min, max) = eval::stats(&returns);
+        state.log.push(ExpertLogRow {
+            iteration: it,
+            steps: paths.iter().map(Path::len).sum(),
+            episodes: paths.len(),
+            return_mean: mean,
+            return_std: std,
+            return_min: min,
+            return_max: max,
+            kl: stats.kl,
+            surrogate_gain: stats.surrogate_gain,
+            accepted: stats.accepted,
+            wall_time_s: elapsed0 + t0.elapsed().as_secs_f64(),
+        });
+        start += 1;
+        run::save(
+            out,
+            &Checkpoint {
+                config: config.clone(),
+                iteration: start,
+                elapsed_s: elapsed0 + t0.elapsed().as_secs_f64(),
+                state: state.clone(),
+            },
+        )?;
+        pb.set_position(start);
+        pb.set_message(format!("return {mean:.1}"));
+        if interrupt.load(std::sync::atomic::Ordering::SeqCst) && start < config.iterations {
+            pb.abandon();
+            write_logs(
+                out,
+                &state.log,
+                &format!("expert on {}", env.name()),
+                Some(env.reward_threshold()),
+            )?;
+            bail!("interrupted after iteration {start}; continue with --resume");
+        }
+    }
+    pb.finish_and_clear();
+    let train_time_s = elapsed0 + t0.elapsed().as_secs_f64();
+    let l = &state.learner;
+    write_logs(
+        out,
+        &state.log,
+        &format!("expert on {}", env.name()),
+        Some(env.reward_threshold()),
+    )?;
+    let spec = model::ModelSpec {
+        env,
+        policy: Some(model::PolicySpec {
+            shape: l.shape,
+            weights: l.params.clone(),
+        }),
+        reward: None,
+        meta: model::meta("expert-trpo", config.seed, config.iterations),
+    };
+    model::save(&out.join("policy.gairl"), &spec)?;
+    let eval = eval::evaluate(
+        env,
+        &l.shape,
+        &l.params,
+        config.eval_episodes,
+        config.seed,
+        false,
+    );
+    let summary = ExpertSummary {
+        eval,
+        train_time_s,
+        iterations: config.iterations,
+    };
+    fsio::write_json(&out.join("summary.json"), &summary)?;
+    Ok(summary)
+}

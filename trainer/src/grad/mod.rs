@@ -1,0 +1,12 @@
+//! Hand-written gradients for the core's networks and the trainer's losses.
+//!
+//! Conventions shared by every function here:
+//! * parameters are the core's flat `f32` arrays, laid out as `gairl_core::layers` says;
+//! * gradients are flat `f64` arrays of the same layout and length, and functions *add*
+//!   into them (callers zero them), so per-chunk sums can be combined with
+//!   [`crate::par::chunked_sum`] in a fixed order;
+//! * samples are processed in index order.
+
+pub mod disc;
+pub mod policy;
+pub mod reward_loss;

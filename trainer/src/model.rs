@@ -1,0 +1,55 @@
+//! Reading and writing model files (the format of `runtime/FORMAT.md`) from the trainer.
+
+use crate::fsio;
+use anyhow::{Context, Result, bail};
+use gairl_core::env::EnvId;
+pub use gairl_runtime::{MetaSpec, ModelSpec, PolicySpec, RewardSpec};
+use std::path::Path;
+
+/// Version string written into every model's provenance.
+pub const TRAINER_VERSION: &str = concat!("gairl-trainer ", env!("CARGO_PKG_VERSION"));
+
+/// Provenance for a model trained by `algorithm` with `seed` for `iterations`.
+pub fn meta(algorithm: &str, seed: u64, iterations: u64) -> MetaSpec {
+    MetaSpec {
+        algorithm: algorithm.into(),
+        trainer_version: TRAINER_VERSION.into(),
+        seed,
+        iterations,
+    }
+}
+
+/// Encodes and writes a model atomically.
+pub fn save(path: &Path, spec: &ModelSpec) -> Result<()> {
+    let bytes = gairl_runtime::encode(spec)
+        .map_err(|e| anyhow::anyhow!("{}: cannot encode model: {e}", path.display()))?;
+    fsio::write_atomic(path, &bytes)
+}
+
+/// Reads and fully validates a model file.
+pub fn load(path: &Path) -> Result<ModelSpec> {
+    let bytes =
+        std::fs::read(path).with_context(|| format!("{}: cannot read model", path.display()))?;
+    let model =
+        gairl_runtime::load(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(model.to_spec())
+}
+
+/// Reads a model that must hold a policy for `env` (if given).
+pub fn load_policy(path: &Path, env: Option<EnvId>) -> Result<(EnvId, PolicySpec)> {
+    let spec = load(path)?;
+    if let Some(env) = env {
+        if env != spec.env {
+            bail!(
+                "{}: the model is for {}, not {}",
+                path.display(),
+                spec.env.name(),
+                env.name()
+            );
+        }
+    }
+    match spec.policy {
+        Some(p) => Ok((spec.env, p)),
+        None => bail!("{}: the model holds no policy", path.display()),
+    }
+}

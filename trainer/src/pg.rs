@@ -1,0 +1,130 @@
+//! The policy side of every method: advantages from per-step rewards, a TRPO update, and the
+//! baseline refit. The expert trains it on the true reward, GAIRL and friends on a learned
+//! one.
+
+use crate::baseline::{LinearBaseline, discounted_returns, gae, normalise};
+use crate::init;
+use crate::rng::Rng32;
+use crate::rollout::Path;
+use crate::trpo::{self, PolicyBatch, TrpoConfig, TrpoStats};
+use gairl_core::env::EnvId;
+use gairl_core::math::Activation;
+use gairl_core::policy::PolicyShape;
+use serde::{Deserialize, Serialize};
+
+/// Policy network and policy-optimisation settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PolicyConfig {
+    /// Units of the two hidden layers.
+    pub hidden: [usize; 2],
+    /// Hidden activation.
+    pub activation: Activation,
+    /// Discount factor.
+    pub gamma: f64,
+    /// GAE lambda (1 = returns minus baseline, as in the paper).
+    pub gae_lambda: f64,
+    /// Centre and scale advantages per batch.
+    pub normalise_advantages: bool,
+    /// TRPO settings.
+    pub trpo: TrpoConfig,
+}
+
+impl Default for PolicyConfig {
+    fn default() -> Self {
+        PolicyConfig {
+            hidden: [100, 100],
+            activation: Activation::Tanh,
+            gamma: 0.99,
+            gae_lambda: 1.0,
+            normalise_advantages: true,
+            trpo: TrpoConfig::default(),
+        }
+    }
+}
+
+impl PolicyConfig {
+    /// Checks every setting.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.hidden.iter().any(|&h| h == 0 || h > 4096) {
+            return Err(format!(
+                "policy.hidden sizes must be in 1..=4096, got {:?}",
+                self.hidden
+            ));
+        }
+        if !(self.gamma > 0.0 && self.gamma <= 1.0) {
+            return Err(format!(
+                "policy.gamma must be in (0, 1], got {}",
+                self.gamma
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.gae_lambda) {
+            return Err(format!(
+                "policy.gae_lambda must be in [0, 1], got {}",
+                self.gae_lambda
+            ));
+        }
+        self.trpo.validate()
+    }
+
+    /// The policy network for an environment.
+    pub fn shape(&self, env: EnvId) -> PolicyShape {
+        PolicyShape {
+            obs_dim: env.obs_dim(),
+            hidden: self.hidden,
+            n_actions: env.n_actions(),
+            activation: self.activation,
+        }
+    }
+}
+
+/// A policy, its baseline and its settings: everything the policy side carries between
+/// iterations (and so everything a checkpoint must hold for it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicyLearner {
+    /// Settings.
+    pub config: PolicyConfig,
+    /// Network shape.
+    pub shape: PolicyShape,
+    /// Network parameters (the core's layout).
+    pub params: Vec<f32>,
+    /// The baseline, fitted on the previous batch.
+    pub baseline: LinearBaseline,
+}
+
+impl PolicyLearner {
+    /// A freshly initialised policy for `env`.
+    pub fn new(env: EnvId, config: PolicyConfig, rng: &mut Rng32) -> Self {
+        let shape = config.shape(env);
+        let params = init::init_policy(&shape, rng);
+        PolicyLearner {
+            config,
+            shape,
+            params,
+            baseline: LinearBaseline::default(),
+        }
+    }
+
+    /// One policy update from `paths` with per-step rewards `rewards[p][t]`.
+    pub fn update(&mut self, paths: &[Path], rewards: &[Vec<f64>]) -> TrpoStats {
+        let d = self.shape.obs_dim;
+        let c = &self.config;
+        let mut batch = PolicyBatch::default();
+        let mut returns = Vec::with_capacity(paths.len());
+        for (path, r) in paths.iter().zip(rewards) {
+            let values = self.baseline.predict(path, d);
+            batch
+                .advantages
+                .extend(gae(r, &values, c.gamma, c.gae_lambda));
+            batch.obs.extend_from_slice(&path.obs[..path.len() * d]);
+            batch.actions.extend_from_slice(&path.actions);
+            returns.push(discounted_returns(r, c.gamma));
+        }
+        if c.normalise_advantages {
+            normalise(&mut batch.advantages);
+        }
+        let stats = trpo::update(&self.shape, &mut self.params, &batch, &c.trpo);
+        self.baseline.fit(paths, &returns, d);
+        stats
+    }
+}

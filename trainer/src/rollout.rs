@@ -1,0 +1,252 @@
+//! Collecting whole episodes, in parallel, with results independent of the thread count.
+//!
+//! Episode `k` of iteration `i` draws its reset state and its actions from its own stream
+//! `(Rollout, i, k)`. Episodes run in parallel in waves and are kept in index order; the
+//! batch is the shortest prefix of episodes `0, 1, 2, ...` with enough steps. So the batch is
+//! the same whether one thread or many ran it, and whether or not extra episodes were run.
+
+use crate::par;
+use crate::rng::{Purpose, Rng32, Streams};
+use gairl_core::env::{Env, EnvId};
+use gairl_core::policy::{self, PolicyShape};
+
+/// One episode. `obs` holds `T + 1` observations `s_0 .. s_T` (the last one after the final
+/// step); step `t` took action `a_t` in `s_t` and got the true reward `r_t`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path {
+    /// Observations, row-major `[T + 1][obs_dim]`.
+    pub obs: Vec<f32>,
+    /// Actions, `T` of them.
+    pub actions: Vec<u32>,
+    /// True environment rewards, `T` of them.
+    pub rewards: Vec<f64>,
+    /// The policy's action probabilities at each `s_t`, row-major `[T][n_actions]` (empty for
+    /// a uniform actor).
+    pub probs: Vec<f32>,
+    /// The episode ended in a terminal state (rather than by the time limit).
+    pub terminated: bool,
+}
+
+impl Path {
+    /// Number of steps `T`.
+    pub fn len(&self) -> usize {
+        self.actions.len()
+    }
+
+    /// `true` for a path without steps.
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+
+    /// Sum of true rewards.
+    pub fn true_return(&self) -> f64 {
+        self.rewards.iter().sum()
+    }
+}
+
+/// Who chooses the actions.
+#[derive(Debug, Clone, Copy)]
+pub enum Actor<'a> {
+    /// A policy network; `greedy` takes the most likely action instead of sampling.
+    Policy {
+        /// Network shape.
+        shape: &'a PolicyShape,
+        /// Network parameters.
+        params: &'a [f32],
+        /// Most likely action instead of a sample.
+        greedy: bool,
+    },
+    /// Uniformly random actions (noise paths for the discriminator).
+    Uniform,
+}
+
+/// Runs one episode of `env_id` from a reset drawn from `rng`, acting with `actor`.
+pub fn run_episode(env_id: EnvId, actor: Actor<'_>, rng: &mut Rng32) -> Path {
+    let mut env = Env::new(env_id);
+    env.reset_with(&mut || rng.uniform_f64());
+    let d = env_id.obs_dim();
+    let n_actions = env_id.n_actions();
+    let cap = env_id.max_episode_steps() as usize;
+    let mut obs = Vec::with_capacity((cap + 1) * d);
+    let mut current = [0.0f32; gairl_core::env::MAX_OBS];
+    let current = &mut current[..d];
+    let _ = env.observe(current);
+    obs.extend_from_slice(current);
+    let mut path = Path {
+        obs: Vec::new(),
+        actions: Vec::with_capacity(cap),
+        rewards: Vec::with_capacity(cap),
+        probs: Vec::new(),
+        terminated: false,
+    };
+    let mut scratch = match actor {
+        Actor::Policy { shape, .. } => vec![0.0; shape.scratch_len()],
+        Actor::Uniform => Vec::new(),
+    };
+    loop {
+        let action = match actor {
+            Actor::Policy {
+                shape,
+                params,
+                greedy,
+            } => {
+                let probs = match shape.forward(params, current, &mut scratch) {
+                    Ok(p) => p,
+                    Err(_) => break,
+                };
+                path.probs.extend_from_slice(probs);
+                // One uniform draw per step even when greedy, so streams stay aligned.
+                let u = rng.uniform_f32();
+                if greedy {
+                    policy::greedy(probs)
+                } else {
+                    policy::sample(probs, u)
+                }
+            }
+            Actor::Uniform => rng.below(n_actions as u64) as usize,
+        };
+        let Ok(step) = env.step(action, current) else {
+            break;
+        };
+        path.actions.push(action as u32);
+        path.rewards.push(step.reward);
+        obs.extend_from_slice(current);
+        if step.done() {
+            path.terminated = step.terminated;
+            break;
+        }
+    }
+    path.obs = obs;
+    path
+}
+
+/// How many episodes a batch holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BatchSize {
+    /// Whole episodes until at least this many steps (the paper's batch semantics).
+    MinSteps(usize),
+    /// Exactly this many episodes.
+    Episodes(usize),
+}
+
+/// Collects a batch for iteration `iteration` with `actor`, drawing from `purpose` streams.
+pub fn collect(
+    env_id: EnvId,
+    actor: Actor<'_>,
+    streams: &Streams,
+    purpose: Purpose,
+    iteration: u64,
+    size: BatchSize,
+) -> Vec<Path> {
+    let run = |k: usize| {
+        run_episode(
+            env_id,
+            actor,
+            &mut streams.get(purpose, iteration, k as u64),
+        )
+    };
+    match size {
+        BatchSize::Episodes(n) => par::map_indexed(n, run),
+        BatchSize::MinSteps(min_steps) => {
+            let mut paths: Vec<Path> = Vec::new();
+            let mut steps = 0;
+            while steps < min_steps {
+                // Guess how many more episodes are needed from the lengths so far.
+                let mean_len = if paths.is_empty() {
+                    20
+                } else {
+                    steps.div_ceil(paths.len()).max(1)
+                };
+                let wave =
+                    ((min_steps - steps).div_ceil(mean_len) + 2).max(rayon::current_num_threads());
+                let first = paths.len();
+                let more = par::map_indexed(wave, |k| run(first + k));
+                for p in more {
+                    if steps >= min_steps {
+                        break;
+                    }
+                    steps += p.len().max(1);
+                    paths.push(p);
+                }
+            }
+            paths
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::init;
+
+    #[test]
+    fn batches_do_not_depend_on_the_thread_count() {
+        let shape = PolicyShape::paper(4, 2);
+        let params = init::init_policy(&shape, &mut Streams::new(3).get(Purpose::Init, 0, 0));
+        let actor = Actor::Policy {
+            shape: &shape,
+            params: &params,
+            greedy: false,
+        };
+        let streams = Streams::new(11);
+        let one = par::with_threads(1, || {
+            collect(
+                EnvId::CartPoleV0,
+                actor,
+                &streams,
+                Purpose::Rollout,
+                2,
+                BatchSize::MinSteps(1000),
+            )
+        });
+        let two = par::with_threads(2, || {
+            collect(
+                EnvId::CartPoleV0,
+                actor,
+                &streams,
+                Purpose::Rollout,
+                2,
+                BatchSize::MinSteps(1000),
+            )
+        });
+        assert_eq!(one, two);
+        let steps: usize = one.iter().map(Path::len).sum();
+        assert!(steps >= 1000);
+        // The shortest such prefix: without the last path there are too few steps.
+        assert!(steps - one.last().unwrap().len() < 1000);
+        for p in &one {
+            assert_eq!(p.obs.len(), (p.len() + 1) * 4);
+            assert_eq!(p.probs.len(), p.len() * 2);
+            assert!(p.terminated || p.len() == 200);
+        }
+        let other_iter = collect(
+            EnvId::CartPoleV0,
+            actor,
+            &streams,
+            Purpose::Rollout,
+            3,
+            BatchSize::Episodes(3),
+        );
+        assert_ne!(other_iter[0], one[0]);
+    }
+
+    #[test]
+    fn uniform_actor_on_mountaincar_is_truncated() {
+        let streams = Streams::new(1);
+        let paths = collect(
+            EnvId::MountainCarV0,
+            Actor::Uniform,
+            &streams,
+            Purpose::Noise,
+            0,
+            BatchSize::Episodes(4),
+        );
+        assert_eq!(paths.len(), 4);
+        for p in paths {
+            assert_eq!(p.len(), 200);
+            assert!(!p.terminated);
+            assert!(p.actions.iter().all(|&a| a < 3));
+            assert_eq!(p.true_return(), -200.0);
+        }
+    }
+}

@@ -1,0 +1,298 @@
+//! Trust Region Policy Optimisation (Schulman et al. 2015), as rllab ran it for the paper.
+//!
+//! Maximise the surrogate `L(θ) = mean(π_θ(a|s) / π_old(a|s) * A)` subject to the mean
+//! `KL(π_old || π_θ) <= δ`: the natural gradient direction `x = (F + λI)^-1 g` by conjugate
+//! gradient with exact Fisher-vector products (forward-mode `J v`, the categorical Fisher
+//! `diag(p) - p p^T`, then the backward pass `J^T`), the step `sqrt(2δ / x^T F x) x`, and a
+//! backtracking line search that takes the first step improving the surrogate within the
+//! KL bound, or else restores the old parameters.
+
+use crate::grad::policy::{PolicyGrad, categorical_fisher, dot};
+use crate::par;
+use gairl_core::policy::PolicyShape;
+use serde::{Deserialize, Serialize};
+
+/// TRPO's settings (rllab's defaults, which the paper used).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrpoConfig {
+    /// Trust region: the largest mean KL of a step.
+    pub max_kl: f64,
+    /// Conjugate-gradient iterations.
+    pub cg_iters: usize,
+    /// Damping `λ` added to the Fisher matrix.
+    pub damping: f64,
+    /// Line search shrink factor per backtrack.
+    pub backtrack_ratio: f64,
+    /// Line search steps before giving up.
+    pub max_backtracks: usize,
+    /// Use every k-th sample for Fisher-vector products (1 = all; baselines uses 5).
+    pub fvp_subsample: usize,
+}
+
+impl Default for TrpoConfig {
+    fn default() -> Self {
+        TrpoConfig {
+            max_kl: 0.01,
+            cg_iters: 10,
+            damping: 1e-5,
+            backtrack_ratio: 0.8,
+            max_backtracks: 15,
+            fvp_subsample: 1,
+        }
+    }
+}
+
+impl TrpoConfig {
+    /// Checks that every setting is usable.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.max_kl > 0.0 && self.max_kl.is_finite()) {
+            return Err(format!("trpo.max_kl must be positive, got {}", self.max_kl));
+        }
+        if self.cg_iters == 0 {
+            return Err("trpo.cg_iters must be at least 1".into());
+        }
+        if !(self.damping >= 0.0 && self.damping.is_finite()) {
+            return Err(format!("trpo.damping must be >= 0, got {}", self.damping));
+        }
+        if !(self.backtrack_ratio > 0.0 && self.backtrack_ratio < 1.0) {
+            return Err(format!(
+                "trpo.backtrack_ratio must be in (0, 1), got {}",
+                self.backtrack_ratio
+            ));
+        }
+        if self.fvp_subsample == 0 {
+            return Err("trpo.fvp_subsample must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// The data of one policy update.
+#[derive(Debug, Clone, Default)]
+pub struct PolicyBatch {
+    /// Observations where actions were taken, row-major `[N][obs_dim]`.
+    pub obs: Vec<f32>,
+    /// Actions taken.
+    pub actions: Vec<u32>,
+    /// Advantages (already centred and scaled if wanted).
+    pub advantages: Vec<f64>,
+}
+
+impl PolicyBatch {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.actions.len()
+    }
+
+    /// `true` without samples.
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+}
+
+/// What one TRPO update did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrpoStats {
+    /// Mean KL(π_old || π_new) of the accepted step (0 if rejected).
+    pub kl: f64,
+    /// Surrogate improvement of the accepted step (0 if rejected).
+    pub surrogate_gain: f64,
+    /// Backtracks before acceptance (`max_backtracks` if none was accepted).
+    pub backtracks: usize,
+    /// Whether the parameters changed.
+    pub accepted: bool,
+}
+
+/// Forward passes of the whole batch, in order: every sample's scratch, concatenated.
+fn forward_all(shape: &PolicyShape, params: &[f32], obs: &[f32]) -> Vec<f32> {
+    let d = shape.obs_dim;
+    let n = obs.len() / d;
+    let sl = shape.scratch_len();
+    let chunks = par::map_indexed(n.div_ceil(par::CHUNK), |c| {
+        let range = c * par::CHUNK..((c + 1) * par::CHUNK).min(n);
+        let mut out = vec![0.0f32; range.len() * sl];
+        for (i, s) in range.zip(out.chunks_exact_mut(sl)) {
+            shape.forward_unchecked(params, &obs[i * d..(i + 1) * d], s);
+        }
+        out
+    });
+    chunks.concat()
+}
+
+fn probs_of<'a>(shape: &PolicyShape, scratch: &'a [f32]) -> &'a [f32] {
+    let sl = shape.scratch_len();
+    &scratch[sl - shape.n_actions..sl]
+}
+
+/// One TRPO update of `params` on `batch`. Returns what happened; on rejection `params`
+/// are exactly the old ones.
+pub fn update(
+    shape: &PolicyShape,
+    params: &mut [f32],
+    batch: &PolicyBatch,
+    cfg: &TrpoConfig,
+) -> TrpoStats {
+    let rejected = TrpoStats {
+        kl: 0.0,
+        surrogate_gain: 0.0,
+        backtracks: cfg.max_backtracks,
+        accepted: false,
+    };
+    let n = batch.len();
+    if n == 0 || batch.obs.len() != n * shape.obs_dim || batch.advantages.len() != n {
+        return rejected;
+    }
+    let d = shape.obs_dim;
+    let a_n = shape.n_actions;
+    let sl = shape.scratch_len();
+    let np = params.len();
+    let scratch = forward_all(shape, params, &batch.obs);
+    let inv_n = 1.0 / n as f64;
+
+    // Surrogate gradient at θ_old: mean A (onehot(a) - p) back through the network.
+    let g = par::chunked_sum(n, np, |range| {
+        let mut pg = PolicyGrad::new(shape, params);
+        let mut grad = vec![0.0; np];
+        let mut dl = vec![0.0; a_n];
+        for i in range {
+            let s = &scratch[i * sl..(i + 1) * sl];
+            let p = probs_of(shape, s);
+            let adv = batch.advantages[i];
+            for (j, dj) in dl.iter_mut().enumerate() {
+                let onehot = if j as u32 == batch.actions[i] {
+                    1.0
+                } else {
+                    0.0
+                };
+                *dj = adv * (onehot - p[j] as f64);
+            }
+            pg.backward(&batch.obs[i * d..(i + 1) * d], s, &dl, &mut grad);
+        }
+        grad
+    });
+    let g: Vec<f64> = g.iter().map(|v| v * inv_n).collect();
+
+    // Fisher-vector product on every `fvp_subsample`-th sample, plus damping.
+    let sub: Vec<usize> = (0..n).step_by(cfg.fvp_subsample).collect();
+    let inv_sub = 1.0 / sub.len() as f64;
+    let fvp = |v: &[f64]| -> Vec<f64> {
+        let sum = par::chunked_sum(sub.len(), np, |range| {
+            let mut pg = PolicyGrad::new(shape, params);
+            let mut grad = vec![0.0; np];
+            let mut u = vec![0.0; a_n];
+            for &i in &sub[range] {
+                let s = &scratch[i * sl..(i + 1) * sl];
+                let o = &batch.obs[i * d..(i + 1) * d];
+                let t = pg.tangent(o, s, v).to_vec();
+                categorical_fisher(probs_of(shape, s), &t, &mut u);
+                pg.backward(o, s, &u, &mut grad);
+            }
+            grad
+        });
+        sum.iter()
+            .zip(v)
+            .map(|(f, vi)| f * inv_sub + cfg.damping * vi)
+            .collect()
+    };
+
+    let x = conjugate_gradient(&fvp, &g, cfg.cg_iters);
+    let xfx = dot(&x, &fvp(&x));
+    if !(xfx.is_finite() && xfx > 0.0) || x.iter().any(|v| !v.is_finite()) {
+        return rejected;
+    }
+    let scale = libm::sqrt(2.0 * cfg.max_kl / xfx);
+    let full_step: Vec<f64> = x.iter().map(|v| v * scale).collect();
+
+    // Surrogate and KL at candidate parameters.
+    let old: Vec<f32> = params.to_vec();
+    let evaluate = |cand: &[f32]| -> (f64, f64) {
+        let sums = par::chunked_sum(n, 2, |range| {
+            let mut s = vec![0.0f32; sl];
+            let mut acc = vec![0.0; 2];
+            for i in range {
+                shape.forward_unchecked(cand, &batch.obs[i * d..(i + 1) * d], &mut s);
+                let p_new = probs_of(shape, &s);
+                let p_old = probs_of(shape, &scratch[i * sl..(i + 1) * sl]);
+                let a = batch.actions[i] as usize;
+                acc[0] += (p_new[a] as f64 / p_old[a] as f64) * batch.advantages[i];
+                let mut kl = 0.0;
+                for (&po, &pn) in p_old.iter().zip(p_new) {
+                    if po > 0.0 {
+                        kl +=
+                            po as f64 * (libm::log(po as f64) - libm::log((pn as f64).max(1e-300)));
+                    }
+                }
+                acc[1] += kl;
+            }
+            acc
+        });
+        (sums[0] * inv_n, sums[1] * inv_n)
+    };
+    let (surr_old, _) = evaluate(&old);
+    let mut ratio = 1.0;
+    for k in 0..cfg.max_backtracks {
+        for ((p, &o), &s) in params.iter_mut().zip(&old).zip(&full_step) {
+            *p = (o as f64 + ratio * s) as f32;
+        }
+        let (surr, kl) = evaluate(params);
+        if surr.is_finite() && kl.is_finite() && surr > surr_old && kl <= cfg.max_kl {
+            return TrpoStats {
+                kl,
+                surrogate_gain: surr - surr_old,
+                backtracks: k,
+                accepted: true,
+            };
+        }
+        ratio *= cfg.backtrack_ratio;
+    }
+    params.copy_from_slice(&old);
+    rejected
+}
+
+/// Solves `A x = b` by `iters` conjugate-gradient iterations from `x = 0` (rllab's CG,
+/// stopping early when the residual is below 1e-10).
+pub fn conjugate_gradient(a: &dyn Fn(&[f64]) -> Vec<f64>, b: &[f64], iters: usize) -> Vec<f64> {
+    let mut x = vec![0.0; b.len()];
+    let mut r = b.to_vec();
+    let mut p = b.to_vec();
+    let mut rr = dot(&r, &r);
+    for _ in 0..iters {
+        if rr < 1e-10 {
+            break;
+        }
+        let ap = a(&p);
+        let alpha = rr / dot(&p, &ap);
+        for ((xi, ri), (&pi, &api)) in x.iter_mut().zip(&mut r).zip(p.iter().zip(&ap)) {
+            *xi += alpha * pi;
+            *ri -= alpha * api;
+        }
+        let rr_new = dot(&r, &r);
+        let beta = rr_new / rr;
+        for (pi, &ri) in p.iter_mut().zip(&r) {
+            *pi = ri + beta * *pi;
+        }
+        rr = rr_new;
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cg_solves_a_small_spd_system() {
+        let m = [[4.0, 1.0, 0.0], [1.0, 3.0, 0.5], [0.0, 0.5, 2.0]];
+        let a = |v: &[f64]| {
+            (0..3)
+                .map(|i| (0..3).map(|j| m[i][j] * v[j]).sum())
+                .collect::<Vec<f64>>()
+        };
+        let x = conjugate_gradient(&a, &[1.0, 2.0, 3.0], 10);
+        let back = a(&x);
+        for (b, want) in back.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((b - want).abs() < 1e-9);
+        }
+    }
+}
