@@ -473,3 +473,128 @@ pub fn inspect(path: &Path) -> Result<()> {
     }
     Ok(())
 }
+
+/// `gairl train`.
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    /// Method.
+    #[arg(long, value_enum)]
+    pub algo: Option<crate::irl::Algo>,
+    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0.
+    #[arg(long)]
+    pub env: Option<String>,
+    /// Expert demonstrations (.json or .npz); only their observations are used.
+    #[arg(long)]
+    pub demos: PathBuf,
+    /// Run seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// TRPO iterations.
+    #[arg(long)]
+    pub iterations: Option<u64>,
+    /// Minimum steps per batch (whole episodes).
+    #[arg(long)]
+    pub batch_steps: Option<usize>,
+    /// Demonstrations to use, chosen at random with the seed.
+    #[arg(long)]
+    pub n_demos: Option<usize>,
+    /// Window length n (states per discriminator input).
+    #[arg(long)]
+    pub window: Option<usize>,
+    /// Reward options (MixGan, OptionGan).
+    #[arg(long)]
+    pub options: Option<usize>,
+    /// Importance (load-balancing) weight.
+    #[arg(long)]
+    pub importance: Option<f64>,
+    /// Mutual-information (correlation) penalty weight.
+    #[arg(long)]
+    pub mi_weight: Option<f64>,
+    /// Update schedule: fixed (3 epochs every 6 iterations) or adaptive (the paper's 3.3.3).
+    #[arg(long, value_parser = ["fixed", "adaptive"])]
+    pub schedule: Option<String>,
+    /// Reward form: d, d-minus-one, log-d or neg-log-one-minus-d.
+    #[arg(long, value_parser = ["d", "d-minus-one", "log-d", "neg-log-one-minus-d"])]
+    pub reward_form: Option<String>,
+    /// TOML file with any of the settings (flags override it).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Continue an interrupted run in --out.
+    #[arg(long)]
+    pub resume: bool,
+}
+
+impl TrainArgs {
+    /// The resolved configuration.
+    pub fn config(&self) -> Result<crate::irl::TrainConfig> {
+        use gairl_core::reward::RewardForm;
+        let mut c: crate::irl::TrainConfig = read_config(self.config.as_deref())?;
+        if let Some(v) = self.algo {
+            c.algo = v;
+        }
+        if let Some(v) = &self.env {
+            c.env = v.clone();
+        }
+        if let Some(v) = self.seed {
+            c.seed = v;
+        }
+        if let Some(v) = self.iterations {
+            c.iterations = v;
+        }
+        if let Some(v) = self.batch_steps {
+            c.batch_steps = v;
+        }
+        if let Some(v) = self.n_demos {
+            c.n_demos = v;
+        }
+        if let Some(v) = self.window {
+            c.window = v;
+        }
+        if let Some(v) = self.options {
+            c.options = v;
+        }
+        if let Some(v) = self.importance {
+            c.loss.importance_weight = v;
+        }
+        if let Some(v) = self.mi_weight {
+            c.loss.mi_weight = v;
+        }
+        if let Some(s) = &self.schedule {
+            c.schedule = if s == "adaptive" {
+                crate::schedule::Schedule::adaptive()
+            } else {
+                crate::schedule::Schedule::default()
+            };
+        }
+        if let Some(f) = &self.reward_form {
+            c.reward_form = Some(match f.as_str() {
+                "d" => RewardForm::D,
+                "d-minus-one" => RewardForm::DMinusOne,
+                "log-d" => RewardForm::LogD,
+                _ => RewardForm::NegLogOneMinusD,
+            });
+        }
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+/// Runs `gairl train`.
+pub fn train(a: TrainArgs) -> Result<()> {
+    let c = a.config()?;
+    let demos = Demos::load(&a.demos)?;
+    let s = crate::irl::run(&a.out, &c, &demos, a.resume)?;
+    println!("{}", s.eval);
+    println!(
+        "{} trained {} iterations in {:.1} s from {} demonstrations; wrote {}/model.gairl (policy + reward), log.csv, log.jsonl, curve.svg, summary.json",
+        c.algo.name(),
+        c.iterations,
+        s.train_time_s,
+        c.n_demos,
+        a.out.display()
+    );
+    Ok(())
+}

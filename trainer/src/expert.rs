@@ -238,6 +238,17 @@ pub fn write_logs(
 
 /// Trains an expert into `out` (resuming from its checkpoint if `resume`).
 pub fn run(out: &FsPath, config: &ExpertConfig, resume: bool) -> Result<ExpertSummary> {
+    run_until(out, config, resume, None)
+}
+
+/// [`run`], stopping as an interruption would once `stop_after` iterations are done (for
+/// tests of resumption).
+pub fn run_until(
+    out: &FsPath,
+    config: &ExpertConfig,
+    resume: bool,
+    stop_after: Option<u64>,
+) -> Result<ExpertSummary> {
     let env = config.validate()?;
     let shaping = config.effective_shaping(env);
     let streams = Streams::new(config.seed);
@@ -313,7 +324,9 @@ pub fn run(out: &FsPath, config: &ExpertConfig, resume: bool) -> Result<ExpertSu
         )?;
         pb.set_position(start);
         pb.set_message(format!("return {mean:.1}"));
-        if interrupt.load(std::sync::atomic::Ordering::SeqCst) && start < config.iterations {
+        let stop = interrupt.load(std::sync::atomic::Ordering::SeqCst)
+            || stop_after.is_some_and(|k| start >= k);
+        if stop && start < config.iterations {
             pb.abandon();
             write_logs(
                 out,

@@ -9,5 +9,25 @@
 //! whatever the thread count.
 #![forbid(unsafe_code)]
 
+pub mod adam;
+pub mod baseline;
+pub mod bc;
+pub mod cli;
+pub mod demos;
+pub mod eval;
+pub mod expert;
+pub mod fsio;
+pub mod grad;
+pub mod init;
+pub mod irl;
+pub mod linalg;
+pub mod model;
+pub mod npz;
 pub mod par;
+pub mod pg;
+pub mod plot;
 pub mod rng;
+pub mod rollout;
+pub mod run;
+pub mod schedule;
+pub mod trpo;

@@ -27,6 +27,8 @@ enum Command {
     Bc(cli::BcArgs),
     /// Evaluate a policy on the true reward.
     Eval(cli::EvalArgs),
+    /// Learn a reward and a policy from expert states: GAIRL, MixGan or OptionGan.
+    Train(cli::TrainArgs),
     /// Write a model file as a C header or a Rust source file for firmware.
     Export(cli::ExportArgs),
     /// Print what a model file holds and check it.
@@ -46,6 +48,7 @@ fn main() -> ExitCode {
         Command::Demos(a) => cli::demos(a),
         Command::Bc(a) => cli::bc(a),
         Command::Eval(a) => cli::eval(a),
+        Command::Train(a) => cli::train(a),
         Command::Export(a) => cli::export(a),
         Command::Inspect(a) => cli::inspect(&a.file).context("inspect"),
     });

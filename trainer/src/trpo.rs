@@ -7,7 +7,7 @@
 //! backtracking line search that takes the first step improving the surrogate within the
 //! KL bound, or else restores the old parameters.
 
-use crate::grad::policy::{PolicyGrad, categorical_fisher, dot};
+use crate::grad::policy::{BatchGrad, PolicyChunk, dot, forward_batch};
 use crate::par;
 use gairl_core::policy::PolicyShape;
 use serde::{Deserialize, Serialize};
@@ -104,29 +104,36 @@ pub struct TrpoStats {
     pub accepted: bool,
 }
 
-/// Forward passes of the whole batch, in order: every sample's scratch, concatenated.
-fn forward_all(shape: &PolicyShape, params: &[f32], obs: &[f32]) -> Vec<f32> {
-    let d = shape.obs_dim;
-    let n = obs.len() / d;
-    let sl = shape.scratch_len();
-    let chunks = par::map_indexed(n.div_ceil(par::CHUNK), |c| {
+/// The samples `idx` of `batch` in chunks of [`par::CHUNK`] (the chunks
+/// [`par::chunked_sum`] hands out over `0..idx.len()`), each prepared by `bg`.
+fn prepare_chunks(
+    bg: &BatchGrad,
+    batch: &PolicyBatch,
+    d: usize,
+    idx: Option<&[usize]>,
+) -> Vec<PolicyChunk> {
+    let n = idx.map_or(batch.len(), <[usize]>::len);
+    par::map_indexed(n.div_ceil(par::CHUNK), |c| {
         let range = c * par::CHUNK..((c + 1) * par::CHUNK).min(n);
-        let mut out = vec![0.0f32; range.len() * sl];
-        for (i, s) in range.zip(out.chunks_exact_mut(sl)) {
-            shape.forward_unchecked(params, &obs[i * d..(i + 1) * d], s);
+        match idx {
+            None => bg.chunk(&batch.obs[range.start * d..range.end * d]),
+            Some(idx) => {
+                let mut obs = Vec::with_capacity(range.len() * d);
+                for &i in &idx[range] {
+                    obs.extend_from_slice(&batch.obs[i * d..(i + 1) * d]);
+                }
+                bg.chunk(&obs)
+            }
         }
-        out
-    });
-    chunks.concat()
-}
-
-fn probs_of<'a>(shape: &PolicyShape, scratch: &'a [f32]) -> &'a [f32] {
-    let sl = shape.scratch_len();
-    &scratch[sl - shape.n_actions..sl]
+    })
 }
 
 /// One TRPO update of `params` on `batch`. Returns what happened; on rejection `params`
 /// are exactly the old ones.
+///
+/// The work runs per chunk of [`par::CHUNK`] samples with matrix-matrix products
+/// ([`BatchGrad`]): the forward passes are the core's bit for bit, and every sum has a fixed
+/// order, so the result is the same for any thread count.
 pub fn update(
     shape: &PolicyShape,
     params: &mut [f32],
@@ -140,24 +147,29 @@ pub fn update(
         accepted: false,
     };
     let n = batch.len();
-    if n == 0 || batch.obs.len() != n * shape.obs_dim || batch.advantages.len() != n {
+    if n == 0
+        || batch.obs.len() != n * shape.obs_dim
+        || batch.advantages.len() != n
+        || params.len() != shape.param_count()
+    {
         return rejected;
     }
     let d = shape.obs_dim;
     let a_n = shape.n_actions;
-    let sl = shape.scratch_len();
     let np = params.len();
-    let scratch = forward_all(shape, params, &batch.obs);
+    let bg = BatchGrad::new(shape, params);
+    let chunks = prepare_chunks(&bg, batch, d, None);
     let inv_n = 1.0 / n as f64;
 
     // Surrogate gradient at θ_old: mean A (onehot(a) - p) back through the network.
     let g = par::chunked_sum(n, np, |range| {
-        let mut pg = PolicyGrad::new(shape, params);
+        let chunk = &chunks[range.start / par::CHUNK];
         let mut grad = vec![0.0; np];
-        let mut dl = vec![0.0; a_n];
-        for i in range {
-            let s = &scratch[i * sl..(i + 1) * sl];
-            let p = probs_of(shape, s);
+        let mut dl = vec![0.0; range.len() * a_n];
+        for ((i, p), dl) in range
+            .zip(chunk.forward().probs.chunks_exact(a_n))
+            .zip(dl.chunks_exact_mut(a_n))
+        {
             let adv = batch.advantages[i];
             for (j, dj) in dl.iter_mut().enumerate() {
                 let onehot = if j as u32 == batch.actions[i] {
@@ -167,27 +179,27 @@ pub fn update(
                 };
                 *dj = adv * (onehot - p[j] as f64);
             }
-            pg.backward(&batch.obs[i * d..(i + 1) * d], s, &dl, &mut grad);
         }
+        bg.backward(chunk, &dl, &mut grad);
         grad
     });
     let g: Vec<f64> = g.iter().map(|v| v * inv_n).collect();
 
     // Fisher-vector product on every `fvp_subsample`-th sample, plus damping.
-    let sub: Vec<usize> = (0..n).step_by(cfg.fvp_subsample).collect();
-    let inv_sub = 1.0 / sub.len() as f64;
+    let sub_idx: Vec<usize>;
+    let sub_chunks;
+    let (sub_n, sub) = if cfg.fvp_subsample <= 1 {
+        (n, &chunks)
+    } else {
+        sub_idx = (0..n).step_by(cfg.fvp_subsample).collect();
+        sub_chunks = prepare_chunks(&bg, batch, d, Some(&sub_idx));
+        (sub_idx.len(), &sub_chunks)
+    };
+    let inv_sub = 1.0 / sub_n as f64;
     let fvp = |v: &[f64]| -> Vec<f64> {
-        let sum = par::chunked_sum(sub.len(), np, |range| {
-            let mut pg = PolicyGrad::new(shape, params);
+        let sum = par::chunked_sum(sub_n, np, |range| {
             let mut grad = vec![0.0; np];
-            let mut u = vec![0.0; a_n];
-            for &i in &sub[range] {
-                let s = &scratch[i * sl..(i + 1) * sl];
-                let o = &batch.obs[i * d..(i + 1) * d];
-                let t = pg.tangent(o, s, v).to_vec();
-                categorical_fisher(probs_of(shape, s), &t, &mut u);
-                pg.backward(o, s, &u, &mut grad);
-            }
+            bg.fvp(&sub[range.start / par::CHUNK], v, &mut grad);
             grad
         });
         sum.iter()
@@ -204,16 +216,18 @@ pub fn update(
     let scale = libm::sqrt(2.0 * cfg.max_kl / xfx);
     let full_step: Vec<f64> = x.iter().map(|v| v * scale).collect();
 
-    // Surrogate and KL at candidate parameters.
+    // Surrogate and KL at candidate parameters (batched forward passes, bit-identical to the
+    // core's; the per-sample terms added in sample order).
     let old: Vec<f32> = params.to_vec();
     let evaluate = |cand: &[f32]| -> (f64, f64) {
         let sums = par::chunked_sum(n, 2, |range| {
-            let mut s = vec![0.0f32; sl];
+            let chunk = &chunks[range.start / par::CHUNK];
+            let new = forward_batch(shape, cand, chunk.obs());
             let mut acc = vec![0.0; 2];
-            for i in range {
-                shape.forward_unchecked(cand, &batch.obs[i * d..(i + 1) * d], &mut s);
-                let p_new = probs_of(shape, &s);
-                let p_old = probs_of(shape, &scratch[i * sl..(i + 1) * sl]);
+            for ((i, p_new), p_old) in range
+                .zip(new.probs.chunks_exact(a_n))
+                .zip(chunk.forward().probs.chunks_exact(a_n))
+            {
                 let a = batch.actions[i] as usize;
                 acc[0] += (p_new[a] as f64 / p_old[a] as f64) * batch.advantages[i];
                 let mut kl = 0.0;

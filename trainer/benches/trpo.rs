@@ -1,0 +1,101 @@
+//! TRPO update and rollout costs: `cargo bench -p gairl-trainer --bench trpo`.
+//!
+//! * One TRPO update (10 CG iterations plus the final `x^T F x`: 11 Fisher-vector products,
+//!   the surrogate gradient and the line search) on a 4000-step CartPole batch with the
+//!   paper's 4-100-100-2 policy, on 1 and 2 threads.
+//! * Rollout throughput: collecting 4000-step CartPole batches with `rollout::collect` on 1
+//!   and 2 threads (criterion reports steps per second).
+
+use criterion::{BatchSize as CBatch, Criterion, Throughput, criterion_group, criterion_main};
+use gairl_core::env::EnvId;
+use gairl_core::policy::PolicyShape;
+use gairl_trainer::baseline::{discounted_returns, normalise};
+use gairl_trainer::rng::{Purpose, Streams};
+use gairl_trainer::rollout::{self, Actor, BatchSize, Path};
+use gairl_trainer::trpo::{self, PolicyBatch, TrpoConfig};
+use gairl_trainer::{init, par};
+use std::hint::black_box;
+
+const STEPS: usize = 4000;
+
+fn setup() -> (PolicyShape, Vec<f32>, Streams) {
+    let shape = PolicyShape::paper(4, 2);
+    let streams = Streams::new(1);
+    let params = init::init_policy(&shape, &mut streams.get(Purpose::Init, 0, 0));
+    (shape, params, streams)
+}
+
+fn collect(shape: &PolicyShape, params: &[f32], streams: &Streams, iteration: u64) -> Vec<Path> {
+    let actor = Actor::Policy {
+        shape,
+        params,
+        greedy: false,
+    };
+    rollout::collect(
+        EnvId::CartPoleV0,
+        actor,
+        streams,
+        Purpose::Rollout,
+        iteration,
+        BatchSize::MinSteps(STEPS),
+    )
+}
+
+/// A batch with normalised discounted returns as advantages (what the expert feeds TRPO,
+/// minus the baseline).
+fn policy_batch(paths: &[Path], obs_dim: usize) -> PolicyBatch {
+    let mut batch = PolicyBatch::default();
+    for p in paths {
+        batch.obs.extend_from_slice(&p.obs[..p.len() * obs_dim]);
+        batch.actions.extend_from_slice(&p.actions);
+        batch
+            .advantages
+            .extend(discounted_returns(&p.rewards, 0.99));
+    }
+    normalise(&mut batch.advantages);
+    batch
+}
+
+fn bench_trpo(c: &mut Criterion) {
+    let (shape, params, streams) = setup();
+    let paths = collect(&shape, &params, &streams, 0);
+    let batch = policy_batch(&paths, shape.obs_dim);
+    let cfg = TrpoConfig::default();
+    let mut group = c.benchmark_group("trpo");
+    group.sample_size(20);
+    for threads in [1, 2] {
+        group.bench_function(
+            format!("update 4000 CartPole steps, 4-100-100-2, {threads} thread(s)"),
+            |b| {
+                b.iter_batched_ref(
+                    || params.clone(),
+                    |p| par::with_threads(threads, || trpo::update(&shape, p, &batch, &cfg)),
+                    CBatch::SmallInput,
+                )
+            },
+        );
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("rollout");
+    group.sample_size(20);
+    // Steps in one batch are fixed by the seed and iteration, so the throughput is exact.
+    let steps: usize = paths.iter().map(Path::len).sum();
+    group.throughput(Throughput::Elements(steps as u64));
+    for threads in [1, 2] {
+        group.bench_function(
+            format!("collect 4000 CartPole steps, {threads} thread(s)"),
+            |b| {
+                b.iter(|| {
+                    par::with_threads(threads, || {
+                        black_box(collect(&shape, &params, &streams, 0).len())
+                    })
+                })
+            },
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_trpo);
+criterion_main!(benches);

@@ -1,0 +1,107 @@
+//! The expert end to end: it solves CartPole, its results do not depend on the thread count,
+//! and an interrupted run resumed from its checkpoint ends with the same bytes.
+
+use gairl_trainer::expert::{self, ExpertConfig};
+use gairl_trainer::par;
+use std::path::PathBuf;
+
+fn tmp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("gairl-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    p
+}
+
+fn small() -> ExpertConfig {
+    ExpertConfig {
+        iterations: 4,
+        batch_steps: 1000,
+        eval_episodes: 2,
+        ..ExpertConfig::default()
+    }
+}
+
+#[test]
+fn same_seed_same_bytes_on_one_and_two_threads() {
+    let (a, b) = (tmp("t1"), tmp("t2"));
+    par::with_threads(1, || expert::run(&a, &small(), false)).unwrap();
+    par::with_threads(2, || expert::run(&b, &small(), false)).unwrap();
+    let model = |d: &PathBuf| std::fs::read(d.join("policy.gairl")).unwrap();
+    assert!(
+        model(&a) == model(&b),
+        "1 and 2 threads gave different models"
+    );
+    let other = tmp("t3");
+    expert::run(&other, &ExpertConfig { seed: 2, ..small() }, false).unwrap();
+    assert_ne!(
+        model(&a),
+        model(&other),
+        "a different seed must give a different policy"
+    );
+    for d in [a, b, other] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
+fn interrupted_and_resumed_equals_uninterrupted() {
+    let (whole, parts) = (tmp("whole"), tmp("parts"));
+    let c = small();
+    expert::run(&whole, &c, false).unwrap();
+    let err = expert::run_until(&parts, &c, false, Some(2)).unwrap_err();
+    assert!(err.to_string().contains("--resume"), "{err}");
+    assert!(!parts.join("policy.gairl").exists());
+    // Without --resume the folder is refused; with it the run continues.
+    assert!(expert::run(&parts, &c, false).is_err());
+    assert!(
+        expert::run(
+            &parts,
+            &ExpertConfig {
+                seed: 9,
+                ..c.clone()
+            },
+            true
+        )
+        .is_err(),
+        "changed config must be refused"
+    );
+    expert::run(&parts, &c, true).unwrap();
+    for f in ["policy.gairl", "checkpoint.json"] {
+        let strip = |d: &PathBuf| {
+            let text = std::fs::read(d.join(f)).unwrap();
+            if f.ends_with(".json") {
+                // Wall times differ between runs; everything else must not.
+                let mut v: serde_json::Value = serde_json::from_slice(&text).unwrap();
+                v["elapsed_s"] = 0.into();
+                for row in v["state"]["log"].as_array_mut().unwrap() {
+                    row["wall_time_s"] = 0.into();
+                }
+                serde_json::to_vec(&v).unwrap()
+            } else {
+                text
+            }
+        };
+        // Compare without printing kilobytes of bytes on failure.
+        assert!(
+            strip(&whole) == strip(&parts),
+            "{f} differs between the whole and the resumed run"
+        );
+    }
+    std::fs::remove_dir_all(whole).unwrap();
+    std::fs::remove_dir_all(parts).unwrap();
+}
+
+#[test]
+fn cartpole_expert_reaches_200() {
+    let out = tmp("solve");
+    let s = expert::run(
+        &out,
+        &ExpertConfig {
+            iterations: 40,
+            ..ExpertConfig::default()
+        },
+        false,
+    )
+    .unwrap();
+    assert_eq!(s.eval.mean, 200.0, "{}", s.eval);
+    std::fs::remove_dir_all(out).unwrap();
+}
