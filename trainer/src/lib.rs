@@ -16,6 +16,7 @@ pub mod cli;
 pub mod demos;
 pub mod eval;
 pub mod expert;
+pub mod fixtures;
 pub mod fsio;
 pub mod grad;
 pub mod init;

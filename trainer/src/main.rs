@@ -33,6 +33,15 @@ enum Command {
     Export(cli::ExportArgs),
     /// Print what a model file holds and check it.
     Inspect(InspectArgs),
+    /// Regenerate the golden fixtures (models and expected outputs) deterministically.
+    Fixtures(FixturesArgs),
+}
+
+#[derive(Args)]
+struct FixturesArgs {
+    /// Output folder (the repository's is `fixtures/`).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -51,6 +60,14 @@ fn main() -> ExitCode {
         Command::Train(a) => cli::train(a),
         Command::Export(a) => cli::export(a),
         Command::Inspect(a) => cli::inspect(&a.file).context("inspect"),
+        Command::Fixtures(a) => gairl_trainer::fixtures::generate(&a.out).map(|files| {
+            println!(
+                "wrote {} files to {}: {}",
+                files.len(),
+                a.out.display(),
+                files.join(", ")
+            );
+        }),
     });
     match result {
         Ok(()) => ExitCode::SUCCESS,

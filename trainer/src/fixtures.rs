@@ -1,0 +1,215 @@
+//! Golden fixtures: small trained models and the exact outputs they must produce on every
+//! target (`fixtures/README.md` specifies the `.golden` format).
+//!
+//! Everything here is deterministic: the same code gives the same bytes, which a test
+//! checks by regenerating the fixtures and comparing them with the committed ones. Outputs
+//! are computed with the core's forward passes on the trainer's `f32` weights; the runtime
+//! tests then check that the runtime, reading the model file, reproduces them.
+
+use crate::demos;
+use crate::expert::{self, ExpertConfig};
+use crate::fsio;
+use crate::irl::{self, Algo, TrainConfig};
+use crate::model::{self, ModelSpec};
+use crate::rng::{Purpose, Streams};
+use crate::schedule::Schedule;
+use anyhow::{Result, bail};
+use gairl_core::env::{Env, EnvId};
+use gairl_core::math::Activation;
+use gairl_core::policy;
+use gairl_core::window::StateWindow;
+use std::path::Path;
+
+/// Magic bytes of a golden file.
+pub const GOLDEN_MAGIC: &[u8; 8] = b"GAIRLGLD";
+
+/// Episodes per golden file.
+pub const GOLDEN_EPISODES: usize = 3;
+
+/// Writes the golden records of `spec` over `episodes` sampled episodes from the
+/// `(Eval, 0, k)` streams of `seed`.
+pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
+    let Some(p) = &spec.policy else {
+        bail!("a golden file needs a model with a policy")
+    };
+    let env_id = spec.env;
+    let d = env_id.obs_dim();
+    let options = spec.reward.as_ref().map_or(0, |r| r.shape.options);
+    let mut out = Vec::new();
+    let put = |out: &mut Vec<u8>, v: u32| out.extend_from_slice(&v.to_le_bytes());
+    out.extend_from_slice(GOLDEN_MAGIC);
+    for v in [
+        1,
+        gairl_runtime::schema::env_tag(env_id) as u32,
+        d as u32,
+        env_id.n_actions() as u32,
+        options as u32,
+        episodes as u32,
+    ] {
+        put(&mut out, v);
+    }
+    let streams = Streams::new(seed);
+    let mut ps = vec![0.0f32; p.shape.scratch_len()];
+    let mut rs = vec![0.0f32; spec.reward.as_ref().map_or(0, |r| r.shape.scratch_len())];
+    for k in 0..episodes {
+        let mut rng = streams.get(Purpose::Eval, 0, k as u64);
+        let mut env = Env::new(env_id);
+        env.reset_with(&mut || rng.uniform_f64());
+        let state: Vec<f64> = env.state().to_vec();
+        let mut obs = vec![0.0f32; d];
+        env.observe(&mut obs)?;
+        let mut window = spec
+            .reward
+            .as_ref()
+            .map(|r| StateWindow::<64>::new(r.shape.disc.window, d))
+            .transpose()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut records = Vec::new();
+        let mut steps = 0u32;
+        loop {
+            let u = rng.uniform_f32();
+            let probs = p
+                .shape
+                .forward(&p.weights[..], &obs, &mut ps)
+                .map_err(|e| anyhow::anyhow!("{e}"))?
+                .to_vec();
+            let greedy = policy::greedy(&probs);
+            let sampled = policy::sample(&probs, u);
+            obs.iter()
+                .for_each(|v| records.extend_from_slice(&v.to_le_bytes()));
+            records.extend_from_slice(&u.to_le_bytes());
+            probs
+                .iter()
+                .for_each(|v| records.extend_from_slice(&v.to_le_bytes()));
+            records.extend_from_slice(&(greedy as u32).to_le_bytes());
+            records.extend_from_slice(&(sampled as u32).to_le_bytes());
+            if let (Some(r), Some(w)) = (&spec.reward, window.as_mut()) {
+                w.push(&obs).map_err(|e| anyhow::anyhow!("{e}"))?;
+                let win = w.window().unwrap_or(&[]);
+                let v = r
+                    .shape
+                    .forward(&r.weights[..], win, &mut rs)
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                let (_, g) = r.shape.logits_and_gate(&rs).unwrap_or((&[], &[]));
+                records.extend_from_slice(&v.reward.to_le_bytes());
+                records.extend_from_slice(&(v.top_option as u32).to_le_bytes());
+                g.iter()
+                    .for_each(|x| records.extend_from_slice(&x.to_le_bytes()));
+            }
+            if env.episode_over() {
+                break;
+            }
+            env.step(sampled, &mut obs)?;
+            steps += 1;
+        }
+        put(&mut out, steps);
+        state
+            .iter()
+            .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+        out.extend_from_slice(&records);
+    }
+    Ok(out)
+}
+
+/// The expert of the fixtures: small enough to train in seconds.
+pub fn expert_config() -> ExpertConfig {
+    ExpertConfig {
+        env: "cartpole-v0".into(),
+        seed: 7,
+        iterations: 20,
+        batch_steps: 2000,
+        eval_episodes: 5,
+        ..ExpertConfig::default()
+    }
+}
+
+/// The three adversarial fixtures: (file stem, configuration).
+pub fn irl_configs() -> Vec<(&'static str, TrainConfig)> {
+    let base = TrainConfig {
+        env: "cartpole-v0".into(),
+        seed: 7,
+        iterations: 6,
+        batch_steps: 1000,
+        n_demos: 10,
+        schedule: Schedule::Fixed {
+            epochs: 2,
+            every: 3,
+        },
+        eval_episodes: 5,
+        ..TrainConfig::default()
+    };
+    vec![
+        (
+            "gairl-n4",
+            TrainConfig {
+                algo: Algo::Gairl,
+                window: 4,
+                ..base.clone()
+            },
+        ),
+        (
+            "mixgan",
+            TrainConfig {
+                algo: Algo::Mixgan,
+                window: 2,
+                options: 4,
+                ..base.clone()
+            },
+        ),
+        (
+            "optiongan",
+            TrainConfig {
+                algo: Algo::Optiongan,
+                window: 1,
+                options: 4,
+                conv_activation: Activation::Relu,
+                ..base
+            },
+        ),
+    ]
+}
+
+/// Trains every fixture model into a scratch folder and writes models and golden files
+/// into `out`. Returns the files written.
+pub fn generate(out: &Path) -> Result<Vec<String>> {
+    let work = std::env::temp_dir().join(format!("gairl-fixtures-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    let mut written = Vec::new();
+    let mut save = |name: &str, bytes: &[u8]| -> Result<()> {
+        fsio::write_atomic(&out.join(name), bytes)?;
+        written.push(name.to_string());
+        Ok(())
+    };
+    let ec = expert_config();
+    expert::run(&work.join("expert"), &ec, false)?;
+    let expert_bytes = std::fs::read(work.join("expert/policy.gairl"))?;
+    let expert_spec = model::load(&work.join("expert/policy.gairl"))?;
+    save("cartpole-v0-expert.gairl", &expert_bytes)?;
+    save(
+        "cartpole-v0-expert.golden",
+        &golden(&expert_spec, GOLDEN_EPISODES, 11)?,
+    )?;
+    let p = expert_spec.policy.as_ref().expect("expert has a policy");
+    let demos = demos::record(
+        EnvId::CartPoleV0,
+        &p.shape,
+        &p.weights,
+        20,
+        3,
+        false,
+        "fixtures expert".into(),
+    );
+    for (stem, cfg) in irl_configs() {
+        let dir = work.join(stem);
+        irl::run(&dir, &cfg, &demos, false)?;
+        let bytes = std::fs::read(dir.join("model.gairl"))?;
+        let spec = model::load(&dir.join("model.gairl"))?;
+        save(&format!("{stem}.gairl"), &bytes)?;
+        save(
+            &format!("{stem}.golden"),
+            &golden(&spec, GOLDEN_EPISODES, 11)?,
+        )?;
+    }
+    let _ = std::fs::remove_dir_all(&work);
+    Ok(written)
+}
