@@ -464,12 +464,12 @@ pub struct TrainLogRow {
     pub reward_std: f64,
     /// Discriminator epochs run before this iteration's policy update.
     pub disc_epochs: usize,
-    /// Mean discriminator loss of those epochs (NaN if none ran).
-    pub disc_loss: f64,
-    /// Accuracy on expert windows after the update (NaN if none ran).
-    pub acc_expert: f64,
-    /// Accuracy on novice windows after the update (NaN if none ran).
-    pub acc_novice: f64,
+    /// Mean discriminator loss of those epochs (none if none ran).
+    pub disc_loss: Option<f64>,
+    /// Accuracy on expert windows after the update (none if none ran).
+    pub acc_expert: Option<f64>,
+    /// Accuracy on novice windows after the update (none if none ran).
+    pub acc_novice: Option<f64>,
     /// Gate load per option on the batch (mean gate probability).
     pub gate_load: Vec<f64>,
     /// KL shift of the reward distribution caused by the policy since its phase began.
@@ -510,6 +510,11 @@ pub struct TrainSummary {
     pub demo_indices: Vec<usize>,
 }
 
+/// A CSV cell: the number, or empty.
+fn opt(v: Option<f64>) -> String {
+    v.map(|x| x.to_string()).unwrap_or_default()
+}
+
 /// Writes the log as CSV and JSON Lines and plots the true return and the learned reward.
 pub fn write_logs(
     out: &FsPath,
@@ -538,9 +543,9 @@ pub fn write_logs(
             r.reward_mean,
             r.reward_std,
             r.disc_epochs,
-            r.disc_loss,
-            r.acc_expert,
-            r.acc_novice,
+            opt(r.disc_loss),
+            opt(r.acc_expert),
+            opt(r.acc_novice),
             r.policy_shift,
             r.disc_shift,
             r.kl,
@@ -719,14 +724,8 @@ pub fn run_until(
             reward_std: dist.std,
             disc_epochs,
             disc_loss,
-            acc_expert: diag
-                .as_ref()
-                .and_then(|d| d.accuracy_expert)
-                .unwrap_or(f64::NAN),
-            acc_novice: diag
-                .as_ref()
-                .and_then(|d| d.accuracy_novice)
-                .unwrap_or(f64::NAN),
+            acc_expert: diag.as_ref().and_then(|d| d.accuracy_expert),
+            acc_novice: diag.as_ref().and_then(|d| d.accuracy_novice),
             gate_load,
             policy_shift,
             disc_shift,
@@ -808,7 +807,7 @@ fn discriminator_phase(
     len: usize,
     it: u64,
     streams: &Streams,
-) -> Result<(usize, f64, Option<Diagnostics>, f64, f64)> {
+) -> Result<(usize, Option<f64>, Option<Diagnostics>, f64, f64)> {
     let env = EnvId::parse(&config.env).context("environment")?;
     let build = || {
         let noise = rollout::collect(
@@ -901,10 +900,6 @@ fn discriminator_phase(
             reward.adaptive.policy_iters += 1;
         }
     }
-    let loss = if epochs > 0 {
-        loss_sum / epochs as f64
-    } else {
-        f64::NAN
-    };
+    let loss = (epochs > 0).then(|| loss_sum / epochs as f64);
     Ok((epochs, loss, diag, policy_shift, disc_shift))
 }
