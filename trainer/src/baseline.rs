@@ -26,13 +26,14 @@ fn features(obs: &[f32], t: usize, out: &mut Vec<f64>) {
 }
 
 impl LinearBaseline {
-    /// Value predictions for each step `0..T` of `path`.
+    /// Value predictions for each step `0..=T` of `path` (the last one at the final
+    /// observation `s_T`, used to bootstrap paths cut by the time limit).
     pub fn predict(&self, path: &Path, obs_dim: usize) -> Vec<f64> {
         let Some(c) = &self.coeffs else {
-            return vec![0.0; path.len()];
+            return vec![0.0; path.len() + 1];
         };
         let mut f = Vec::new();
-        (0..path.len())
+        (0..=path.len())
             .map(|t| {
                 features(&path.obs[t * obs_dim..(t + 1) * obs_dim], t, &mut f);
                 f.iter().zip(c).fold(0.0, |acc, (a, b)| acc + a * b)
@@ -76,10 +77,11 @@ impl LinearBaseline {
     }
 }
 
-/// Discounted returns `R_t = r_t + gamma R_{t+1}` of one path's rewards (0 after the end).
-pub fn discounted_returns(rewards: &[f64], gamma: f64) -> Vec<f64> {
+/// Discounted returns `R_t = r_t + gamma R_{t+1}` of one path's rewards, with `R_T = tail`
+/// (0 for a terminal end; a value estimate for a path cut by the time limit).
+pub fn discounted_returns(rewards: &[f64], gamma: f64, tail: f64) -> Vec<f64> {
     let mut out = vec![0.0; rewards.len()];
-    let mut acc = 0.0;
+    let mut acc = tail;
     for (o, &r) in out.iter_mut().zip(rewards).rev() {
         acc = r + gamma * acc;
         *o = acc;
@@ -88,14 +90,14 @@ pub fn discounted_returns(rewards: &[f64], gamma: f64) -> Vec<f64> {
 }
 
 /// Generalised advantage estimation for one path: `delta_t = r_t + gamma V_{t+1} - V_t`
-/// (`V_T = 0`: rllab's convention; the time features let the baseline learn the rest),
+/// with `V_T = tail` (0 for a terminal end, rllab's convention for every end),
 /// `A_t = sum_l (gamma lambda)^l delta_{t+l}`.
-pub fn gae(rewards: &[f64], values: &[f64], gamma: f64, lambda: f64) -> Vec<f64> {
+pub fn gae(rewards: &[f64], values: &[f64], tail: f64, gamma: f64, lambda: f64) -> Vec<f64> {
     let n = rewards.len();
     let mut adv = vec![0.0; n];
     let mut acc = 0.0;
     for t in (0..n).rev() {
-        let next = if t + 1 < n { values[t + 1] } else { 0.0 };
+        let next = if t + 1 < n { values[t + 1] } else { tail };
         let delta = rewards[t] + gamma * next - values[t];
         acc = delta + gamma * lambda * acc;
         adv[t] = acc;
@@ -121,12 +123,13 @@ mod tests {
     #[test]
     fn returns_and_gae_hand_values() {
         let r = [1.0, 1.0, 1.0];
-        assert_eq!(discounted_returns(&r, 0.5), vec![1.75, 1.5, 1.0]);
+        assert_eq!(discounted_returns(&r, 0.5, 0.0), vec![1.75, 1.5, 1.0]);
+        assert_eq!(discounted_returns(&r, 0.5, 8.0), vec![2.75, 3.5, 5.0]);
         // lambda = 1 and V = 0: advantages are the returns.
-        assert_eq!(gae(&r, &[0.0; 3], 0.5, 1.0), vec![1.75, 1.5, 1.0]);
+        assert_eq!(gae(&r, &[0.0; 3], 0.0, 0.5, 1.0), vec![1.75, 1.5, 1.0]);
         // lambda = 0: one-step TD errors.
         assert_eq!(
-            gae(&r, &[1.0, 2.0, 3.0], 0.5, 0.0),
+            gae(&r, &[1.0, 2.0, 3.0], 0.0, 0.5, 0.0),
             vec![1.0 + 1.0 - 1.0, 1.0 + 1.5 - 2.0, 1.0 - 3.0]
         );
         let mut a = vec![1.0, 2.0, 3.0];
@@ -156,7 +159,7 @@ mod tests {
             rets.push(ret);
         }
         let mut b = LinearBaseline::default();
-        assert_eq!(b.predict(&paths[0], obs_dim), vec![0.0; 30]);
+        assert_eq!(b.predict(&paths[0], obs_dim), vec![0.0; 31]);
         b.fit(&paths, &rets, obs_dim);
         let pred = b.predict(&paths[2], obs_dim);
         for (p, r) in pred.iter().zip(&rets[2]) {

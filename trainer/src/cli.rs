@@ -109,6 +109,10 @@ pub fn expert(a: ExpertArgs) -> Result<()> {
     let s = expert::run(&a.out, &c, a.resume)?;
     println!("{}", s.eval);
     println!(
+        "kept the policy of iteration {} (see `keep` in the config)",
+        s.kept_iteration
+    );
+    println!(
         "trained {} iterations in {:.1} s; wrote {}/policy.gairl, log.csv, log.jsonl, curve.svg, summary.json",
         s.iterations,
         s.train_time_s,

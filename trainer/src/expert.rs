@@ -53,6 +53,22 @@ pub struct ExpertConfig {
     pub shaping: Option<Shaping>,
     /// Episodes of the final evaluation.
     pub eval_episodes: usize,
+    /// Which policy to keep: the last iterate, or the one whose batch had the highest mean
+    /// true return (the latest on ties). TRPO always steps a full trust region, even when
+    /// every episode is already perfect and the advantages are pure noise, so a solved
+    /// CartPole policy drifts; keeping the best iterate makes the expert reliable. Only the
+    /// expert may do this: it is trained on the true reward.
+    pub keep: Keep,
+}
+
+/// Which iterate an expert run keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Keep {
+    /// The final policy.
+    Last,
+    /// The policy whose training batch had the highest mean true return.
+    BestBatch,
 }
 
 impl Default for ExpertConfig {
@@ -65,6 +81,7 @@ impl Default for ExpertConfig {
             policy: PolicyConfig::default(),
             shaping: None,
             eval_episodes: 20,
+            keep: Keep::BestBatch,
         }
     }
 }
@@ -163,6 +180,8 @@ pub struct ExpertState {
     pub learner: PolicyLearner,
     /// Log rows so far.
     pub log: Vec<ExpertLogRow>,
+    /// The best iterate so far: (batch mean return, iteration, parameters).
+    pub best: Option<(f64, u64, Vec<f32>)>,
 }
 
 /// The result of a finished expert run.
@@ -174,6 +193,8 @@ pub struct ExpertSummary {
     pub train_time_s: f64,
     /// Iterations run.
     pub iterations: u64,
+    /// The iteration whose policy was kept.
+    pub kept_iteration: u64,
 }
 
 /// Writes the per-iteration log as CSV and JSON Lines, and the learning curve as SVG.
@@ -267,6 +288,7 @@ pub fn run_until(
                 ExpertState {
                     learner,
                     log: Vec::new(),
+                    best: None,
                 },
                 0.0,
             )
@@ -297,8 +319,11 @@ pub fn run_until(
             .map(|p| training_rewards(p, env, shaping, l.config.gamma))
             .collect();
         let returns: Vec<f64> = paths.iter().map(Path::true_return).collect();
-        let stats = l.update(&paths, &rewards);
         let (mean, std, min, max) = eval::stats(&returns);
+        if state.best.as_ref().is_none_or(|(m, _, _)| mean >= *m) {
+            state.best = Some((mean, it, l.params.clone()));
+        }
+        let stats = l.update(&paths, &rewards);
         state.log.push(ExpertLogRow {
             iteration: it,
             steps: paths.iter().map(Path::len).sum(),
@@ -340,6 +365,10 @@ pub fn run_until(
     pb.finish_and_clear();
     let train_time_s = elapsed0 + t0.elapsed().as_secs_f64();
     let l = &state.learner;
+    let params = match (&config.keep, &state.best) {
+        (Keep::BestBatch, Some((_, _, best))) => best.clone(),
+        _ => l.params.clone(),
+    };
     write_logs(
         out,
         &state.log,
@@ -350,7 +379,7 @@ pub fn run_until(
         env,
         policy: Some(model::PolicySpec {
             shape: l.shape,
-            weights: l.params.clone(),
+            weights: params.clone(),
         }),
         reward: None,
         meta: model::meta("expert-trpo", config.seed, config.iterations),
@@ -359,15 +388,20 @@ pub fn run_until(
     let eval = eval::evaluate(
         env,
         &l.shape,
-        &l.params,
+        &params,
         config.eval_episodes,
         config.seed,
         false,
     );
+    let kept_iteration = match (&config.keep, &state.best) {
+        (Keep::BestBatch, Some((_, it, _))) => *it,
+        _ => config.iterations,
+    };
     let summary = ExpertSummary {
         eval,
         train_time_s,
         iterations: config.iterations,
+        kept_iteration,
     };
     fsio::write_json(&out.join("summary.json"), &summary)?;
     Ok(summary)

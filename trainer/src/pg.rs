@@ -26,6 +26,10 @@ pub struct PolicyConfig {
     pub gae_lambda: f64,
     /// Centre and scale advantages per batch.
     pub normalise_advantages: bool,
+    /// Bootstrap paths cut by the time limit with the baseline's value of their last
+    /// state, instead of treating the cut as a terminal state (rllab's convention, which
+    /// tells the policy that the states before the limit are bad; Pardo et al. 2018).
+    pub bootstrap_truncated: bool,
     /// TRPO settings.
     pub trpo: TrpoConfig,
 }
@@ -38,6 +42,7 @@ impl Default for PolicyConfig {
             gamma: 0.99,
             gae_lambda: 1.0,
             normalise_advantages: true,
+            bootstrap_truncated: true,
             trpo: TrpoConfig::default(),
         }
     }
@@ -113,12 +118,17 @@ impl PolicyLearner {
         let mut returns = Vec::with_capacity(paths.len());
         for (path, r) in paths.iter().zip(rewards) {
             let values = self.baseline.predict(path, d);
+            let tail = if c.bootstrap_truncated && !path.terminated {
+                values[path.len()]
+            } else {
+                0.0
+            };
             batch
                 .advantages
-                .extend(gae(r, &values, c.gamma, c.gae_lambda));
+                .extend(gae(r, &values[..path.len()], tail, c.gamma, c.gae_lambda));
             batch.obs.extend_from_slice(&path.obs[..path.len() * d]);
             batch.actions.extend_from_slice(&path.actions);
-            returns.push(discounted_returns(r, c.gamma));
+            returns.push(discounted_returns(r, c.gamma, tail));
         }
         if c.normalise_advantages {
             normalise(&mut batch.advantages);
