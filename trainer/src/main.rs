@@ -19,6 +19,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The whole path on defaults: expert, demonstrations, learned reward and policy, evaluation.
+    Quickstart(cli::QuickstartArgs),
     /// Train an expert policy with TRPO on the true reward.
     Expert(cli::ExpertArgs),
     /// Record demonstrations from a policy, or convert them to and from NumPy .npz.
@@ -53,6 +55,7 @@ struct InspectArgs {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<()> = par::with_threads(cli.threads, || match cli.command {
+        Command::Quickstart(a) => cli::quickstart(a),
         Command::Expert(a) => cli::expert(a),
         Command::Demos(a) => cli::demos(a),
         Command::Bc(a) => cli::bc(a),
