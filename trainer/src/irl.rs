@@ -585,7 +585,7 @@ pub fn write_logs(
     let mut gate = Vec::new();
     for k in 0..omega {
         gate.push(plot::Series::new(
-            &format!("option {k}"),
+            format!("option {k}"),
             x.clone(),
             log.iter().map(|r| r.gate_load[k]).collect(),
         ));
@@ -699,7 +699,13 @@ pub fn run_until(
             it,
             BatchSize::MinSteps(config.batch_steps),
         );
-        let (disc_epochs, disc_loss, diag, policy_shift, disc_shift) = discriminator_phase(
+        let DiscPhase {
+            epochs: disc_epochs,
+            loss: disc_loss,
+            diag,
+            policy_shift,
+            disc_shift,
+        } = discriminator_phase(
             config,
             &mut state.reward,
             &paths,
@@ -797,8 +803,22 @@ pub fn run_until(
     Ok(summary)
 }
 
+/// What the discriminator updates of one iteration did.
+struct DiscPhase {
+    /// Epochs run (0 when the schedule asked for none).
+    epochs: usize,
+    /// Their mean loss.
+    loss: Option<f64>,
+    /// Diagnostics after the update.
+    diag: Option<Diagnostics>,
+    /// Reward shift the policy caused since its phase began (adaptive schedule).
+    policy_shift: f64,
+    /// Reward shift the updates caused.
+    disc_shift: f64,
+}
+
 /// Runs the discriminator updates the schedule asks for at iteration `it` on the batch
-/// `paths`. Returns (epochs, mean loss, diagnostics, policy shift, discriminator shift).
+/// `paths`.
 fn discriminator_phase(
     config: &TrainConfig,
     reward: &mut RewardLearner,
@@ -807,7 +827,7 @@ fn discriminator_phase(
     len: usize,
     it: u64,
     streams: &Streams,
-) -> Result<(usize, Option<f64>, Option<Diagnostics>, f64, f64)> {
+) -> Result<DiscPhase> {
     let env = EnvId::parse(&config.env).context("environment")?;
     let build = || {
         let noise = rollout::collect(
@@ -901,5 +921,11 @@ fn discriminator_phase(
         }
     }
     let loss = (epochs > 0).then(|| loss_sum / epochs as f64);
-    Ok((epochs, loss, diag, policy_shift, disc_shift))
+    Ok(DiscPhase {
+        epochs,
+        loss,
+        diag,
+        policy_shift,
+        disc_shift,
+    })
 }
