@@ -5,6 +5,9 @@
 //!   paper's 4-100-100-2 policy, on 1 and 2 threads.
 //! * Rollout throughput: collecting 4000-step CartPole batches with `rollout::collect` on 1
 //!   and 2 threads (criterion reports steps per second).
+//! * The fixed-order products behind the update at its sizes (one chunk of 256 samples, 100
+//!   hidden units): `C += A B` and `C += A^T B` in f64 with f32 activations as `A`, and the
+//!   f32 product of the batched forward pass.
 
 use criterion::{BatchSize as CBatch, Criterion, Throughput, criterion_group, criterion_main};
 use gairl_core::env::EnvId;
@@ -13,7 +16,7 @@ use gairl_trainer::baseline::{discounted_returns, normalise};
 use gairl_trainer::rng::{Purpose, Streams};
 use gairl_trainer::rollout::{self, Actor, BatchSize, Path};
 use gairl_trainer::trpo::{self, PolicyBatch, TrpoConfig};
-use gairl_trainer::{init, par};
+use gairl_trainer::{init, linalg, par};
 use std::hint::black_box;
 
 const STEPS: usize = 4000;
@@ -50,7 +53,7 @@ fn policy_batch(paths: &[Path], obs_dim: usize) -> PolicyBatch {
         batch.actions.extend_from_slice(&p.actions);
         batch
             .advantages
-            .extend(discounted_returns(&p.rewards, 0.99));
+            .extend(discounted_returns(&p.rewards, 0.99, 0.0));
     }
     normalise(&mut batch.advantages);
     batch
@@ -97,5 +100,28 @@ fn bench_trpo(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_trpo);
+fn bench_linalg(c: &mut Criterion) {
+    let (s, h) = (par::CHUNK, 100);
+    let a32: Vec<f32> = (0..s * h).map(|i| libm::sinf(i as f32 * 0.37)).collect();
+    let b64: Vec<f64> = (0..h * h).map(|i| libm::cos(i as f64 * 0.11)).collect();
+    let e64: Vec<f64> = (0..s * h).map(|i| libm::sin(i as f64 * 0.23)).collect();
+    let b32: Vec<f32> = b64.iter().map(|&v| v as f32).collect();
+    let mut group = c.benchmark_group("linalg");
+    group.throughput(Throughput::Elements((s * h * h) as u64));
+    let mut c64 = vec![0.0f64; s * h];
+    group.bench_function("f64 C += A B, 256x100 . 100x100 (A f32)", |b| {
+        b.iter(|| linalg::gemm_nn(s, h, h, black_box(&a32), h, &b64, h, &mut c64, h))
+    });
+    let mut g64 = vec![0.0f64; h * h];
+    group.bench_function("f64 C += A^T B, 100x256 . 256x100 (A f32)", |b| {
+        b.iter(|| linalg::gemm_tn(h, h, s, black_box(&a32), h, &e64, h, &mut g64, h))
+    });
+    let mut c32 = vec![0.0f32; s * h];
+    group.bench_function("f32 C += A B, 256x100 . 100x100", |b| {
+        b.iter(|| linalg::gemm_nn(s, h, h, black_box(&a32), h, &b32, h, &mut c32, h))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_trpo, bench_linalg);
 criterion_main!(benches);

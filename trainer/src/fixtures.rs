@@ -111,14 +111,15 @@ pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// The expert of the fixtures: small enough to train in seconds.
+/// The expert of the fixtures: a solved CartPole-v0 (its demonstrations feed the tests of
+/// behavioural cloning and the adversarial methods), trained in seconds.
 pub fn expert_config() -> ExpertConfig {
     ExpertConfig {
         env: "cartpole-v0".into(),
-        seed: 7,
-        iterations: 20,
-        batch_steps: 2000,
-        eval_episodes: 5,
+        seed: 1,
+        iterations: 60,
+        batch_steps: 4000,
+        eval_episodes: 20,
         ..ExpertConfig::default()
     }
 }

@@ -87,11 +87,16 @@ impl Widen<f64> for f64 {
 }
 
 // Register blocks: MR rows x NR columns of accumulators. Without AVX (the default x86_64
-// target) there are 16 128-bit registers: 4 x 4 f64 is 8 of them, 4 x 8 f32 also 8, which
-// leaves room for the operands. Narrow outputs (the logits: 2 or 3 columns) use a narrow
-// block instead of padding to NR.
-const MR: usize = 4;
-const NR_F64: usize = 4;
+// target) there are 16 128-bit registers: 2 x 8 f64 is 8 of them (plus 4 for a row of B
+// and the broadcast value of A), 4 x 8 f32 also 8. Measured on this project's machine
+// (SSE2, f64, 256 x 100 x 100): 2 x 8 and 4 x 4 within noise of each other, 2 x 8 needing
+// half the broadcasts; 4 x 6 spills. Outputs of at most 2 columns (the logits) use the
+// narrow paths instead of padding to NR.
+const MR_F64: usize = 2;
+const MR_F32: usize = 4;
+const NR_F64: usize = 8;
+const DUP_F64: usize = 2;
+const DUP_F32: usize = 4;
 const NR_F32: usize = 8;
 const NR_NARROW: usize = 2;
 const MR_NARROW: usize = 8;
@@ -111,9 +116,11 @@ impl Real for f64 {
         ldc: usize,
     ) {
         if n <= NR_NARROW {
-            blocked::<A, f64, MR_NARROW, NR_NARROW>(false, m, n, k, a, lda, b, ldb, c, ldc);
+            narrow_nn::<A, f64, MR_NARROW>(m, n, k, a, lda, b, ldb, c, ldc);
         } else {
-            blocked::<A, f64, MR, NR_F64>(false, m, n, k, a, lda, b, ldb, c, ldc);
+            blocked::<A, f64, MR_F64, NR_F64, { NR_F64 / 2 }, DUP_F64>(
+                false, m, n, k, a, lda, b, ldb, c, ldc,
+            );
         }
     }
 
@@ -129,9 +136,11 @@ impl Real for f64 {
         ldc: usize,
     ) {
         if n <= NR_NARROW {
-            blocked::<A, f64, MR_NARROW, NR_NARROW>(true, m, n, k, a, lda, b, ldb, c, ldc);
+            narrow_tn::<A, f64, MR_NARROW>(m, n, k, a, lda, b, ldb, c, ldc);
         } else {
-            blocked::<A, f64, MR, NR_F64>(true, m, n, k, a, lda, b, ldb, c, ldc);
+            blocked::<A, f64, MR_F64, NR_F64, { NR_F64 / 2 }, DUP_F64>(
+                true, m, n, k, a, lda, b, ldb, c, ldc,
+            );
         }
     }
 }
@@ -151,9 +160,11 @@ impl Real for f32 {
         ldc: usize,
     ) {
         if n <= NR_NARROW {
-            blocked::<A, f32, MR_NARROW, NR_NARROW>(false, m, n, k, a, lda, b, ldb, c, ldc);
+            narrow_nn::<A, f32, MR_NARROW>(m, n, k, a, lda, b, ldb, c, ldc);
         } else {
-            blocked::<A, f32, MR, NR_F32>(false, m, n, k, a, lda, b, ldb, c, ldc);
+            blocked::<A, f32, MR_F32, NR_F32, { NR_F32 / 2 }, DUP_F32>(
+                false, m, n, k, a, lda, b, ldb, c, ldc,
+            );
         }
     }
 
@@ -169,9 +180,11 @@ impl Real for f32 {
         ldc: usize,
     ) {
         if n <= NR_NARROW {
-            blocked::<A, f32, MR_NARROW, NR_NARROW>(true, m, n, k, a, lda, b, ldb, c, ldc);
+            narrow_tn::<A, f32, MR_NARROW>(m, n, k, a, lda, b, ldb, c, ldc);
         } else {
-            blocked::<A, f32, MR, NR_F32>(true, m, n, k, a, lda, b, ldb, c, ldc);
+            blocked::<A, f32, MR_F32, NR_F32, { NR_F32 / 2 }, DUP_F32>(
+                true, m, n, k, a, lda, b, ldb, c, ldc,
+            );
         }
     }
 }
@@ -218,32 +231,87 @@ pub fn gemm_tn<A: Widen<T>, T: Real>(
     T::gemm_tn(m, n, k, a, lda, b, ldb, c, ldc);
 }
 
-/// The `MR x NR` register block: `acc[r][c] += a[p][r] * b[p][c]` for `p` ascending.
-/// Fully unrolled over `r` and `c` (constant bounds), so `acc` lives in registers and each
-/// row of it is one vector operation across `c`.
+/// The `R x C` register block: `acc[r][c] += a[p][r] * b[p][c]` for `p` ascending, with
+/// `ap` packed as `[k][R]` and `bp` as `[k][C]`. Fully unrolled over `r` and `c` (constant
+/// bounds), so `acc` lives in registers and each row of it is one vector operation across
+/// `c`.
 #[inline(always)]
-fn micro<T: Real, const R: usize, const C: usize>(
-    ap: &[[T; R]],
-    bp: &[[T; C]],
+fn micro<T: Real, const R: usize, const C: usize, const D: usize>(
+    ap: &[T],
+    bp: &[T],
     acc: &mut [[T; C]; R],
 ) {
     let mut s = *acc;
-    for (a, b) in ap.iter().zip(bp) {
+    for (a, b) in ap.chunks_exact(R * D).zip(bp.chunks_exact(C)) {
         for r in 0..R {
             for c in 0..C {
-                s[r][c] = s[r][c] + a[r] * b[c];
+                s[r][c] = s[r][c] + a[r * D + c % D] * b[c];
             }
         }
     }
     *acc = s;
 }
 
-/// Both products: `A` packed into row blocks of `R` (`ap[block][p][r]`, widened, zero
-/// padded), `B` packed one `C`-wide column panel at a time (`bp[p][c]`, zero padded), then
+/// Per-thread packing buffers (reused: packing writes every value it later reads, padding
+/// included, so nothing stale is ever used).
+pub trait PackBuffers: Sized + 'static {
+    /// Runs `f` with this thread's two buffers.
+    fn with_buffers<R>(f: impl FnOnce(&mut Vec<Self>, &mut Vec<Self>) -> R) -> R;
+}
+
+thread_local! {
+    static PACK_F64: core::cell::RefCell<(Vec<f64>, Vec<f64>)> =
+        const { core::cell::RefCell::new((Vec::new(), Vec::new())) };
+    static PACK_F32: core::cell::RefCell<(Vec<f32>, Vec<f32>)> =
+        const { core::cell::RefCell::new((Vec::new(), Vec::new())) };
+}
+
+impl PackBuffers for f64 {
+    fn with_buffers<R>(f: impl FnOnce(&mut Vec<f64>, &mut Vec<f64>) -> R) -> R {
+        PACK_F64.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut b) => {
+                let (x, y) = &mut *b;
+                f(x, y)
+            }
+            // Only reachable if a product ran inside a product; use fresh buffers then.
+            Err(_) => f(&mut Vec::new(), &mut Vec::new()),
+        })
+    }
+}
+
+impl PackBuffers for f32 {
+    fn with_buffers<R>(f: impl FnOnce(&mut Vec<f32>, &mut Vec<f32>) -> R) -> R {
+        PACK_F32.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut b) => {
+                let (x, y) = &mut *b;
+                f(x, y)
+            }
+            Err(_) => f(&mut Vec::new(), &mut Vec::new()),
+        })
+    }
+}
+
+/// `v` with at least `len` values (contents unspecified: the caller overwrites them).
+fn sized<T: Real>(v: &mut Vec<T>, len: usize) -> &mut [T] {
+    if v.len() < len {
+        v.resize(len, T::ZERO);
+    }
+    &mut v[..len]
+}
+
+/// Both wide products: `A` packed into row blocks of `R` (`[block][p][r]`, widened, zero
+/// padded), `B` packed one `C`-wide column panel at a time (`[p][c]`, zero padded), then
 /// one [`micro`] call per block of outputs. Padding only ever feeds outputs that are not
 /// stored, so every stored output sees exactly its own `k` products in order.
 #[allow(clippy::too_many_arguments)]
-fn blocked<A: Widen<T>, T: Real, const R: usize, const C: usize>(
+fn blocked<
+    A: Widen<T>,
+    T: Real + PackBuffers,
+    const R: usize,
+    const C: usize,
+    const CH: usize,
+    const D: usize,
+>(
     transposed_a: bool,
     m: usize,
     n: usize,
@@ -258,47 +326,258 @@ fn blocked<A: Widen<T>, T: Real, const R: usize, const C: usize>(
     if m == 0 || n == 0 || k == 0 {
         return;
     }
-    let mb = m.div_ceil(R);
-    let mut ap = vec![[T::ZERO; R]; mb * k];
-    if transposed_a {
-        // A is k x m: row p holds A^T's column p, i.e. R consecutive values per block.
-        for p in 0..k {
-            let row = &a[p * lda..p * lda + m];
-            for (ib, vals) in row.chunks(R).enumerate() {
-                let dst = &mut ap[ib * k + p];
-                for (d, &v) in dst.iter_mut().zip(vals) {
-                    *d = v.widen();
+    T::with_buffers(|ap, bp| {
+        let mb = m.div_ceil(R);
+        let rd = R * D;
+        let ap = sized(ap, mb * k * rd);
+        if transposed_a {
+            // A is k x m: row p holds R consecutive values of each block.
+            for p in 0..k {
+                let row = &a[p * lda..p * lda + m];
+                for ib in 0..mb {
+                    let dst = &mut ap[(ib * k + p) * rd..(ib * k + p + 1) * rd];
+                    let vals = &row[ib * R..m.min(ib * R + R)];
+                    for (r, d) in dst.chunks_exact_mut(D).enumerate() {
+                        let v = vals.get(r).map_or(T::ZERO, |&v| v.widen());
+                        d.fill(v);
+                    }
+                }
+            }
+        } else {
+            for ib in 0..mb {
+                let block = &mut ap[ib * k * rd..(ib + 1) * k * rd];
+                for r in 0..R {
+                    let i = ib * R + r;
+                    if i < m {
+                        let row = &a[i * lda..i * lda + k];
+                        for (dst, &v) in block.chunks_exact_mut(rd).zip(row) {
+                            let v = v.widen();
+                            for d in &mut dst[r * D..r * D + D] {
+                                *d = v;
+                            }
+                        }
+                    } else {
+                        for dst in block.chunks_exact_mut(rd) {
+                            for d in &mut dst[r * D..r * D + D] {
+                                *d = T::ZERO;
+                            }
+                        }
+                    }
                 }
             }
         }
-    } else {
-        for i in 0..m {
-            let (ib, r) = (i / R, i % R);
-            let row = &a[i * lda..i * lda + k];
-            for (dst, &v) in ap[ib * k..(ib + 1) * k].iter_mut().zip(row) {
-                dst[r] = v.widen();
+        let ap = &ap[..];
+        let mut j0 = 0;
+        while j0 < n {
+            let w = C.min(n - j0);
+            if w <= CH {
+                panel::<T, R, CH, D>(j0, w, m, k, ap, bp, b, ldb, c, ldc);
+            } else {
+                panel::<T, R, C, D>(j0, w, m, k, ap, bp, b, ldb, c, ldc);
+            }
+            j0 += C;
+        }
+    });
+}
+
+/// The outputs in columns `j0..j0 + w` (`w <= C`): packs that panel of `B`, then one
+/// [`micro`] call per block of `R` rows.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn panel<T: Real, const R: usize, const C: usize, const D: usize>(
+    j0: usize,
+    w: usize,
+    m: usize,
+    k: usize,
+    ap: &[T],
+    bp: &mut Vec<T>,
+    b: &[T],
+    ldb: usize,
+    c: &mut [T],
+    ldc: usize,
+) {
+    let rd = R * D;
+    let mb = m.div_ceil(R);
+    let bp = sized(bp, k * C);
+    for (p, dst) in bp.chunks_exact_mut(C).enumerate() {
+        let row = &b[p * ldb + j0..p * ldb + j0 + w];
+        if let (Ok(dst), Ok(row)) = (<&mut [T; C]>::try_from(&mut *dst), <&[T; C]>::try_from(row)) {
+            *dst = *row;
+        } else {
+            dst.fill(T::ZERO);
+            dst[..w].copy_from_slice(row);
+        }
+    }
+    for ib in 0..mb {
+        let rows = R.min(m - ib * R);
+        let mut acc = [[T::ZERO; C]; R];
+        let ap = &ap[ib * k * rd..(ib + 1) * k * rd];
+        if w == C {
+            // Whole panel: fixed-size moves (no length-dependent copies).
+            for (r, acc_r) in acc.iter_mut().enumerate().take(rows) {
+                let i = ib * R + r;
+                if let Ok(src) = <&[T; C]>::try_from(&c[i * ldc + j0..i * ldc + j0 + C]) {
+                    *acc_r = *src;
+                }
+            }
+            micro::<T, R, C, D>(ap, bp, &mut acc);
+            for (r, acc_r) in acc.iter().enumerate().take(rows) {
+                let i = ib * R + r;
+                if let Ok(dst) = <&mut [T; C]>::try_from(&mut c[i * ldc + j0..i * ldc + j0 + C]) {
+                    *dst = *acc_r;
+                }
+            }
+        } else {
+            for (r, acc_r) in acc.iter_mut().enumerate().take(rows) {
+                let i = ib * R + r;
+                for (a, &v) in acc_r.iter_mut().zip(&c[i * ldc + j0..i * ldc + j0 + w]) {
+                    *a = v;
+                }
+            }
+            micro::<T, R, C, D>(ap, bp, &mut acc);
+            for (r, acc_r) in acc.iter().enumerate().take(rows) {
+                let i = ib * R + r;
+                for (d, &v) in c[i * ldc + j0..i * ldc + j0 + w].iter_mut().zip(acc_r) {
+                    *d = v;
+                }
             }
         }
     }
-    let mut bp = vec![[T::ZERO; C]; k];
-    for j0 in (0..n).step_by(C) {
-        let w = C.min(n - j0);
-        for (p, dst) in bp.iter_mut().enumerate() {
-            let row = &b[p * ldb + j0..p * ldb + j0 + w];
-            dst[..w].copy_from_slice(row);
+}
+
+/// `C += A B` for `n <= 2` columns (logits), without packing `A` (each of its values is used
+/// once or twice, so packing would cost as much as the products): blocks of `R` rows, the
+/// two columns of a row in one vector.
+#[allow(clippy::too_many_arguments)]
+fn narrow_nn<A: Widen<T>, T: Real, const R: usize>(
+    m: usize,
+    n: usize,
+    k: usize,
+    a: &[A],
+    lda: usize,
+    b: &[T],
+    ldb: usize,
+    c: &mut [T],
+    ldc: usize,
+) {
+    debug_assert!(n <= NR_NARROW);
+    if m == 0 || n == 0 || k == 0 {
+        return;
+    }
+    let mut i0 = 0;
+    while i0 < m {
+        if i0 + R <= m {
+            narrow_nn_block::<A, T, R>(i0, n, k, a, lda, b, ldb, c, ldc);
+            i0 += R;
+        } else {
+            narrow_nn_block::<A, T, 1>(i0, n, k, a, lda, b, ldb, c, ldc);
+            i0 += 1;
         }
-        for ib in 0..mb {
-            let rows = R.min(m - ib * R);
-            let mut acc = [[T::ZERO; C]; R];
-            for (r, acc_r) in acc.iter_mut().enumerate().take(rows) {
-                let i = ib * R + r;
-                acc_r[..w].copy_from_slice(&c[i * ldc + j0..i * ldc + j0 + w]);
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn narrow_nn_block<A: Widen<T>, T: Real, const R: usize>(
+    i0: usize,
+    n: usize,
+    k: usize,
+    a: &[A],
+    lda: usize,
+    b: &[T],
+    ldb: usize,
+    c: &mut [T],
+    ldc: usize,
+) {
+    let rows: [&[A]; R] = core::array::from_fn(|r| &a[(i0 + r) * lda..(i0 + r) * lda + k]);
+    let mut acc = [[T::ZERO; NR_NARROW]; R];
+    for (r, acc_r) in acc.iter_mut().enumerate() {
+        let i = i0 + r;
+        acc_r[..n].copy_from_slice(&c[i * ldc..i * ldc + n]);
+    }
+    for p in 0..k {
+        let brow = &b[p * ldb..p * ldb + n];
+        let bp: [T; NR_NARROW] = core::array::from_fn(|j| brow.get(j).copied().unwrap_or(T::ZERO));
+        for r in 0..R {
+            let av = rows[r][p].widen();
+            for j in 0..NR_NARROW {
+                acc[r][j] = acc[r][j] + av * bp[j];
             }
-            micro(&ap[ib * k..(ib + 1) * k], &bp, &mut acc);
-            for (r, acc_r) in acc.iter().enumerate().take(rows) {
-                let i = ib * R + r;
-                c[i * ldc + j0..i * ldc + j0 + w].copy_from_slice(&acc_r[..w]);
+        }
+    }
+    for (r, acc_r) in acc.iter().enumerate() {
+        let i = i0 + r;
+        c[i * ldc..i * ldc + n].copy_from_slice(&acc_r[..n]);
+    }
+}
+
+/// `C += A^T B` for `n <= 2` columns (a gradient w.r.t. weights feeding the logits),
+/// vectorised across `R` consecutive output rows (which are consecutive values of each row
+/// of `A`), without packing.
+#[allow(clippy::too_many_arguments)]
+fn narrow_tn<A: Widen<T>, T: Real, const R: usize>(
+    m: usize,
+    n: usize,
+    k: usize,
+    a: &[A],
+    lda: usize,
+    b: &[T],
+    ldb: usize,
+    c: &mut [T],
+    ldc: usize,
+) {
+    debug_assert!(n <= NR_NARROW);
+    if m == 0 || n == 0 || k == 0 {
+        return;
+    }
+    let mut i0 = 0;
+    while i0 < m {
+        if i0 + R <= m {
+            narrow_tn_block::<A, T, R>(i0, n, k, a, lda, b, ldb, c, ldc);
+            i0 += R;
+        } else {
+            narrow_tn_block::<A, T, 1>(i0, n, k, a, lda, b, ldb, c, ldc);
+            i0 += 1;
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn narrow_tn_block<A: Widen<T>, T: Real, const R: usize>(
+    i0: usize,
+    n: usize,
+    k: usize,
+    a: &[A],
+    lda: usize,
+    b: &[T],
+    ldb: usize,
+    c: &mut [T],
+    ldc: usize,
+) {
+    // acc[j][r] = C[i0 + r][j]
+    let mut acc = [[T::ZERO; R]; NR_NARROW];
+    for r in 0..R {
+        for (j, acc_j) in acc.iter_mut().enumerate().take(n) {
+            acc_j[r] = c[(i0 + r) * ldc + j];
+        }
+    }
+    for p in 0..k {
+        let Ok(av) = <&[A; R]>::try_from(&a[p * lda + i0..p * lda + i0 + R]) else {
+            continue;
+        };
+        let av = av.map(Widen::widen);
+        let brow = &b[p * ldb..p * ldb + n];
+        let bp: [T; NR_NARROW] = core::array::from_fn(|j| brow.get(j).copied().unwrap_or(T::ZERO));
+        for (acc_j, &bj) in acc.iter_mut().zip(&bp) {
+            for r in 0..R {
+                acc_j[r] = acc_j[r] + av[r] * bj;
             }
+        }
+    }
+    for r in 0..R {
+        for (j, acc_j) in acc.iter().enumerate().take(n) {
+            c[(i0 + r) * ldc + j] = acc_j[r];
         }
     }
 }
@@ -362,6 +641,8 @@ mod tests {
             (37, 101, 23),
             (8, 2, 100),
             (2, 3, 1),
+            (19, 1, 9),
+            (17, 2, 30),
         ] {
             for tn in [false, true] {
                 // Leading dimensions larger than the shapes: blocks of larger matrices.

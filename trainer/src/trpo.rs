@@ -164,6 +164,7 @@ pub fn update(
     // Surrogate gradient at θ_old: mean A (onehot(a) - p) back through the network.
     let g = par::chunked_sum(n, np, |range| {
         let chunk = &chunks[range.start / par::CHUNK];
+        debug_assert_eq!(chunk.len(), range.len());
         let mut grad = vec![0.0; np];
         let mut dl = vec![0.0; range.len() * a_n];
         for ((i, p), dl) in range
@@ -198,8 +199,10 @@ pub fn update(
     let inv_sub = 1.0 / sub_n as f64;
     let fvp = |v: &[f64]| -> Vec<f64> {
         let sum = par::chunked_sum(sub_n, np, |range| {
+            let chunk = &sub[range.start / par::CHUNK];
+            debug_assert_eq!(chunk.len(), range.len());
             let mut grad = vec![0.0; np];
-            bg.fvp(&sub[range.start / par::CHUNK], v, &mut grad);
+            bg.fvp(chunk, v, &mut grad);
             grad
         });
         sum.iter()
@@ -219,13 +222,17 @@ pub fn update(
     // Surrogate and KL at candidate parameters (batched forward passes, bit-identical to the
     // core's; the per-sample terms added in sample order).
     let old: Vec<f32> = params.to_vec();
-    let evaluate = |cand: &[f32]| -> (f64, f64) {
+    // `None` evaluates at the old parameters: their forward pass is the chunks' own (the
+    // same bits a new forward pass would give), so it is not recomputed.
+    let evaluate = |cand: Option<&[f32]>| -> (f64, f64) {
         let sums = par::chunked_sum(n, 2, |range| {
             let chunk = &chunks[range.start / par::CHUNK];
-            let new = forward_batch(shape, cand, chunk.obs());
+            debug_assert_eq!(chunk.len(), range.len());
+            let new = cand.map(|p| forward_batch(shape, p, chunk.obs()));
+            let new_probs = new.as_ref().map_or(&chunk.forward().probs, |f| &f.probs);
             let mut acc = vec![0.0; 2];
             for ((i, p_new), p_old) in range
-                .zip(new.probs.chunks_exact(a_n))
+                .zip(new_probs.chunks_exact(a_n))
                 .zip(chunk.forward().probs.chunks_exact(a_n))
             {
                 let a = batch.actions[i] as usize;
@@ -243,13 +250,13 @@ pub fn update(
         });
         (sums[0] * inv_n, sums[1] * inv_n)
     };
-    let (surr_old, _) = evaluate(&old);
+    let (surr_old, _) = evaluate(None);
     let mut ratio = 1.0;
     for k in 0..cfg.max_backtracks {
         for ((p, &o), &s) in params.iter_mut().zip(&old).zip(&full_step) {
             *p = (o as f64 + ratio * s) as f32;
         }
-        let (surr, kl) = evaluate(params);
+        let (surr, kl) = evaluate(Some(params));
         if surr.is_finite() && kl.is_finite() && surr > surr_old && kl <= cfg.max_kl {
             return TrpoStats {
                 kl,
@@ -294,6 +301,125 @@ pub fn conjugate_gradient(a: &dyn Fn(&[f64]) -> Vec<f64>, b: &[f64], iters: usiz
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A small CartPole-like batch for a policy of `shape`.
+    fn toy_batch(shape: &PolicyShape, n: usize) -> (Vec<f32>, PolicyBatch) {
+        let params = (0..shape.param_count())
+            .map(|i| libm::sinf(i as f32 * 0.377 + 0.1) * 0.3)
+            .collect();
+        let obs = (0..n * shape.obs_dim)
+            .map(|i| libm::cosf(i as f32 * 1.91) * 0.5)
+            .collect();
+        let actions = (0..n)
+            .map(|i| ((i * 7 + i / 3) % shape.n_actions) as u32)
+            .collect();
+        let advantages = (0..n).map(|i| libm::sin(i as f64 * 0.37)).collect();
+        (
+            params,
+            PolicyBatch {
+                obs,
+                actions,
+                advantages,
+            },
+        )
+    }
+
+    #[test]
+    fn update_is_bit_identical_for_any_thread_count() {
+        let shape = PolicyShape::paper(4, 2);
+        // More than two chunks, the last one partial.
+        let (params, batch) = toy_batch(&shape, 2 * par::CHUNK + 77);
+        for sub in [1, 3] {
+            let cfg = TrpoConfig {
+                fvp_subsample: sub,
+                ..TrpoConfig::default()
+            };
+            let run = |threads| {
+                let mut p = params.clone();
+                let stats = par::with_threads(threads, || update(&shape, &mut p, &batch, &cfg));
+                (p, stats)
+            };
+            let (p1, s1) = run(1);
+            let (p2, s2) = run(2);
+            assert!(s1.accepted, "{s1:?}");
+            assert_eq!(s1, s2);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&p1), bits(&p2));
+            assert_ne!(bits(&p1), bits(&params));
+        }
+    }
+
+    #[test]
+    fn update_matches_the_per_sample_reference() {
+        // The natural-gradient direction from batched passes against one from the
+        // per-sample passes (the pre-batching implementation), on an odd-sized policy.
+        use crate::grad::policy::{PolicyGrad, categorical_fisher};
+        use gairl_core::math::Activation;
+        let shape = PolicyShape {
+            obs_dim: 3,
+            hidden: [9, 11],
+            n_actions: 3,
+            activation: Activation::Tanh,
+        };
+        let (params, batch) = toy_batch(&shape, par::CHUNK + 40);
+        let n = batch.len();
+        let (d, a_n, np) = (shape.obs_dim, shape.n_actions, params.len());
+        let sl = shape.scratch_len();
+        let mut scratch = vec![0.0f32; n * sl];
+        for (i, s) in scratch.chunks_exact_mut(sl).enumerate() {
+            shape.forward_unchecked(&params[..], &batch.obs[i * d..(i + 1) * d], s);
+        }
+        let mut pg = PolicyGrad::new(&shape, &params);
+        let fvp_ref = |v: &[f64]| {
+            let mut pg = PolicyGrad::new(&shape, &params);
+            let mut f = vec![0.0; np];
+            let mut u = vec![0.0; a_n];
+            for i in 0..n {
+                let s = &scratch[i * sl..(i + 1) * sl];
+                let o = &batch.obs[i * d..(i + 1) * d];
+                let t = pg.tangent(o, s, v).to_vec();
+                categorical_fisher(&s[sl - a_n..], &t, &mut u);
+                pg.backward(o, s, &u, &mut f);
+            }
+            f.iter()
+                .zip(v)
+                .map(|(f, v)| f / n as f64 + 1e-5 * v)
+                .collect::<Vec<f64>>()
+        };
+        let bg = BatchGrad::new(&shape, &params);
+        let chunks = prepare_chunks(&bg, &batch, d, None);
+        let fvp_new = |v: &[f64]| {
+            let sum = par::chunked_sum(n, np, |range| {
+                let mut g = vec![0.0; np];
+                bg.fvp(&chunks[range.start / par::CHUNK], v, &mut g);
+                g
+            });
+            sum.iter()
+                .zip(v)
+                .map(|(f, v)| f / n as f64 + 1e-5 * v)
+                .collect::<Vec<f64>>()
+        };
+        let mut g = vec![0.0; np];
+        let mut dl = vec![0.0; a_n];
+        for i in 0..n {
+            let s = &scratch[i * sl..(i + 1) * sl];
+            for (j, dj) in dl.iter_mut().enumerate() {
+                let onehot = if j as u32 == batch.actions[i] {
+                    1.0
+                } else {
+                    0.0
+                };
+                *dj = batch.advantages[i] * (onehot - s[sl - a_n + j] as f64);
+            }
+            pg.backward(&batch.obs[i * d..(i + 1) * d], s, &dl, &mut g);
+        }
+        let x_ref = conjugate_gradient(&fvp_ref, &g, 10);
+        let x_new = conjugate_gradient(&fvp_new, &g, 10);
+        let scale = x_ref.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (a, b) in x_ref.iter().zip(&x_new) {
+            assert!((a - b).abs() < 1e-8 * scale, "{a} vs {b}");
+        }
+    }
 
     #[test]
     fn cg_solves_a_small_spd_system() {

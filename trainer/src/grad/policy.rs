@@ -1,8 +1,16 @@
 //! Gradients of the categorical policy: backward passes and Jacobian-vector products.
 //!
-//! The forward pass is always the core's ([`PolicyShape::forward_unchecked`]), so every
-//! probability the trainer optimises is bit for bit what the runtime computes. Backward and
-//! tangent passes run in f64 from the stored f32 activations.
+//! The forward pass is always the core's ([`PolicyShape::forward_unchecked`]), or
+//! [`forward_batch`], which computes the same sums in the same order as matrix products and
+//! so gives the same bits; every probability the trainer optimises is bit for bit what the
+//! runtime computes. Backward and tangent passes run in f64 from the stored f32 activations.
+//!
+//! Two forms:
+//! * [`PolicyGrad`]: one sample at a time (behavioural cloning, tests).
+//! * [`BatchGrad`] on [`PolicyChunk`]s: a chunk of samples at a time as matrix-matrix
+//!   products ([`crate::linalg`]), with the direction-independent part of the Jacobian kept
+//!   per chunk, for TRPO's Fisher-vector products. The batched passes agree with the
+//!   per-sample ones to rounding (the layer-2 and layer-3 weight gradients bit for bit).
 
 use crate::linalg::{add_column_sums, gemm_nn, gemm_tn};
 use gairl_core::layers::Dense;
@@ -295,9 +303,8 @@ pub fn forward_batch(shape: &PolicyShape, params: &[f32], obs: &[f32]) -> BatchF
 pub struct PolicyChunk {
     obs: Vec<f32>,
     fwd: BatchForward,
-    /// `act'(h1)`, `[n][hidden[0]]` (computed in f32 from the output, as the per-sample passes).
-    dh1: Vec<f64>,
-    /// `act'(h2)`, `[n][hidden[1]]`.
+    /// `act'(h2)`, `[n][hidden[1]]` (computed in f32 from the output, as the per-sample
+    /// passes do).
     dh2: Vec<f64>,
     /// `gamma_c`, `[n_actions][n][hidden[0]]`.
     gamma: Vec<f64>,
@@ -431,7 +438,6 @@ impl BatchGrad {
         PolicyChunk {
             obs: obs.to_vec(),
             fwd,
-            dh1,
             dh2,
             gamma,
         }
@@ -496,9 +502,20 @@ impl BatchGrad {
             gemm_tn(h2, na, n, &chunk.fwd.h2, h2, u, na, gw, na);
             add_column_sums(n, na, u, na, gb);
         }
+        // e2[s][j] = act'(h2[s][j]) * ((0 + u[s][0] W3[j][0]) + u[s][1] W3[j][1] + ...)
         let mut e2 = vec![0.0; n * h2];
-        gemm_nn(n, h2, na, u, na, &self.w3t, h2, &mut e2, h2);
-        mul_assign(&mut e2, &chunk.dh2);
+        for ((erow, urow), drow) in e2
+            .chunks_exact_mut(h2)
+            .zip(u.chunks_exact(na))
+            .zip(chunk.dh2.chunks_exact(h2))
+        {
+            for (&uc, wrow) in urow.iter().zip(self.w3t.chunks_exact(h2)) {
+                for (e, &w) in erow.iter_mut().zip(wrow) {
+                    *e += uc * w;
+                }
+            }
+            mul_assign(erow, drow);
+        }
         {
             let (gw, gb) = grad[o2..o2 + l2.param_count()].split_at_mut(l2.bias_offset());
             gemm_tn(h1, h2, n, &chunk.fwd.h1, h1, &e2, h2, gw, h2);
@@ -751,7 +768,7 @@ mod tests {
     }
 
     #[test]
-    fn batched_fvp_is_symmetric_and_matches_finite_differences_of_the_gradient() {
+    fn batched_fvp_is_symmetric_and_positive() {
         // <w, F v> = <v, F w> for the exact (Gauss-Newton) Fisher.
         let n = 17;
         let (shape, p, obs) = odd_setup(Activation::Tanh, n);
