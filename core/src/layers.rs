@@ -87,19 +87,35 @@ impl Conv1d {
 
     /// The convolution for the layer whose parameters start at `offset` in `p`.
     /// `x` holds `length * in_ch` values, `y` `length * out_ch` (the networks check this).
+    ///
+    /// For each output step the taps inside the input are consecutive, and so are both
+    /// their kernel rows `K[k][c]` (row `k * in_ch + c`) and their inputs `x[t + k - 1][c]`
+    /// (time-major): the step is one [`Params::gemv`] over those rows, which adds them in
+    /// exactly the documented order (`k`, then `c`, ascending).
     pub fn forward<P: Params + ?Sized>(&self, p: &P, offset: usize, x: &[f32], y: &mut [f32]) {
         let (ic, oc) = (self.in_ch, self.out_ch);
+        if oc == 0 {
+            return;
+        }
+        let bias = offset.saturating_add(self.bias_offset());
         for (t, yt) in y.chunks_exact_mut(oc).take(self.length).enumerate() {
-            p.copy_to(offset + self.bias_offset(), yt);
-            for k in 0..KERNEL {
-                let Some(src) = self.tap(t, k) else { continue };
-                let Some(xs) = x.get(src * ic..(src + 1) * ic) else {
-                    continue;
-                };
-                for (c, &xc) in xs.iter().enumerate() {
-                    p.axpy(offset + (k * ic + c) * oc, xc, yt);
-                }
+            p.copy_to(bias, yt);
+            // Taps k_lo..k_hi are inside: k >= 1 - t and t + k <= length.
+            let k_lo = if t == 0 { 1 } else { 0 };
+            let k_hi = KERNEL.min(self.length.saturating_add(1).saturating_sub(t));
+            if k_lo >= k_hi {
+                continue;
             }
+            let src = t + k_lo - 1;
+            let end = (src + k_hi - k_lo).saturating_mul(ic);
+            let Some(xs) = x.get(src.saturating_mul(ic)..end) else {
+                continue;
+            };
+            p.gemv(
+                offset.saturating_add(k_lo.saturating_mul(ic).saturating_mul(oc)),
+                xs,
+                yt,
+            );
         }
     }
 }
@@ -107,6 +123,110 @@ impl Conv1d {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::params::LeBytes;
+
+    /// Values over a wide range of magnitudes and both signs, so that any change in the
+    /// order of a sum changes its bits.
+    fn wild(n: usize, seed: f32) -> [f32; 4096] {
+        let mut v = [0.0f32; 4096];
+        for (i, x) in v.iter_mut().enumerate().take(n) {
+            let f = i as f32;
+            *x = libm::sinf(f * 0.917 + seed) * libm::expf(3.0 * libm::cosf(f * 2.3 + seed));
+        }
+        v
+    }
+
+    fn bits(v: &[f32]) -> [u32; 160] {
+        let mut b = [0u32; 160];
+        for (o, x) in b.iter_mut().zip(v) {
+            *o = x.to_bits();
+        }
+        b
+    }
+
+    #[test]
+    fn dense_equals_the_naive_loop_bit_for_bit() {
+        // Output counts on both sides of every kernel boundary (scalar < 8, passes of
+        // 8..32 with and without an overlapping last pass), odd input counts.
+        for &(input, output) in &[
+            (1, 1),
+            (3, 2),
+            (5, 3),
+            (7, 4),
+            (9, 5),
+            (2, 7),
+            (11, 8),
+            (4, 9),
+            (13, 13),
+            (6, 20),
+            (17, 21),
+            (20, 33),
+            (23, 37),
+            (31, 100),
+            (5, 101),
+            (19, 128),
+            (3, 130),
+            (25, 150),
+        ] {
+            let d = Dense { input, output };
+            let p = wild(d.param_count() + 3, 0.3);
+            let p = &p[..d.param_count() + 3];
+            let x = wild(input, 1.7);
+            let x = &x[..input];
+            // Offset 3 into the parameters: a layer inside a larger network.
+            let mut fast = [0.0f32; 160];
+            d.forward(p, 3, x, &mut fast[..output]);
+            let mut le_out = [0.0f32; 160];
+            let mut bytes = [0u8; 4 * 4096];
+            for (c, v) in bytes.chunks_exact_mut(4).zip(p) {
+                c.copy_from_slice(&v.to_le_bytes());
+            }
+            let le = LeBytes::new(&bytes[..4 * p.len()]).unwrap();
+            d.forward(&le, 3, x, &mut le_out[..output]);
+            let mut slow = [0.0f32; 160];
+            for (j, y) in slow.iter_mut().enumerate().take(output) {
+                let mut s = p[3 + d.bias_offset() + j];
+                for (i, &xi) in x.iter().enumerate() {
+                    s += xi * p[3 + i * output + j];
+                }
+                *y = s;
+            }
+            assert_eq!(bits(&fast), bits(&slow), "{input} -> {output}");
+            assert_eq!(bits(&le_out), bits(&slow), "{input} -> {output} (bytes)");
+        }
+    }
+
+    #[test]
+    fn conv_equals_the_naive_loop_bit_for_bit() {
+        for &(length, in_ch, out_ch) in &[(1, 1, 1), (2, 3, 5), (4, 4, 5), (5, 5, 5), (7, 3, 9)] {
+            let c = Conv1d {
+                length,
+                in_ch,
+                out_ch,
+            };
+            let p = wild(c.param_count(), 0.9);
+            let p = &p[..c.param_count()];
+            let x = wild(length * in_ch, 2.1);
+            let x = &x[..length * in_ch];
+            let mut fast = [0.0f32; 160];
+            c.forward(p, 0, x, &mut fast[..length * out_ch]);
+            let mut slow = [0.0f32; 160];
+            for t in 0..length {
+                for o in 0..out_ch {
+                    let mut s = p[c.bias_offset() + o];
+                    for k in 0..KERNEL {
+                        let Some(src) = c.tap(t, k) else { continue };
+                        for ch in 0..in_ch {
+                            s += x[src * in_ch + ch] * p[(k * in_ch + ch) * out_ch + o];
+                        }
+                    }
+                    slow[t * out_ch + o] = s;
+                }
+            }
+            assert_eq!(bits(&fast), bits(&slow), "{length} {in_ch} {out_ch}");
+        }
+    }
 
     #[test]
     fn dense_hand_values() {

@@ -42,9 +42,6 @@ pub trait Params {
     }
 }
 
-/// Outputs kept in registers per pass of [`Params::gemv`] (4 SSE or 2 AVX registers).
-const BLOCK: usize = 16;
-
 impl Params for [f32] {
     #[inline]
     fn len(&self) -> usize {
@@ -75,34 +72,178 @@ impl Params for [f32] {
 
     fn gemv(&self, offset: usize, x: &[f32], acc: &mut [f32]) {
         let n = acc.len();
-        let rows = x.len();
-        let Some(w) = self.get(offset..offset.saturating_add(rows.saturating_mul(n))) else {
+        let Some(w) = self.get(offset..offset.saturating_add(x.len().saturating_mul(n))) else {
             return;
         };
-        let mut j0 = 0;
-        for block in acc.chunks_mut(BLOCK) {
-            if let Ok(block) = <&mut [f32; BLOCK]>::try_from(&mut *block) {
-                let mut a = *block;
-                for (row, &xi) in w.chunks_exact(n).zip(x) {
-                    if let Some(wr) = row.get(j0..j0 + BLOCK) {
-                        for (ak, &wk) in a.iter_mut().zip(wr) {
-                            *ak += xi * wk;
-                        }
-                    }
-                }
-                *block = a;
-            } else {
-                for (row, &xi) in w.chunks_exact(n).zip(x) {
-                    if let Some(wr) = row.get(j0..j0 + block.len()) {
-                        for (ak, &wk) in block.iter_mut().zip(wr) {
-                            *ak += xi * wk;
-                        }
-                    }
-                }
+        blocked_gemv(w, x, acc);
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The blocked matrix-vector product behind both sources' `gemv`.
+//
+// Every output keeps its own sum in the documented order (`acc[j]`, then row 0, row 1, ...):
+// the kernels only choose which outputs are computed together. Wide outputs run in passes
+// of `W` consecutive outputs (`W` a multiple of 4, so each pass is `W / 4` SSE / NEON
+// registers of independent sums, kept across all rows); `W` is chosen per layer so that a
+// pass has enough independent sums to hide the add latency without wasting lanes. When `W`
+// does not divide the output count, the last pass is moved left to end at the last output
+// (it overlaps the previous pass) and stores only the outputs no earlier pass computed;
+// the overlapped lanes are thrown away. Fewer than 8 outputs (the logits, the
+// convolutions' 5 filters) use one pass of scalar sums, one per output.
+
+/// Where the kernels read weights from: a matrix of `x.len()` rows of `n` values.
+trait Source: Copy {
+    /// One row of the matrix.
+    type Row: Copy;
+    /// The rows, in order (`n > 0`).
+    fn rows(self, n: usize) -> impl Iterator<Item = Self::Row>;
+    /// Values `j0..j0 + W` of a row (`None` out of range, which the callers rule out).
+    fn block<const W: usize>(row: Self::Row, j0: usize) -> Option<[f32; W]>;
+}
+
+impl<'a> Source for &'a [f32] {
+    type Row = &'a [f32];
+
+    #[inline(always)]
+    fn rows(self, n: usize) -> impl Iterator<Item = &'a [f32]> {
+        self.chunks_exact(n)
+    }
+
+    #[inline(always)]
+    fn block<const W: usize>(row: &'a [f32], j0: usize) -> Option<[f32; W]> {
+        let b = row.get(j0..j0.checked_add(W)?)?;
+        <[f32; W]>::try_from(b).ok()
+    }
+}
+
+/// Little-endian bytes, four per value.
+#[derive(Clone, Copy)]
+struct LeSource<'a>(&'a [u8]);
+
+impl<'a> Source for LeSource<'a> {
+    type Row = &'a [u8];
+
+    #[inline(always)]
+    fn rows(self, n: usize) -> impl Iterator<Item = &'a [u8]> {
+        self.0.chunks_exact(4 * n)
+    }
+
+    #[inline(always)]
+    fn block<const W: usize>(row: &'a [u8], j0: usize) -> Option<[f32; W]> {
+        let b = row.get(4 * j0..4 * j0.checked_add(W)?)?;
+        Some(core::array::from_fn(|j| le(&b[4 * j..4 * j + 4])))
+    }
+}
+
+/// `acc += x W` for the matrix `w` of `x.len()` rows and `acc.len()` columns (`w` holds
+/// exactly that many values).
+#[inline]
+fn blocked_gemv<S: Source>(w: S, x: &[f32], acc: &mut [f32]) {
+    let n = acc.len();
+    if n == 0 || x.is_empty() {
+        return;
+    }
+    match n {
+        1 => small::<S, 1>(w, x, acc),
+        2 => small::<S, 2>(w, x, acc),
+        3 => small::<S, 3>(w, x, acc),
+        4 => small::<S, 4>(w, x, acc),
+        5 => small::<S, 5>(w, x, acc),
+        6 => small::<S, 6>(w, x, acc),
+        7 => small::<S, 7>(w, x, acc),
+        _ => match pass_groups(n) {
+            2 => passes::<S, 8>(w, x, acc),
+            3 => passes::<S, 12>(w, x, acc),
+            4 => passes::<S, 16>(w, x, acc),
+            5 => passes::<S, 20>(w, x, acc),
+            6 => passes::<S, 24>(w, x, acc),
+            7 => passes::<S, 28>(w, x, acc),
+            _ => passes::<S, 32>(w, x, acc),
+        },
+    }
+}
+
+/// Vectors of 4 outputs per pass for `n >= 8` outputs: the fewest lanes overall (passes
+/// times vectors, each pass counted as at least 5 vectors, about what it takes to hide the
+/// add latency), the widest on ties. 100 outputs: 5 passes of 20; 128: 4 of 32.
+const fn pass_groups(n: usize) -> usize {
+    let groups = n.div_ceil(4);
+    let mut best = 2;
+    let mut best_cost = usize::MAX;
+    let mut g = 2;
+    while g <= 8 && 4 * g <= n {
+        let per_pass = if g < 5 { 5 } else { g };
+        let cost = groups.div_ceil(g) * per_pass;
+        if cost <= best_cost {
+            best = g;
+            best_cost = cost;
+        }
+        g += 1;
+    }
+    best
+}
+
+/// All outputs in passes of `W` (`8 <= W <= acc.len()`).
+#[inline(always)]
+fn passes<S: Source, const W: usize>(w: S, x: &[f32], acc: &mut [f32]) {
+    let n = acc.len();
+    if W > n {
+        return;
+    }
+    let mut done = 0;
+    while done < n {
+        // The last pass ends at n, overlapping the previous one if W does not divide n.
+        let j0 = if done + W <= n { done } else { n - W };
+        pass::<S, W>(w, x, j0, done, acc);
+        done = j0 + W;
+    }
+}
+
+/// Outputs `j0..j0 + W` over all rows; stores those from `store_from` on.
+#[inline(always)]
+fn pass<S: Source, const W: usize>(w: S, x: &[f32], j0: usize, store_from: usize, acc: &mut [f32]) {
+    let n = acc.len();
+    let Some(init) = acc.get(j0..j0 + W) else {
+        return;
+    };
+    let Ok(mut a) = <[f32; W]>::try_from(init) else {
+        return;
+    };
+    for (row, &xi) in w.rows(n).zip(x) {
+        if let Some(r) = S::block::<W>(row, j0) {
+            for j in 0..W {
+                a[j] += xi * r[j];
             }
-            j0 += BLOCK;
         }
     }
+    if store_from == j0 {
+        if let Some(Ok(dst)) = acc.get_mut(j0..j0 + W).map(<&mut [f32; W]>::try_from) {
+            *dst = a;
+        }
+    } else if let (Some(dst), Some(src)) = (
+        acc.get_mut(store_from..j0 + W),
+        a.get(store_from.saturating_sub(j0)..),
+    ) {
+        dst.copy_from_slice(src);
+    }
+}
+
+/// `N < 8` outputs: one scalar sum each, all in one pass over the rows.
+#[inline(always)]
+fn small<S: Source, const N: usize>(w: S, x: &[f32], acc: &mut [f32]) {
+    let Ok(a) = <&mut [f32; N]>::try_from(&mut *acc) else {
+        return;
+    };
+    let mut s = *a;
+    for (row, &xi) in w.rows(N).zip(x) {
+        if let Some(r) = S::block::<N>(row, 0) {
+            for j in 0..N {
+                s[j] += xi * r[j];
+            }
+        }
+    }
+    *a = s;
 }
 
 /// Parameters stored as consecutive little-endian `f32` bytes (how postcard writes `f32`),
@@ -165,6 +306,15 @@ impl Params for LeBytes<'_> {
             for (a, c) in acc.iter_mut().zip(w.chunks_exact(4)) {
                 *a += x * le(c);
             }
+        }
+    }
+
+    fn gemv(&self, offset: usize, x: &[f32], acc: &mut [f32]) {
+        let Some(rows_n) = x.len().checked_mul(acc.len()) else {
+            return;
+        };
+        if let Some(w) = self.range(offset, rows_n) {
+            blocked_gemv(LeSource(w), x, acc);
         }
     }
 }

@@ -260,7 +260,7 @@ mod tests {
         let mut bad = s;
         bad.n_actions = 0;
         assert!(matches!(bad.validate(), Err(Error::BadShape(_))));
-        bad.n_actions = 1 << 40;
+        bad.n_actions = usize::MAX;
         assert!(bad.validate().is_err());
     }
 

@@ -55,6 +55,8 @@ pub mod encode;
 pub mod error;
 #[cfg(feature = "fuzzing")]
 pub mod fuzzing;
+#[cfg(feature = "golden")]
+pub mod golden;
 pub mod header;
 pub mod model;
 pub mod policy;

@@ -129,9 +129,13 @@ fn encoder_refuses_what_the_loader_refuses() {
         encode(&spec),
         Err(EncodeError::Invalid(LoadError::MetaTooLong { .. }))
     ));
-    let mut spec = tiny_spec();
-    spec.policy.as_mut().unwrap().shape.hidden[0] = 1 << 33;
-    assert!(matches!(encode(&spec), Err(EncodeError::TooLarge(_))));
+    // A size past u32 only exists where usize is 64 bits.
+    #[cfg(target_pointer_width = "64")]
+    {
+        let mut spec = tiny_spec();
+        spec.policy.as_mut().unwrap().shape.hidden[0] = 1 << 33;
+        assert!(matches!(encode(&spec), Err(EncodeError::TooLarge(_))));
+    }
 }
 
 /// FORMAT.md restates the schema string and hash; they must be the code's.

@@ -1,0 +1,6 @@
+/* QEMU lm3s6965evb (Cortex-M3, Stellaris LM3S6965): 256 KiB flash, 64 KiB SRAM. */
+MEMORY
+{
+  FLASH : ORIGIN = 0x00000000, LENGTH = 256K
+  RAM   : ORIGIN = 0x20000000, LENGTH = 64K
+}

@@ -1,0 +1,129 @@
+//! The golden runner: replays the embedded fixtures (model file and `.golden` file, both in
+//! flash) with `gairl_runtime::golden::verify` on the target itself — environment
+//! dynamics, policy and reward model, every value compared bit for bit — prints
+//! `NAME: N passed, M failed` per fixture over semihosting and exits with success only if
+//! every value matched and the FPU modes are right.
+#![no_std]
+#![no_main]
+#![deny(unsafe_code)]
+
+use core::hint::black_box;
+
+use gairl_firmware::{Out, TARGET, check_fpu, exit};
+use gairl_runtime::golden::{GoldenError, Quantity, verify};
+
+/// `(name, model file, golden file)`, as selected by the `fx-*` features.
+static FIXTURES: &[(&str, &[u8], &[u8])] = &[
+    #[cfg(feature = "fx-expert")]
+    (
+        "cartpole-v0-expert",
+        include_bytes!("../../fixtures/cartpole-v0-expert.gairl"),
+        include_bytes!("../../fixtures/cartpole-v0-expert.golden"),
+    ),
+    #[cfg(feature = "fx-gairl-n4")]
+    (
+        "gairl-n4",
+        include_bytes!("../../fixtures/gairl-n4.gairl"),
+        include_bytes!("../../fixtures/gairl-n4.golden"),
+    ),
+    #[cfg(feature = "fx-mixgan")]
+    (
+        "mixgan",
+        include_bytes!("../../fixtures/mixgan.gairl"),
+        include_bytes!("../../fixtures/mixgan.golden"),
+    ),
+    #[cfg(feature = "fx-optiongan")]
+    (
+        "optiongan",
+        include_bytes!("../../fixtures/optiongan.gairl"),
+        include_bytes!("../../fixtures/optiongan.golden"),
+    ),
+];
+
+fn quantity(q: Quantity) -> &'static str {
+    match q {
+        Quantity::Obs => "obs",
+        Quantity::EpisodeOver => "episode-over",
+        Quantity::Probs => "probs",
+        Quantity::Greedy => "greedy",
+        Quantity::Sampled => "sampled",
+        Quantity::Reward => "reward",
+        Quantity::TopOption => "top-option",
+        Quantity::Gate => "gate",
+        Quantity::Failed => "call failed",
+    }
+}
+
+fn error(e: GoldenError) -> &'static str {
+    match e {
+        GoldenError::Truncated { .. } => "golden file truncated",
+        GoldenError::BadMagic => "bad golden magic",
+        GoldenError::UnsupportedVersion(_) => "unsupported golden version",
+        GoldenError::UnknownEnv(_) => "unknown environment",
+        GoldenError::BadHeader => "bad golden header",
+        GoldenError::TrailingBytes { .. } => "trailing bytes",
+        GoldenError::TooLong => "episode too long",
+        GoldenError::Load(_) => "model file refused",
+        GoldenError::NoPolicy => "model has no policy",
+        GoldenError::ModelMismatch => "model and golden file disagree",
+        GoldenError::Eval(_) => "runner buffers too small",
+        _ => "error",
+    }
+}
+
+#[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
+#[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
+fn main() -> ! {
+    let mut out = Out::new();
+    out.str("gairl-firmware on ").str(TARGET).str("\n");
+    let mut ok = check_fpu(&mut out);
+    let (mut passed, mut failed) = (0u32, 0u32);
+    for &(name, model, golden) in FIXTURES {
+        out.str(name).str(": ");
+        // black_box: the replay must run on the target, not in LLVM's constant folder.
+        match verify(black_box(model), black_box(golden)) {
+            Ok(r) => {
+                let good = r.checked.saturating_sub(r.mismatches);
+                out.u32(good)
+                    .str(" passed, ")
+                    .u32(r.mismatches)
+                    .str(" failed");
+                out.str(" (")
+                    .u32(r.episodes)
+                    .str(" episodes, ")
+                    .u32(r.records)
+                    .str(" records)\n");
+                if let Some(m) = r.first_mismatch {
+                    out.str("  first mismatch: episode ")
+                        .u32(m.episode)
+                        .str(" step ")
+                        .u32(m.step)
+                        .str(" ")
+                        .str(quantity(m.what))
+                        .str("[")
+                        .u32(m.index)
+                        .str("] expected ")
+                        .hex(m.expected)
+                        .str(" got ")
+                        .hex(m.got)
+                        .str("\n");
+                }
+                ok &= r.passed();
+                passed = passed.saturating_add(good);
+                failed = failed.saturating_add(r.mismatches);
+            }
+            Err(e) => {
+                out.str("0 passed, 1 failed (").str(error(e)).str(")\n");
+                failed = failed.saturating_add(1);
+                ok = false;
+            }
+        }
+    }
+    ok &= !FIXTURES.is_empty();
+    out.str("firmware ").str(TARGET).str(": ");
+    out.u32(passed)
+        .str(" passed, ")
+        .u32(failed)
+        .str(" failed\n");
+    exit(ok && failed == 0)
+}
