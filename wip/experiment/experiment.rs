@@ -1,0 +1,758 @@
+//! `gairl experiment NAME --out DIR`: the paper's experiments, end to end and resumable.
+//!
+//! Each experiment
+//! 1. trains (or reuses) one TRPO expert per environment it needs, in `DIR/experts/<env>/`,
+//!    and records demonstrations from it (`demos.json`, sampled actions);
+//! 2. plans its runs (behavioural cloning and GAIRL/MixGan/OptionGan runs, one per setting
+//!    and seed) and lists them with their full configuration and seed in
+//!    `DIR/<experiment>/runs.json`;
+//! 3. runs every run that is not finished, each in `DIR/<experiment>/<run>/`, with a progress
+//!    bar over all runs: a run folder with a `summary.json` (and the same configuration) is
+//!    done and skipped; one with a `checkpoint.json` only was interrupted and is resumed
+//!    bit for bit; a finished run with exactly the same configuration in another
+//!    experiment's folder is reused instead of run again (training is deterministic);
+//! 4. aggregates: CSV data, SVG figures (mean line, spread band across seeds, expert level)
+//!    and a Markdown table, in `DIR/<experiment>/`, plus `meta.json` (command, wall time).
+//!
+//! Settings come in three scales ([`Scale`]): the default (the paper's CartPole settings,
+//! MountainCar reduced to fit in well under an hour on two cores), `--paper-scale` (the
+//! paper's MountainCar batches and iterations too) and `--quick` (tiny, for tests).
+//!
+//! Aggregates across seeds: curves show the per-iteration mean of the batch mean true
+//! return over seeds, with a band from the smallest to the largest seed. Final returns are
+//! the sampled-action evaluations of `summary.json` (20 episodes on CartPole, 200 on
+//! MountainCar), reported both pooled over all seeds' episodes (comparable to the paper's
+//! single-policy `mean ± std`) and as the mean ± std of the per-seed means.
+
+pub mod mesh;
+pub mod plan;
+pub mod report;
+
+use crate::bc::{self, BcConfig};
+use crate::demos::{self, Demos};
+use crate::eval::{self, EvalResult};
+use crate::expert::{self, ExpertConfig};
+use crate::fsio;
+use crate::irl::{self, TrainConfig, TrainLogRow, TrainSummary};
+use crate::model;
+use crate::par;
+use crate::run;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use gairl_core::env::EnvId;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+pub use plan::{Name, Scale};
+
+/// `gairl experiment`.
+#[derive(Args, Debug, Clone)]
+pub struct ExperimentArgs {
+    /// Which experiment: table1, frames, importance, mountaincar, options, schedule, or all.
+    #[arg(value_enum)]
+    pub name: Name,
+    /// Output folder (each experiment writes `DIR/<name>/`, experts go to `DIR/experts/`).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Seeds per setting (1..=N); default 5 (2 with --quick).
+    #[arg(long)]
+    pub seeds: Option<u64>,
+    /// Tiny settings that finish in about a minute per experiment (for tests).
+    #[arg(long)]
+    pub quick: bool,
+    /// The paper's MountainCar scale (200 rollouts = 40000 steps per iteration, 300
+    /// iterations): many hours on two cores.
+    #[arg(long, conflicts_with = "quick")]
+    pub paper_scale: bool,
+    /// Runs trained at the same time (0 = one per worker thread; see --threads). Results
+    /// do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub jobs: usize,
+    /// Seed of the expert policies.
+    #[arg(long, default_value_t = 1)]
+    pub expert_seed: u64,
+    /// List the runs and their state, run nothing.
+    #[arg(long)]
+    pub plan: bool,
+}
+
+/// What to run: the resolved options of [`ExperimentArgs`].
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Settings.
+    pub scale: Scale,
+    /// Runs at a time (0 = one per worker thread).
+    pub jobs: usize,
+    /// Only list the runs.
+    pub plan_only: bool,
+    /// The command line, recorded in `meta.json`.
+    pub command: String,
+}
+
+impl ExperimentArgs {
+    /// The resolved options.
+    pub fn options(&self) -> Result<Options> {
+        let seeds = self.seeds.unwrap_or(if self.quick { 2 } else { 5 });
+        if seeds == 0 {
+            bail!("--seeds must be at least 1");
+        }
+        let scale = if self.quick {
+            Scale::quick(seeds, self.expert_seed)
+        } else if self.paper_scale {
+            Scale::paper(seeds, self.expert_seed)
+        } else {
+            Scale::default_scale(seeds, self.expert_seed)
+        };
+        Ok(Options {
+            out: self.out.clone(),
+            scale,
+            jobs: self.jobs,
+            plan_only: self.plan,
+            command: std::env::args().collect::<Vec<_>>().join(" "),
+        })
+    }
+}
+
+/// What one run trains.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum JobKind {
+    /// Behavioural cloning from `n_demos` demonstrations chosen with `bc.seed`.
+    Bc(BcJob),
+    /// GAIRL, MixGan or OptionGan.
+    Irl(TrainConfig),
+}
+
+/// A behavioural-cloning run's settings (its `config.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BcJob {
+    /// Environment.
+    pub env: String,
+    /// Demonstrations used, chosen at random with the seed.
+    pub n_demos: usize,
+    /// Evaluation episodes (greedy and sampled).
+    pub eval_episodes: usize,
+    /// Training settings (holds the seed).
+    pub bc: BcConfig,
+}
+
+/// The result of a behavioural-cloning run (its `summary.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct BcSummary {
+    /// Evaluation with the most likely action (the authors' protocol for BC).
+    pub eval_greedy: EvalResult,
+    /// Evaluation with sampled actions (the protocol of the other methods).
+    pub eval_sampled: EvalResult,
+    /// Fraction of demonstrated actions reproduced.
+    pub train_accuracy: f64,
+    /// Demonstrations used.
+    pub demo_indices: Vec<usize>,
+    /// Training time, seconds.
+    pub train_time_s: f64,
+}
+
+/// One planned run.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// Folder name inside the experiment's folder.
+    pub name: String,
+    /// The setting it belongs to (runs of one group differ only in their seed).
+    pub group: String,
+    /// Seed.
+    pub seed: u64,
+    /// What it trains.
+    pub kind: JobKind,
+}
+
+impl Job {
+    /// The environment.
+    pub fn env(&self) -> EnvId {
+        let name = match &self.kind {
+            JobKind::Bc(b) => &b.env,
+            JobKind::Irl(c) => &c.env,
+        };
+        EnvId::parse(name).unwrap_or(EnvId::CartPoleV0)
+    }
+
+    /// Whether the `config.toml` text describes this job.
+    fn matches(&self, text: &str) -> bool {
+        match &self.kind {
+            JobKind::Bc(b) => toml::from_str::<BcJob>(text).is_ok_and(|c| &c == b),
+            JobKind::Irl(c) => toml::from_str::<TrainConfig>(text).is_ok_and(|t| &t == c),
+        }
+    }
+}
+
+/// Where a run stands before the experiment starts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    /// Finished in its own folder.
+    Done,
+    /// Finished with the same configuration in another experiment's folder.
+    Reused(PathBuf),
+    /// Interrupted: a checkpoint exists.
+    Partial,
+    /// Not started.
+    New,
+}
+
+/// A finished run's results, read back from its folder.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// The job.
+    pub job: Job,
+    /// The folder its files are in (its own, or the reused one).
+    pub dir: PathBuf,
+    /// Sampled-action evaluation (for BC: the greedy one, the authors' protocol).
+    pub eval: EvalResult,
+    /// BC only: the sampled evaluation.
+    pub eval_sampled: Option<EvalResult>,
+    /// Per-iteration log (empty for BC).
+    pub log: Vec<TrainLogRow>,
+    /// Demonstrations used.
+    pub demo_indices: Vec<usize>,
+    /// Training wall time, seconds.
+    pub train_time_s: f64,
+}
+
+impl RunResult {
+    /// The final batch's mean true return (BC: the evaluation mean).
+    pub fn final_batch(&self) -> f64 {
+        self.log.last().map_or(self.eval.mean, |r| r.return_mean)
+    }
+}
+
+/// The expert of one environment and its demonstrations.
+#[derive(Debug, Clone)]
+pub struct Expert {
+    /// Environment.
+    pub env: EnvId,
+    /// Folder.
+    pub dir: PathBuf,
+    /// Its training settings.
+    pub config: ExpertConfig,
+    /// Its final evaluation.
+    pub summary: expert::ExpertSummary,
+    /// The recorded demonstrations (all of them).
+    pub demos: Demos,
+    /// Seed of the recording.
+    pub demo_seed: u64,
+}
+
+/// The outcome of one experiment.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExperimentReport {
+    /// Experiment name.
+    pub name: String,
+    /// Runs planned.
+    pub total: usize,
+    /// Runs trained (or resumed) by this invocation.
+    pub ran: usize,
+    /// Runs already finished in their folder.
+    pub skipped: usize,
+    /// Runs reused from another experiment's folder.
+    pub reused: usize,
+    /// Files the aggregation wrote (relative to the experiment's folder).
+    pub files: Vec<String>,
+    /// Wall time of this invocation, seconds.
+    pub wall_time_s: f64,
+    /// Sum of the training times of all the experiment's runs (whoever ran them), seconds.
+    pub run_time_total_s: f64,
+}
+
+/// Runs `gairl experiment`.
+pub fn run_cli(a: ExperimentArgs) -> Result<()> {
+    let opts = a.options()?;
+    let reports = run(a.name, &opts)?;
+    for r in &reports {
+        if opts.plan_only {
+            continue;
+        }
+        println!(
+            "{}: {} runs ({} trained now, {} already done, {} reused) in {:.0} s; wrote {}",
+            r.name,
+            r.total,
+            r.ran,
+            r.skipped,
+            r.reused,
+            r.wall_time_s,
+            r.files
+                .iter()
+                .map(|f| format!("{}/{}/{f}", opts.out.display(), r.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// Runs experiment `name` (every one for [`Name::All`]) with `opts`.
+pub fn run(name: Name, opts: &Options) -> Result<Vec<ExperimentReport>> {
+    let _ = run::interrupt_flag();
+    let names = match name {
+        Name::All => Name::EVERY.to_vec(),
+        n => vec![n],
+    };
+    let mut out = Vec::new();
+    for n in names {
+        out.push(run_one(n, opts).with_context(|| format!("experiment {}", n.as_str()))?);
+    }
+    Ok(out)
+}
+
+fn jobs_for(opts: &Options, planned: usize) -> usize {
+    let j = if opts.jobs == 0 {
+        rayon::current_num_threads()
+    } else {
+        opts.jobs
+    };
+    j.clamp(1, planned.max(1))
+}
+
+fn run_one(name: Name, opts: &Options) -> Result<ExperimentReport> {
+    let t0 = Instant::now();
+    let root = &opts.out;
+    let exp_dir = root.join(name.as_str());
+    std::fs::create_dir_all(&exp_dir)
+        .with_context(|| format!("{}: cannot create folder", exp_dir.display()))?;
+    let scale = &opts.scale;
+    let envs = name.envs();
+    if opts.plan_only {
+        let jobs = plan::jobs(name, scale);
+        println!(
+            "{}: {} runs ({} scale), experts for {}",
+            name.as_str(),
+            jobs.len(),
+            scale.mode,
+            envs.iter().map(|e| e.name()).collect::<Vec<_>>().join(", ")
+        );
+        for j in &jobs {
+            let st = status(root, name, j)?;
+            println!("  {:<28} seed {:<3} {:?}", j.name, j.seed, st);
+        }
+        return Ok(ExperimentReport {
+            name: name.as_str().into(),
+            total: jobs.len(),
+            ran: 0,
+            skipped: 0,
+            reused: 0,
+            files: Vec::new(),
+            wall_time_s: 0.0,
+            run_time_total_s: 0.0,
+        });
+    }
+    // 1. Experts and demonstrations.
+    let experts = {
+        let n = envs.len();
+        let jobs = jobs_for(opts, n);
+        let next = AtomicUsize::new(0);
+        let slots: Mutex<Vec<Option<Result<Expert>>>> = Mutex::new((0..n).map(|_| None).collect());
+        par::map_indexed(jobs, |_| {
+            loop {
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                if k >= n {
+                    break;
+                }
+                let r = ensure_expert(root, envs[k], scale);
+                if let Ok(mut s) = slots.lock() {
+                    s[k] = Some(r);
+                }
+            }
+        });
+        let slots = slots
+            .into_inner()
+            .map_err(|_| anyhow::anyhow!("expert worker panicked"))?;
+        slots
+            .into_iter()
+            .map(|s| s.unwrap_or_else(|| bail!("expert not trained")))
+            .collect::<Result<Vec<Expert>>>()?
+    };
+    // 2. Plan and manifest.
+    let jobs = plan::jobs(name, scale);
+    let statuses: Vec<Status> = jobs
+        .iter()
+        .map(|j| status(root, name, j))
+        .collect::<Result<_>>()?;
+    write_manifest(&exp_dir, name, scale, &experts, &jobs, &statuses, root)?;
+    // 3. Run what is missing.
+    let todo: Vec<usize> = (0..jobs.len())
+        .filter(|&k| matches!(statuses[k], Status::Partial | Status::New))
+        .collect();
+    let skipped = statuses.iter().filter(|s| **s == Status::Done).count();
+    let reused = statuses
+        .iter()
+        .filter(|s| matches!(s, Status::Reused(_)))
+        .count();
+    let pb = run::progress(jobs.len() as u64, &format!("{} runs", name.as_str()));
+    pb.set_position((skipped + reused) as u64);
+    pb.suspend(|| {
+        eprintln!(
+            "{}: {} runs ({} done, {} reused, {} to run, {} at a time; {} scale)",
+            name.as_str(),
+            jobs.len(),
+            skipped,
+            reused,
+            todo.len(),
+            jobs_for(opts, todo.len()),
+            scale.mode
+        )
+    });
+    let next = AtomicUsize::new(0);
+    let failures: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let finished = AtomicUsize::new(0);
+    par::map_indexed(jobs_for(opts, todo.len()), |_| {
+        loop {
+            if run::interrupted() {
+                break;
+            }
+            let k = next.fetch_add(1, Ordering::SeqCst);
+            let Some(&idx) = todo.get(k) else { break };
+            let job = &jobs[idx];
+            let dir = exp_dir.join(&job.name);
+            let t = Instant::now();
+            let r = match experts.iter().find(|e| e.env == job.env()) {
+                Some(e) => execute(&dir, job, &e.demos, statuses[idx] == Status::Partial),
+                None => Err(anyhow::anyhow!("no expert for {}", job.env().name())),
+            };
+            let done = finished.fetch_add(1, Ordering::SeqCst) + 1;
+            match r {
+                Ok(ev) => pb.suspend(|| {
+                    eprintln!(
+                        "[{done}/{}] {}: return {:.1} +/- {:.1} ({:.0} s)",
+                        todo.len(),
+                        job.name,
+                        ev.mean,
+                        ev.std,
+                        t.elapsed().as_secs_f64()
+                    )
+                }),
+                Err(e) => {
+                    let msg = format!("{}: {}", job.name, crate::cli::one_line(&e));
+                    pb.suspend(|| eprintln!("[{done}/{}] FAILED {msg}", todo.len()));
+                    if let Ok(mut f) = failures.lock() {
+                        f.push(msg);
+                    }
+                }
+            }
+            pb.inc(1);
+        }
+    });
+    pb.finish_and_clear();
+    let failures = failures.into_inner().unwrap_or_default();
+    if !failures.is_empty() {
+        bail!(
+            "{} run(s) failed (finished runs are kept; run the command again to retry): {}",
+            failures.len(),
+            failures.join("; ")
+        );
+    }
+    if run::interrupted() {
+        bail!("interrupted; run the same command again to continue");
+    }
+    // 4. Aggregate.
+    let statuses: Vec<Status> = jobs
+        .iter()
+        .map(|j| status(root, name, j))
+        .collect::<Result<_>>()?;
+    write_manifest(&exp_dir, name, scale, &experts, &jobs, &statuses, root)?;
+    let results: Vec<RunResult> = jobs
+        .iter()
+        .zip(&statuses)
+        .map(|(j, s)| {
+            let dir = match s {
+                Status::Done => exp_dir.join(&j.name),
+                Status::Reused(p) => p.clone(),
+                _ => bail!("{}: not finished", j.name),
+            };
+            load_result(j, &dir)
+        })
+        .collect::<Result<_>>()?;
+    let files = report::write(name, &exp_dir, scale, &experts, &results)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let run_time_total_s: f64 = results.iter().map(|r| r.train_time_s).sum::<f64>()
+        + experts.iter().map(|e| e.summary.train_time_s).sum::<f64>();
+    let rep = ExperimentReport {
+        name: name.as_str().into(),
+        total: jobs.len(),
+        ran: todo.len(),
+        skipped,
+        reused,
+        files,
+        wall_time_s: wall,
+        run_time_total_s,
+    };
+    fsio::write_json(
+        &exp_dir.join("meta.json"),
+        &serde_json::json!({
+            "experiment": name.as_str(),
+            "command": opts.command,
+            "scale": scale,
+            "trainer_version": model::TRAINER_VERSION,
+            "commit": std::env::var("GAIRL_COMMIT").ok(),
+            "threads": rayon::current_num_threads(),
+            "jobs": jobs_for(opts, todo.len()),
+            "report": rep,
+        }),
+    )?;
+    Ok(rep)
+}
+
+/// Where `job` stands: done in its folder, finished elsewhere, interrupted or new.
+pub fn status(root: &Path, exp: Name, job: &Job) -> Result<Status> {
+    let dir = root.join(exp.as_str()).join(&job.name);
+    let cfg = dir.join("config.toml");
+    if dir.join("summary.json").exists() {
+        let text = std::fs::read_to_string(&cfg)
+            .with_context(|| format!("{}: cannot read", cfg.display()))?;
+        if !job.matches(&text) {
+            bail!(
+                "{} holds a finished run with other settings (see its config.toml); delete it or choose another --out",
+                dir.display()
+            );
+        }
+        return Ok(Status::Done);
+    }
+    if dir.join(run::CHECKPOINT).exists() {
+        return Ok(Status::Partial);
+    }
+    // A finished run with the same settings in another experiment's folder.
+    for other in Name::EVERY {
+        if other == exp {
+            continue;
+        }
+        let Ok(entries) = std::fs::read_dir(root.join(other.as_str())) else {
+            continue;
+        };
+        let mut dirs: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        dirs.sort();
+        for d in dirs {
+            if !d.join("summary.json").exists() {
+                continue;
+            }
+            if let Ok(text) = std::fs::read_to_string(d.join("config.toml")) {
+                if job.matches(&text) {
+                    return Ok(Status::Reused(d));
+                }
+            }
+        }
+    }
+    Ok(Status::New)
+}
+
+/// Trains `job` into `dir` (resuming it if `resume`); returns its headline evaluation.
+fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalResult> {
+    match &job.kind {
+        JobKind::Irl(c) => Ok(irl::run(dir, c, demos, resume)?.eval),
+        JobKind::Bc(b) => {
+            let t = Instant::now();
+            let env = job.env();
+            let (chosen, idx) = demos.choose(b.n_demos, b.bc.seed)?;
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+            fsio::write_atomic(&dir.join("config.toml"), toml::to_string(b)?.as_bytes())?;
+            let r = bc::train(&chosen, &b.bc)?;
+            let ev = |greedy| {
+                eval::evaluate(env, &r.shape, &r.params, b.eval_episodes, b.bc.seed, greedy)
+            };
+            let spec = model::ModelSpec {
+                env,
+                policy: Some(model::PolicySpec {
+                    shape: r.shape,
+                    weights: r.params.clone(),
+                }),
+                reward: None,
+                meta: model::meta("bc", b.bc.seed, b.bc.steps as u64),
+            };
+            model::save(&dir.join("policy.gairl"), &spec)?;
+            let s = BcSummary {
+                eval_greedy: ev(true),
+                eval_sampled: ev(false),
+                train_accuracy: r.train_accuracy,
+                demo_indices: idx,
+                train_time_s: t.elapsed().as_secs_f64(),
+            };
+            fsio::write_json(&dir.join("summary.json"), &s)?;
+            Ok(s.eval_greedy)
+        }
+    }
+}
+
+/// Reads a finished run's results from `dir`.
+pub fn load_result(job: &Job, dir: &Path) -> Result<RunResult> {
+    match &job.kind {
+        JobKind::Irl(_) => {
+            let s: TrainSummary = fsio::read_json(&dir.join("summary.json"))?;
+            let path = dir.join("log.jsonl");
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("{}: cannot read", path.display()))?;
+            let log = text
+                .lines()
+                .filter(|l| !l.trim().is_empty())
+                .map(|l| {
+                    serde_json::from_str::<TrainLogRow>(l)
+                        .with_context(|| format!("{}: bad line", path.display()))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            Ok(RunResult {
+                job: job.clone(),
+                dir: dir.to_path_buf(),
+                eval: s.eval,
+                eval_sampled: None,
+                log,
+                demo_indices: s.demo_indices,
+                train_time_s: s.train_time_s,
+            })
+        }
+        JobKind::Bc(_) => {
+            let s: BcSummary = fsio::read_json(&dir.join("summary.json"))?;
+            Ok(RunResult {
+                job: job.clone(),
+                dir: dir.to_path_buf(),
+                eval: s.eval_greedy,
+                eval_sampled: Some(s.eval_sampled),
+                log: Vec::new(),
+                demo_indices: s.demo_indices,
+                train_time_s: s.train_time_s,
+            })
+        }
+    }
+}
+
+/// Trains (or reuses) the expert of `env` and records (or reuses) its demonstrations.
+pub fn ensure_expert(root: &Path, env: EnvId, scale: &Scale) -> Result<Expert> {
+    let config = scale.expert(env);
+    let dir = root.join("experts").join(scale.expert_dir(env));
+    let summary_path = dir.join("summary.json");
+    let summary: expert::ExpertSummary = if summary_path.exists() {
+        let text = std::fs::read_to_string(dir.join("config.toml"))
+            .with_context(|| format!("{}: cannot read config.toml", dir.display()))?;
+        let saved: ExpertConfig = toml::from_str(&text)
+            .with_context(|| format!("{}/config.toml: not an expert config", dir.display()))?;
+        if saved != config {
+            bail!(
+                "{} holds an expert with other settings; delete it or choose another --out",
+                dir.display()
+            );
+        }
+        fsio::read_json(&summary_path)?
+    } else {
+        let resume = dir.join(run::CHECKPOINT).exists();
+        expert::run(&dir, &config, resume).with_context(|| format!("expert for {}", env.name()))?
+    };
+    let demo_seed = 1000 + config.seed;
+    let demos_path = dir.join("demos.json");
+    let demos = if demos_path.exists() {
+        Demos::load(&demos_path)?
+    } else {
+        let (_, p) = model::load_policy(&dir.join("policy.gairl"), Some(env))?;
+        let d = demos::record(
+            env,
+            &p.shape,
+            &p.weights,
+            scale.recorded_demos,
+            demo_seed,
+            false,
+            format!(
+                "expert {} (seed {}), sampled actions, recording seed {demo_seed}",
+                dir.display(),
+                config.seed
+            ),
+        );
+        d.save(&demos_path)?;
+        d
+    };
+    if demos.episodes.len() != scale.recorded_demos {
+        bail!(
+            "{}: holds {} demonstrations, expected {}; delete it to record again",
+            demos_path.display(),
+            demos.episodes.len(),
+            scale.recorded_demos
+        );
+    }
+    Ok(Expert {
+        env,
+        dir,
+        config,
+        summary,
+        demos,
+        demo_seed,
+    })
+}
+
+fn rel(root: &Path, p: &Path) -> String {
+    p.strip_prefix(root)
+        .unwrap_or(p)
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn write_manifest(
+    exp_dir: &Path,
+    name: Name,
+    scale: &Scale,
+    experts: &[Expert],
+    jobs: &[Job],
+    statuses: &[Status],
+    root: &Path,
+) -> Result<()> {
+    let experts: Vec<_> = experts
+        .iter()
+        .map(|e| {
+            let (m, s) = e.demos.return_stats();
+            serde_json::json!({
+                "env": e.env.name(),
+                "dir": rel(root, &e.dir),
+                "seed": e.config.seed,
+                "config": e.config,
+                "eval": { "mean": e.summary.eval.mean, "std": e.summary.eval.std,
+                          "episodes": e.summary.eval.episodes },
+                "kept_iteration": e.summary.kept_iteration,
+                "demos": { "file": rel(root, &e.dir.join("demos.json")), "episodes": e.demos.episodes.len(),
+                           "recording_seed": e.demo_seed, "return_mean": m, "return_std": s },
+            })
+        })
+        .collect();
+    let runs: Vec<_> = jobs
+        .iter()
+        .zip(statuses)
+        .map(|(j, s)| {
+            let (status, from) = match s {
+                Status::Done => ("done", None),
+                Status::Reused(p) => ("reused", Some(rel(root, p))),
+                Status::Partial => ("interrupted", None),
+                Status::New => ("pending", None),
+            };
+            let dir = match s {
+                Status::Reused(p) => p.clone(),
+                _ => exp_dir.join(&j.name),
+            };
+            let demo_indices = fsio::read_json::<serde_json::Value>(&dir.join("summary.json"))
+                .ok()
+                .and_then(|v| v.get("demo_indices").cloned());
+            serde_json::json!({
+                "name": j.name,
+                "group": j.group,
+                "seed": j.seed,
+                "status": status,
+                "reused_from": from,
+                "demo_indices": demo_indices,
+                "config": j.kind,
+            })
+        })
+        .collect();
+    fsio::write_json(
+        &exp_dir.join("runs.json"),
+        &serde_json::json!({
+            "experiment": name.as_str(),
+            "scale": scale,
+            "experts": experts,
+            "runs": runs,
+        }),
+    )
+}

@@ -1,0 +1,390 @@
+//! The experiments' settings and the runs each one plans.
+
+use super::{BcJob, Job, JobKind};
+use crate::bc::BcConfig;
+use crate::expert::ExpertConfig;
+use crate::irl::{Algo, TrainConfig};
+use crate::schedule::Schedule;
+use gairl_core::env::EnvId;
+use serde::Serialize;
+
+/// The experiments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Name {
+    /// Table 1: expert, BC, GAIRL, MixGan, OptionGan on CartPole-v0 and MountainCar-v0.
+    Table1,
+    /// Figures 2-4: each method with windows of n = 1, 2, 4, 8 states.
+    Frames,
+    /// Figures 5-6: MixGan and OptionGan with importance weights 0, 0.1, 0.25, 0.5.
+    Importance,
+    /// Figure 7: learning curves on MountainCar.
+    Mountaincar,
+    /// Figure 8: each reward option's gate activation along each state dimension.
+    Options,
+    /// Fixed against adaptive schedule, with and without the mutual-information penalty.
+    Schedule,
+    /// Every experiment, one after the other.
+    All,
+}
+
+impl Name {
+    /// Every experiment (not `All`), in the order `all` runs them.
+    pub const EVERY: [Name; 6] = [
+        Name::Table1,
+        Name::Mountaincar,
+        Name::Frames,
+        Name::Importance,
+        Name::Options,
+        Name::Schedule,
+    ];
+
+    /// Folder and command name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Name::Table1 => "table1",
+            Name::Frames => "frames",
+            Name::Importance => "importance",
+            Name::Mountaincar => "mountaincar",
+            Name::Options => "options",
+            Name::Schedule => "schedule",
+            Name::All => "all",
+        }
+    }
+
+    /// Environments whose experts the experiment needs.
+    pub fn envs(self) -> Vec<EnvId> {
+        match self {
+            Name::Table1 => vec![EnvId::CartPoleV0, EnvId::MountainCarV0],
+            Name::Mountaincar => vec![EnvId::MountainCarV0],
+            Name::All => vec![EnvId::CartPoleV0, EnvId::MountainCarV0],
+            _ => vec![EnvId::CartPoleV0],
+        }
+    }
+}
+
+/// Settings of the runs on one task.
+#[derive(Debug, Clone, Serialize)]
+pub struct TaskScale {
+    /// TRPO iterations of the adversarial runs.
+    pub iterations: u64,
+    /// Steps per batch (whole episodes until at least this many).
+    pub batch_steps: usize,
+    /// Demonstrations per run.
+    pub n_demos: usize,
+    /// Evaluation episodes of the final policy.
+    pub eval_episodes: usize,
+    /// The expert's training.
+    pub expert: ExpertConfig,
+}
+
+/// Every setting of every experiment at one scale.
+#[derive(Debug, Clone, Serialize)]
+pub struct Scale {
+    /// `default`, `paper-scale` or `quick`.
+    pub mode: &'static str,
+    /// Run seeds.
+    pub seeds: Vec<u64>,
+    /// CartPole-v0 (Table 1, options).
+    pub cartpole: TaskScale,
+    /// MountainCar-v0 (Table 1, Figure 7).
+    pub mountaincar: TaskScale,
+    /// Iterations of the frames and importance curves.
+    pub curve_iterations: u64,
+    /// Demonstrations of the frames and importance runs (the paper's section 5.4: 20).
+    pub curve_demos: usize,
+    /// Iterations of the schedule comparison.
+    pub schedule_iterations: u64,
+    /// Weight of the mutual-information penalty in the schedule comparison.
+    pub mi_weight: f64,
+    /// Grid points per state dimension of the options mesh.
+    pub mesh_points: usize,
+    /// Demonstrations recorded from each expert.
+    pub recorded_demos: usize,
+    /// Behavioural-cloning gradient steps.
+    pub bc_steps: usize,
+}
+
+impl Scale {
+    /// The default: the paper's CartPole settings; MountainCar with 10000-step batches
+    /// (50 rollouts of 200 steps instead of 200) and 100 iterations instead of 300, which
+    /// fits Table 1 in well under an hour on two cores.
+    pub fn default_scale(seeds: u64, expert_seed: u64) -> Scale {
+        Scale {
+            mode: "default",
+            seeds: (1..=seeds).collect(),
+            cartpole: TaskScale {
+                iterations: 30,
+                batch_steps: 4000,
+                n_demos: 10,
+                eval_episodes: 20,
+                expert: ExpertConfig {
+                    env: "cartpole-v0".into(),
+                    seed: expert_seed,
+                    ..ExpertConfig::default()
+                },
+            },
+            mountaincar: TaskScale {
+                iterations: 100,
+                batch_steps: 10_000,
+                n_demos: 50,
+                eval_episodes: 200,
+                expert: ExpertConfig {
+                    env: "mountaincar-v0".into(),
+                    seed: expert_seed,
+                    iterations: 200,
+                    batch_steps: 10_000,
+                    ..ExpertConfig::default()
+                },
+            },
+            curve_iterations: 50,
+            curve_demos: 20,
+            schedule_iterations: 200,
+            mi_weight: 0.5,
+            mesh_points: 9,
+            recorded_demos: 100,
+            bc_steps: BcConfig::default().steps,
+        }
+    }
+
+    /// The paper's MountainCar scale: 200 rollouts (40000 steps) per iteration, 300
+    /// iterations.
+    pub fn paper(seeds: u64, expert_seed: u64) -> Scale {
+        let mut s = Scale::default_scale(seeds, expert_seed);
+        s.mode = "paper-scale";
+        s.mountaincar.iterations = 300;
+        s.mountaincar.batch_steps = 40_000;
+        s
+    }
+
+    /// Tiny settings: every experiment in about a minute (for tests).
+    pub fn quick(seeds: u64, expert_seed: u64) -> Scale {
+        let mut s = Scale::default_scale(seeds, expert_seed);
+        s.mode = "quick";
+        for t in [&mut s.cartpole, &mut s.mountaincar] {
+            t.iterations = 7;
+            t.batch_steps = 1000;
+            t.n_demos = 5;
+            t.eval_episodes = 3;
+            t.expert.iterations = 4;
+            t.expert.batch_steps = 1000;
+            t.expert.eval_episodes = 3;
+        }
+        s.curve_iterations = 7;
+        s.curve_demos = 5;
+        s.schedule_iterations = 12;
+        s.mesh_points = 4;
+        s.recorded_demos = 10;
+        s.bc_steps = 100;
+        s
+    }
+
+    /// The settings of one task.
+    pub fn task(&self, env: EnvId) -> &TaskScale {
+        match env {
+            EnvId::MountainCarV0 => &self.mountaincar,
+            _ => &self.cartpole,
+        }
+    }
+
+    /// The expert's configuration for `env`.
+    pub fn expert(&self, env: EnvId) -> ExpertConfig {
+        self.task(env).expert.clone()
+    }
+
+    /// The expert's folder name in `DIR/experts/` (the default and paper scales share
+    /// their experts).
+    pub fn expert_dir(&self, env: EnvId) -> String {
+        let seed = self.task(env).expert.seed;
+        if self.mode == "quick" {
+            format!("{}-s{seed}-quick", env.name())
+        } else {
+            format!("{}-s{seed}", env.name())
+        }
+    }
+
+    /// The adversarial runs' settings on `env` with the task's scale.
+    pub fn irl(&self, env: EnvId, algo: Algo, seed: u64) -> TrainConfig {
+        let t = self.task(env);
+        let mut c = TrainConfig {
+            algo,
+            env: env.name().into(),
+            seed,
+            iterations: t.iterations,
+            batch_steps: t.batch_steps,
+            n_demos: t.n_demos,
+            eval_episodes: t.eval_episodes,
+            ..TrainConfig::default()
+        };
+        c.loss.importance_weight = 0.25;
+        c
+    }
+
+    fn bc(&self, env: EnvId, seed: u64) -> BcJob {
+        let t = self.task(env);
+        BcJob {
+            env: env.name().into(),
+            n_demos: t.n_demos,
+            eval_episodes: t.eval_episodes,
+            bc: BcConfig {
+                seed,
+                steps: self.bc_steps,
+                ..BcConfig::default()
+            },
+        }
+    }
+}
+
+/// Short name of an environment in run names.
+fn short(env: EnvId) -> &'static str {
+    match env {
+        EnvId::MountainCarV0 => "mountaincar",
+        _ => "cartpole",
+    }
+}
+
+/// The three adversarial methods.
+pub const ALGOS: [Algo; 3] = [Algo::Gairl, Algo::Mixgan, Algo::Optiongan];
+
+/// Windows of the frames experiment.
+pub const WINDOWS: [usize; 4] = [1, 2, 4, 8];
+
+/// Importance weights of the importance experiment.
+pub const IMPORTANCE: [f64; 4] = [0.0, 0.1, 0.25, 0.5];
+
+/// Variants of the schedule experiment: (name, algorithm, adaptive, with MI penalty).
+pub const SCHEDULES: [(&str, Algo, bool, bool); 6] = [
+    ("gairl-fixed", Algo::Gairl, false, false),
+    ("gairl-adaptive", Algo::Gairl, true, false),
+    ("mixgan-fixed", Algo::Mixgan, false, false),
+    ("mixgan-adaptive", Algo::Mixgan, true, false),
+    ("mixgan-fixed-mi", Algo::Mixgan, false, true),
+    ("mixgan-adaptive-mi", Algo::Mixgan, true, true),
+];
+
+/// Group name of a table1 run.
+pub fn table1_group(env: EnvId, method: &str) -> String {
+    format!("{}/{method}", env.name())
+}
+
+/// Group name of a frames run.
+pub fn frames_group(algo: Algo, n: usize) -> String {
+    format!("{} n={n}", algo.name())
+}
+
+/// Group name of an importance run.
+pub fn importance_group(algo: Algo, w: f64) -> String {
+    format!("{} w={w}", algo.name())
+}
+
+/// Every run of experiment `name` at `scale`, in a fixed order.
+pub fn jobs(name: Name, scale: &Scale) -> Vec<Job> {
+    let mut out = Vec::new();
+    let irl = |name: String, group: String, c: TrainConfig| Job {
+        name,
+        group,
+        seed: c.seed,
+        kind: JobKind::Irl(c),
+    };
+    match name {
+        Name::All => {
+            for n in Name::EVERY {
+                out.extend(jobs(n, scale));
+            }
+        }
+        Name::Table1 => {
+            for env in [EnvId::CartPoleV0, EnvId::MountainCarV0] {
+                for &seed in &scale.seeds {
+                    out.push(Job {
+                        name: format!("{}-bc-s{seed}", short(env)),
+                        group: table1_group(env, "bc"),
+                        seed,
+                        kind: JobKind::Bc(scale.bc(env, seed)),
+                    });
+                    for algo in ALGOS {
+                        out.push(irl(
+                            format!("{}-{}-s{seed}", short(env), algo.name()),
+                            table1_group(env, algo.name()),
+                            scale.irl(env, algo, seed),
+                        ));
+                    }
+                }
+            }
+        }
+        Name::Mountaincar => {
+            for algo in ALGOS {
+                for &seed in &scale.seeds {
+                    out.push(irl(
+                        format!("{}-s{seed}", algo.name()),
+                        algo.name().into(),
+                        scale.irl(EnvId::MountainCarV0, algo, seed),
+                    ));
+                }
+            }
+        }
+        Name::Frames => {
+            for algo in ALGOS {
+                for n in WINDOWS {
+                    for &seed in &scale.seeds {
+                        let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
+                        c.window = n;
+                        c.iterations = scale.curve_iterations;
+                        c.n_demos = scale.curve_demos;
+                        out.push(irl(
+                            format!("{}-n{n}-s{seed}", algo.name()),
+                            frames_group(algo, n),
+                            c,
+                        ));
+                    }
+                }
+            }
+        }
+        Name::Importance => {
+            for algo in [Algo::Mixgan, Algo::Optiongan] {
+                for w in IMPORTANCE {
+                    for &seed in &scale.seeds {
+                        let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
+                        c.window = 4;
+                        c.iterations = scale.curve_iterations;
+                        c.n_demos = scale.curve_demos;
+                        c.loss.importance_weight = w;
+                        out.push(irl(
+                            format!("{}-imp{w}-s{seed}", algo.name()),
+                            importance_group(algo, w),
+                            c,
+                        ));
+                    }
+                }
+            }
+        }
+        Name::Options => {
+            for algo in [Algo::Mixgan, Algo::Optiongan] {
+                for &seed in &scale.seeds {
+                    let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
+                    c.window = 1;
+                    out.push(irl(
+                        format!("{}-n1-s{seed}", algo.name()),
+                        algo.name().into(),
+                        c,
+                    ));
+                }
+            }
+        }
+        Name::Schedule => {
+            for (variant, algo, adaptive, mi) in SCHEDULES {
+                for &seed in &scale.seeds {
+                    let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
+                    c.iterations = scale.schedule_iterations;
+                    if adaptive {
+                        c.schedule = Schedule::adaptive();
+                    }
+                    if mi {
+                        c.loss.mi_weight = scale.mi_weight;
+                    }
+                    out.push(irl(format!("{variant}-s{seed}"), variant.into(), c));
+                }
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,227 @@
+//! `gairl experiment`: every experiment at `--quick` scale writes well-formed CSV, SVG and
+//! Markdown, lists its runs with their settings, resumes an interrupted run bit for bit, and
+//! skips finished runs when invoked again.
+
+use gairl_core::env::EnvId;
+use gairl_trainer::experiment::{self, JobKind, Name, Options, Scale, plan};
+use gairl_trainer::irl;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::SystemTime;
+
+fn tmp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("gairl-exp-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    p
+}
+
+fn quick(out: &Path) -> Options {
+    Options {
+        out: out.to_path_buf(),
+        scale: Scale::quick(2, 1),
+        jobs: 0,
+        plan_only: false,
+        command: "test".into(),
+    }
+}
+
+/// Every line has as many fields as the header, and there is at least one data line.
+fn check_csv(path: &Path) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header = lines.next().expect("header");
+    let fields = header.split(',').count();
+    assert!(fields >= 2, "{}: header {header:?}", path.display());
+    let mut rows = 0;
+    for (k, l) in lines.enumerate() {
+        assert_eq!(
+            l.split(',').count(),
+            fields,
+            "{} line {}: {l:?}",
+            path.display(),
+            k + 2
+        );
+        assert!(
+            !l.contains("NaN") && !l.contains("inf"),
+            "{}: {l}",
+            path.display()
+        );
+        rows += 1;
+    }
+    assert!(rows > 0, "{}: no data", path.display());
+}
+
+fn check_svg(path: &Path) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(text.starts_with("<svg "), "{}", path.display());
+    assert!(text.trim_end().ends_with("</svg>"), "{}", path.display());
+    assert!(
+        text.contains("<path") || text.contains("<polyline"),
+        "{}: no lines drawn",
+        path.display()
+    );
+    assert!(!text.contains("NaN"), "{}: NaN in the plot", path.display());
+    // Legends and axis labels.
+    assert!(text.contains("iteration") || text.contains("cart position"));
+}
+
+fn check_md(path: &Path) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(text.contains("\n# "), "{}: no title", path.display());
+    let table: Vec<&str> = text.lines().filter(|l| l.starts_with('|')).collect();
+    assert!(table.len() >= 3, "{}: no table", path.display());
+    assert!(table.iter().any(|l| l.starts_with("|---|")));
+    assert!(
+        !text.contains("NaN"),
+        "{}: NaN in the table",
+        path.display()
+    );
+}
+
+fn mtime(p: &Path) -> SystemTime {
+    std::fs::metadata(p).unwrap().modified().unwrap()
+}
+
+#[test]
+fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
+    let root = tmp("all");
+    let opts = quick(&root);
+    // An interrupted run inside the table1 folder, to be resumed by the experiment.
+    let cp = experiment::ensure_expert(&root, EnvId::CartPoleV0, &opts.scale).unwrap();
+    assert_eq!(cp.demos.episodes.len(), opts.scale.recorded_demos);
+    let jobs = plan::jobs(Name::Table1, &opts.scale);
+    let job = jobs
+        .iter()
+        .find(|j| j.name == "cartpole-mixgan-s2")
+        .unwrap()
+        .clone();
+    let JobKind::Irl(cfg) = &job.kind else {
+        panic!("not an adversarial run")
+    };
+    let partial = root.join("table1").join(&job.name);
+    assert!(irl::run_until(&partial, cfg, &cp.demos, false, Some(3)).is_err());
+    assert_eq!(
+        experiment::status(&root, Name::Table1, &job).unwrap(),
+        experiment::Status::Partial
+    );
+
+    let reports = experiment::run(Name::All, &opts).unwrap();
+    assert_eq!(reports.len(), 6);
+    let expected: [(&str, &[&str]); 6] = [
+        (
+            "table1",
+            &["table1.md", "table1.csv", "curves.csv", "table1-curves.svg"],
+        ),
+        (
+            "mountaincar",
+            &["mountaincar.md", "curves.csv", "fig7-mountaincar.svg"],
+        ),
+        (
+            "frames",
+            &[
+                "frames.md",
+                "frames.csv",
+                "curves.csv",
+                "fig2-gairl.svg",
+                "fig3-mixgan.svg",
+                "fig4-optiongan.svg",
+            ],
+        ),
+        (
+            "importance",
+            &[
+                "importance.md",
+                "importance.csv",
+                "curves.csv",
+                "fig5-mixgan.svg",
+                "fig6-optiongan.svg",
+            ],
+        ),
+        (
+            "options",
+            &[
+                "options.md",
+                "options.csv",
+                "fig8-mixgan-s1.svg",
+                "fig8-optiongan-s2.svg",
+            ],
+        ),
+        (
+            "schedule",
+            &[
+                "schedule.md",
+                "schedule.csv",
+                "curves.csv",
+                "schedule-curves.svg",
+            ],
+        ),
+    ];
+    for ((name, files), rep) in expected.iter().zip(&reports) {
+        assert_eq!(&rep.name, name);
+        assert!(rep.total > 0);
+        assert_eq!(rep.ran + rep.skipped + rep.reused, rep.total, "{rep:?}");
+        let dir = root.join(name);
+        for f in files.iter().chain(&["runs.csv"]) {
+            assert!(rep.files.iter().any(|g| g == f), "{name}: {f} not reported");
+            let p = dir.join(f);
+            match p.extension().and_then(|e| e.to_str()) {
+                Some("csv") => check_csv(&p),
+                Some("svg") => check_svg(&p),
+                Some("md") => check_md(&p),
+                _ => unreachable!(),
+            }
+        }
+        // The manifest lists every run with its settings and seed.
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("runs.json")).unwrap()).unwrap();
+        let runs = manifest["runs"].as_array().unwrap();
+        assert_eq!(runs.len(), rep.total);
+        for r in runs {
+            assert!(r["seed"].as_u64().is_some(), "{r}");
+            assert!(r["config"].is_object(), "{r}");
+            let st = r["status"].as_str().unwrap();
+            assert!(st == "done" || st == "reused", "{name}: {r}");
+            assert!(r["demo_indices"].is_array(), "{r}");
+        }
+        assert!(!manifest["experts"].as_array().unwrap().is_empty());
+        assert!(dir.join("meta.json").exists());
+    }
+    // Table 1 has a row per task next to the paper's.
+    let t1 = std::fs::read_to_string(root.join("table1/table1.md")).unwrap();
+    assert!(t1.contains("| CartPole-v0 |") && t1.contains("| MountainCar-v0 |"));
+    assert!(t1.contains("-121.68 ± 11.1"));
+    // Identical settings in two experiments are trained once.
+    assert!(reports[1].reused > 0, "mountaincar reuses table1's runs");
+
+    // The interrupted run was resumed and ended as an uninterrupted one does.
+    let fresh = tmp("fresh");
+    irl::run(&fresh, cfg, &cp.demos, false).unwrap();
+    assert!(
+        std::fs::read(fresh.join("model.gairl")).unwrap()
+            == std::fs::read(partial.join("model.gairl")).unwrap(),
+        "the resumed run differs from an uninterrupted one"
+    );
+    std::fs::remove_dir_all(&fresh).unwrap();
+
+    // A second invocation (through the binary) trains nothing and leaves the runs alone.
+    let summary = partial.join("summary.json");
+    let before = mtime(&summary);
+    let out = Command::new(env!("CARGO_BIN_EXE_gairl"))
+        .args(["experiment", "all", "--quick", "--out"])
+        .arg(&root)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        stdout.matches("(0 trained now").count(),
+        6,
+        "second invocation trained something:\n{stdout}"
+    );
+    assert_eq!(mtime(&summary), before);
+    std::fs::remove_dir_all(&root).unwrap();
+}
