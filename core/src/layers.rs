@@ -47,8 +47,8 @@ impl Dense {
     pub fn forward<P: Params + ?Sized>(&self, p: &P, offset: usize, x: &[f32], y: &mut [f32]) {
         let out = self.output;
         let Some(y) = y.get_mut(..out) else { return };
-        p.copy_to(offset + self.bias_offset(), y);
-        p.gemv(offset, x.get(..self.input).unwrap_or(x), y);
+        let bias = offset.saturating_add(self.bias_offset());
+        p.gemv_bias(offset, bias, x.get(..self.input).unwrap_or(x), y);
     }
 }
 
@@ -90,7 +90,7 @@ impl Conv1d {
     ///
     /// For each output step the taps inside the input are consecutive, and so are both
     /// their kernel rows `K[k][c]` (row `k * in_ch + c`) and their inputs `x[t + k - 1][c]`
-    /// (time-major): the step is one [`Params::gemv`] over those rows, which adds them in
+    /// (time-major): the step is one [`Params::gemv_bias`] over those rows, which adds them in
     /// exactly the documented order (`k`, then `c`, ascending).
     pub fn forward<P: Params + ?Sized>(&self, p: &P, offset: usize, x: &[f32], y: &mut [f32]) {
         let (ic, oc) = (self.in_ch, self.out_ch);
@@ -99,23 +99,16 @@ impl Conv1d {
         }
         let bias = offset.saturating_add(self.bias_offset());
         for (t, yt) in y.chunks_exact_mut(oc).take(self.length).enumerate() {
-            p.copy_to(bias, yt);
             // Taps k_lo..k_hi are inside: k >= 1 - t and t + k <= length.
             let k_lo = if t == 0 { 1 } else { 0 };
             let k_hi = KERNEL.min(self.length.saturating_add(1).saturating_sub(t));
-            if k_lo >= k_hi {
-                continue;
-            }
-            let src = t + k_lo - 1;
-            let end = (src + k_hi - k_lo).saturating_mul(ic);
-            let Some(xs) = x.get(src.saturating_mul(ic)..end) else {
-                continue;
-            };
-            p.gemv(
-                offset.saturating_add(k_lo.saturating_mul(ic).saturating_mul(oc)),
-                xs,
-                yt,
-            );
+            let src = (t + k_lo).saturating_sub(1);
+            let taps = k_hi.saturating_sub(k_lo);
+            let xs = x
+                .get(src.saturating_mul(ic)..(src + taps).saturating_mul(ic))
+                .unwrap_or(&[]);
+            let rows = offset.saturating_add(k_lo.saturating_mul(ic).saturating_mul(oc));
+            p.gemv_bias(rows, bias, xs, yt);
         }
     }
 }

@@ -40,6 +40,17 @@ pub trait Params {
             self.axpy(offset + i * n, xi, acc);
         }
     }
+
+    /// A dense layer: `out[j] = (...((b[j] + x[0] W[0][j]) + x[1] W[1][j]) + ...)` with the
+    /// biases `b` (`out.len()` values) at `bias` and `W` as in [`Params::gemv`].
+    ///
+    /// Bit-identical to [`Params::copy_to`] of the biases then [`Params::gemv`] (the
+    /// default does exactly that); faster implementations start their registers from the
+    /// biases instead of storing and reloading them.
+    fn gemv_bias(&self, offset: usize, bias: usize, x: &[f32], out: &mut [f32]) {
+        self.copy_to(bias, out);
+        self.gemv(offset, x, out);
+    }
 }
 
 impl Params for [f32] {
@@ -75,7 +86,20 @@ impl Params for [f32] {
         let Some(w) = self.get(offset..offset.saturating_add(x.len().saturating_mul(n))) else {
             return;
         };
-        blocked_gemv(w, x, acc);
+        blocked_gemv(w, x, None, acc);
+    }
+
+    fn gemv_bias(&self, offset: usize, bias: usize, x: &[f32], out: &mut [f32]) {
+        let n = out.len();
+        let w = self.get(offset..offset.saturating_add(x.len().saturating_mul(n)));
+        match (w, self.get(bias..bias.saturating_add(n))) {
+            (Some(w), Some(b)) => blocked_gemv(w, x, Some(b), out),
+            // Out of range: exactly what the two separate calls do.
+            _ => {
+                self.copy_to(bias, out);
+                self.gemv(offset, x, out);
+            }
+        }
     }
 }
 
@@ -136,30 +160,31 @@ impl<'a> Source for LeSource<'a> {
     }
 }
 
-/// `acc += x W` for the matrix `w` of `x.len()` rows and `acc.len()` columns (`w` holds
-/// exactly that many values).
+/// `acc = init + x W` for the matrix `w` of `x.len()` rows and `acc.len()` columns (`w`
+/// holds exactly that many values), where `init` is a row of `acc.len()` values (the
+/// biases) or, for `None`, the old `acc`.
 #[inline]
-fn blocked_gemv<S: Source>(w: S, x: &[f32], acc: &mut [f32]) {
+fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32]) {
     let n = acc.len();
-    if n == 0 || x.is_empty() {
+    if n == 0 {
         return;
     }
     match n {
-        1 => small::<S, 1>(w, x, acc),
-        2 => small::<S, 2>(w, x, acc),
-        3 => small::<S, 3>(w, x, acc),
-        4 => small::<S, 4>(w, x, acc),
-        5 => small::<S, 5>(w, x, acc),
-        6 => small::<S, 6>(w, x, acc),
-        7 => small::<S, 7>(w, x, acc),
+        1 => small::<S, 1>(w, x, init, acc),
+        2 => small::<S, 2>(w, x, init, acc),
+        3 => small::<S, 3>(w, x, init, acc),
+        4 => small::<S, 4>(w, x, init, acc),
+        5 => small::<S, 5>(w, x, init, acc),
+        6 => small::<S, 6>(w, x, init, acc),
+        7 => small::<S, 7>(w, x, init, acc),
         _ => match pass_groups(n) {
-            2 => passes::<S, 8>(w, x, acc),
-            3 => passes::<S, 12>(w, x, acc),
-            4 => passes::<S, 16>(w, x, acc),
-            5 => passes::<S, 20>(w, x, acc),
-            6 => passes::<S, 24>(w, x, acc),
-            7 => passes::<S, 28>(w, x, acc),
-            _ => passes::<S, 32>(w, x, acc),
+            2 => passes::<S, 8>(w, x, init, acc),
+            3 => passes::<S, 12>(w, x, init, acc),
+            4 => passes::<S, 16>(w, x, init, acc),
+            5 => passes::<S, 20>(w, x, init, acc),
+            6 => passes::<S, 24>(w, x, init, acc),
+            7 => passes::<S, 28>(w, x, init, acc),
+            _ => passes::<S, 32>(w, x, init, acc),
         },
     }
 }
@@ -186,7 +211,7 @@ const fn pass_groups(n: usize) -> usize {
 
 /// All outputs in passes of `W` (`8 <= W <= acc.len()`).
 #[inline(always)]
-fn passes<S: Source, const W: usize>(w: S, x: &[f32], acc: &mut [f32]) {
+fn passes<S: Source, const W: usize>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32]) {
     let n = acc.len();
     if W > n {
         return;
@@ -195,19 +220,29 @@ fn passes<S: Source, const W: usize>(w: S, x: &[f32], acc: &mut [f32]) {
     while done < n {
         // The last pass ends at n, overlapping the previous one if W does not divide n.
         let j0 = if done + W <= n { done } else { n - W };
-        pass::<S, W>(w, x, j0, done, acc);
+        pass::<S, W>(w, x, init, j0, done, acc);
         done = j0 + W;
     }
 }
 
 /// Outputs `j0..j0 + W` over all rows; stores those from `store_from` on.
 #[inline(always)]
-fn pass<S: Source, const W: usize>(w: S, x: &[f32], j0: usize, store_from: usize, acc: &mut [f32]) {
+fn pass<S: Source, const W: usize>(
+    w: S,
+    x: &[f32],
+    init: Option<S::Row>,
+    j0: usize,
+    store_from: usize,
+    acc: &mut [f32],
+) {
     let n = acc.len();
-    let Some(init) = acc.get(j0..j0 + W) else {
-        return;
+    let start = match init {
+        Some(b) => S::block::<W>(b, j0),
+        None => acc
+            .get(j0..j0 + W)
+            .and_then(|v| <[f32; W]>::try_from(v).ok()),
     };
-    let Ok(mut a) = <[f32; W]>::try_from(init) else {
+    let Some(mut a) = start else {
         return;
     };
     for (row, &xi) in w.rows(n).zip(x) {
@@ -231,11 +266,13 @@ fn pass<S: Source, const W: usize>(w: S, x: &[f32], j0: usize, store_from: usize
 
 /// `N < 8` outputs: one scalar sum each, all in one pass over the rows.
 #[inline(always)]
-fn small<S: Source, const N: usize>(w: S, x: &[f32], acc: &mut [f32]) {
+fn small<S: Source, const N: usize>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32]) {
     let Ok(a) = <&mut [f32; N]>::try_from(&mut *acc) else {
         return;
     };
-    let mut s = *a;
+    let Some(mut s) = init.map_or(Some(*a), |b| S::block::<N>(b, 0)) else {
+        return;
+    };
     for (row, &xi) in w.rows(N).zip(x) {
         if let Some(r) = S::block::<N>(row, 0) {
             for j in 0..N {
@@ -314,7 +351,22 @@ impl Params for LeBytes<'_> {
             return;
         };
         if let Some(w) = self.range(offset, rows_n) {
-            blocked_gemv(LeSource(w), x, acc);
+            blocked_gemv(LeSource(w), x, None, acc);
+        }
+    }
+
+    fn gemv_bias(&self, offset: usize, bias: usize, x: &[f32], out: &mut [f32]) {
+        let n = out.len();
+        let w = x
+            .len()
+            .checked_mul(n)
+            .and_then(|rows_n| self.range(offset, rows_n));
+        match (w, self.range(bias, n)) {
+            (Some(w), Some(b)) => blocked_gemv(LeSource(w), x, Some(b), out),
+            _ => {
+                self.copy_to(bias, out);
+                self.gemv(offset, x, out);
+            }
         }
     }
 }
@@ -360,6 +412,30 @@ mod tests {
         }
         assert_eq!(fast.map(f32::to_bits), slow.map(f32::to_bits));
         assert_eq!(rows * n, w.len());
+    }
+
+    #[test]
+    fn gemv_bias_equals_copy_then_gemv() {
+        let w: [f32; 128] = core::array::from_fn(|i| libm::sinf(i as f32 * 0.77) * 5.0);
+        let mut bytes = [0u8; 512];
+        for (c, v) in bytes.chunks_exact_mut(4).zip(w) {
+            c.copy_from_slice(&v.to_le_bytes());
+        }
+        let le = LeBytes::new(&bytes).unwrap();
+        let x: [f32; 7] = core::array::from_fn(|i| libm::cosf(i as f32 * 1.9) * 30.0);
+        // 1..=12 outputs from offset 2, biases after the matrix; and biases out of range.
+        for n in 1..=12 {
+            for bias in [2 + 7 * n, 200] {
+                let mut want = [1.0f32; 12];
+                w[..].copy_to(bias, &mut want[..n]);
+                w[..].gemv(2, &x, &mut want[..n]);
+                let (mut a, mut b) = ([1.0f32; 12], [1.0f32; 12]);
+                w[..].gemv_bias(2, bias, &x, &mut a[..n]);
+                le.gemv_bias(2, bias, &x, &mut b[..n]);
+                assert_eq!(a.map(f32::to_bits), want.map(f32::to_bits), "{n}");
+                assert_eq!(b.map(f32::to_bits), a.map(f32::to_bits), "{n}");
+            }
+        }
     }
 
     #[test]
