@@ -15,6 +15,7 @@ pub mod bc;
 pub mod cli;
 pub mod demos;
 pub mod eval;
+pub mod experiment;
 pub mod expert;
 pub mod fixtures;
 pub mod fsio;

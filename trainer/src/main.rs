@@ -35,6 +35,8 @@ enum Command {
     Export(cli::ExportArgs),
     /// Print what a model file holds and check it.
     Inspect(InspectArgs),
+    /// Run one of the paper's experiments (or all): many runs, resumable, with tables and plots.
+    Experiment(gairl_trainer::experiment::ExperimentArgs),
     /// Regenerate the golden fixtures (models and expected outputs) deterministically.
     Fixtures(FixturesArgs),
 }
@@ -62,6 +64,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => cli::eval(a),
         Command::Train(a) => cli::train(a),
         Command::Export(a) => cli::export(a),
+        Command::Experiment(a) => gairl_trainer::experiment::run_cli(a),
         Command::Inspect(a) => cli::inspect(&a.file).context("inspect"),
         Command::Fixtures(a) => gairl_trainer::fixtures::generate(&a.out).map(|files| {
             println!(
