@@ -311,6 +311,10 @@ impl<P: Params + ?Sized> Params for OffsetParams<'_, P> {
     fn gemv(&self, offset: usize, x: &[f32], acc: &mut [f32]) {
         self.0.gemv(self.1.saturating_add(offset), x, acc)
     }
+    fn gemv_bias(&self, offset: usize, bias: usize, x: &[f32], out: &mut [f32]) {
+        let (o, b) = (self.1.saturating_add(offset), self.1.saturating_add(bias));
+        self.0.gemv_bias(o, b, x, out)
+    }
 }
 
 #[cfg(test)]
