@@ -107,8 +107,10 @@ pub struct Scale {
 
 impl Scale {
     /// The default: the paper's CartPole settings; MountainCar with 10000-step batches
-    /// (50 rollouts of 200 steps instead of 200) and 100 iterations instead of 300, which
-    /// fits Table 1 in well under an hour on two cores.
+    /// (50 rollouts of 200 steps instead of 200) and 200 iterations instead of 300, which
+    /// fits Table 1 in well under an hour on two cores. Fewer iterations are not enough: the
+    /// adversarial runs find the goal only after 50-100 iterations (measured: at 100, one
+    /// of two GAIRL seeds had found it).
     pub fn default_scale(seeds: u64, expert_seed: u64) -> Scale {
         Scale {
             mode: "default",
@@ -125,7 +127,7 @@ impl Scale {
                 },
             },
             mountaincar: TaskScale {
-                iterations: 100,
+                iterations: 200,
                 batch_steps: 10_000,
                 n_demos: 50,
                 eval_episodes: 200,
