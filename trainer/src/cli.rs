@@ -68,6 +68,9 @@ pub struct ExpertArgs {
     /// Episodes of the final evaluation.
     #[arg(long)]
     pub eval_episodes: Option<usize>,
+    /// Baseline of the advantages: auto (= linear for experts), linear or mlp.
+    #[arg(long, value_enum)]
+    pub baseline: Option<crate::pg::BaselineKind>,
     /// TOML file with any of the settings (flags override it).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -97,6 +100,9 @@ impl ExpertArgs {
         }
         if let Some(v) = self.eval_episodes {
             c.eval_episodes = v;
+        }
+        if let Some(b) = self.baseline {
+            c.policy.baseline = b;
         }
         c.validate()?;
         Ok(c)
@@ -520,6 +526,10 @@ pub struct TrainArgs {
     /// Reward form: d, d-minus-one, log-d or neg-log-one-minus-d.
     #[arg(long, value_parser = ["d", "d-minus-one", "log-d", "neg-log-one-minus-d"])]
     pub reward_form: Option<String>,
+    /// Baseline of the policy's advantages: auto (MLP on MountainCar, linear otherwise),
+    /// linear or mlp.
+    #[arg(long, value_enum)]
+    pub baseline: Option<crate::pg::BaselineKind>,
     /// TOML file with any of the settings (flags override it).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -572,6 +582,9 @@ impl TrainArgs {
             } else {
                 crate::schedule::Schedule::default()
             };
+        }
+        if let Some(b) = self.baseline {
+            c.policy.baseline = b;
         }
         if let Some(f) = &self.reward_form {
             c.reward_form = Some(match f.as_str() {

@@ -665,7 +665,10 @@ pub fn run_until(
             TrainState {
                 policy: PolicyLearner::new(
                     env,
-                    config.policy,
+                    PolicyConfig {
+                        baseline: config.policy.baseline.for_adversarial(env),
+                        ..config.policy
+                    },
                     &mut streams.get(Purpose::Init, 0, 0),
                 ),
                 reward: RewardLearner::new(shape, config.disc_adam, &streams),

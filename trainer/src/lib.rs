@@ -33,3 +33,4 @@ pub mod rollout;
 pub mod run;
 pub mod schedule;
 pub mod trpo;
+pub mod value;

@@ -4,9 +4,10 @@
 
 use crate::baseline::{LinearBaseline, discounted_returns, gae, normalise};
 use crate::init;
-use crate::rng::Rng32;
+use crate::rng::{Rng32, Streams};
 use crate::rollout::Path;
 use crate::trpo::{self, PolicyBatch, TrpoConfig, TrpoStats};
+use crate::value::{MlpBaseline, ValueConfig};
 use gairl_core::env::EnvId;
 use gairl_core::math::Activation;
 use gairl_core::policy::PolicyShape;
@@ -30,8 +31,46 @@ pub struct PolicyConfig {
     /// state, instead of treating the cut as a terminal state (rllab's convention, which
     /// tells the policy that the states before the limit are bad; Pardo et al. 2018).
     pub bootstrap_truncated: bool,
+    /// The baseline: rllab's linear feature baseline (the paper's), an MLP value function,
+    /// or `auto` (the default): linear, except for adversarial runs on MountainCar.
+    pub baseline: BaselineKind,
+    /// Settings of the MLP value function (used with `baseline = "mlp"`).
+    pub value: ValueConfig,
     /// TRPO settings.
     pub trpo: TrpoConfig,
+}
+
+/// Which baseline estimates the values behind the advantages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum BaselineKind {
+    /// The MLP for adversarial runs on MountainCar, the linear baseline everywhere else
+    /// (see [`BaselineKind::for_adversarial`]).
+    #[default]
+    Auto,
+    /// rllab's linear feature baseline (`baseline.rs`), as in the paper.
+    Linear,
+    /// A tanh MLP fitted by Adam (`value.rs`).
+    Mlp,
+}
+
+impl BaselineKind {
+    /// What `Auto` means for an adversarial (GAIRL, MixGan, OptionGan) run on `env`.
+    ///
+    /// Measured on MountainCar-v0 (GAIRL, seed 1, 50 demos, 10000-step batches): with the
+    /// linear baseline the policy never reached the goal in 200 iterations (it swings ever
+    /// higher but turns back, although the learned reward rates the expert's paths far above
+    /// its own: -30 against -57 discounted); with the MLP it reached -100 by iteration 25.
+    /// The linear features `[o, o^2, t]` cannot represent a value that depends on the
+    /// car's energy and the time left together. The experts keep the paper's linear baseline:
+    /// with energy shaping it solves MountainCar, and the MLP had not after 84 iterations.
+    pub fn for_adversarial(self, env: EnvId) -> BaselineKind {
+        match (self, env) {
+            (BaselineKind::Auto, EnvId::MountainCarV0) => BaselineKind::Mlp,
+            (BaselineKind::Auto, _) => BaselineKind::Linear,
+            (k, _) => k,
+        }
+    }
 }
 
 impl Default for PolicyConfig {
@@ -43,6 +82,8 @@ impl Default for PolicyConfig {
             gae_lambda: 1.0,
             normalise_advantages: true,
             bootstrap_truncated: true,
+            baseline: BaselineKind::Auto,
+            value: ValueConfig::default(),
             trpo: TrpoConfig::default(),
         }
     }
@@ -69,6 +110,7 @@ impl PolicyConfig {
                 self.gae_lambda
             ));
         }
+        self.value.validate()?;
         self.trpo.validate()
     }
 
@@ -95,6 +137,10 @@ pub struct PolicyLearner {
     pub params: Vec<f32>,
     /// The baseline, fitted on the previous batch.
     pub baseline: LinearBaseline,
+    /// The MLP value function, when `config.baseline` is `mlp` (it then replaces
+    /// `baseline`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value_net: Option<MlpBaseline>,
 }
 
 impl PolicyLearner {
@@ -102,11 +148,17 @@ impl PolicyLearner {
     pub fn new(env: EnvId, config: PolicyConfig, rng: &mut Rng32) -> Self {
         let shape = config.shape(env);
         let params = init::init_policy(&shape, rng);
+        // Drawn after the policy, and only for the MLP, so linear-baseline runs see exactly
+        // the draws they always did.
+        // `Auto` is linear here; adversarial runs resolve it first.
+        let value_net = (config.baseline == BaselineKind::Mlp)
+            .then(|| MlpBaseline::new(config.value, shape.obs_dim, &Streams::new(rng.next_u64())));
         PolicyLearner {
             config,
             shape,
             params,
             baseline: LinearBaseline::default(),
+            value_net,
         }
     }
 
@@ -117,7 +169,10 @@ impl PolicyLearner {
         let mut batch = PolicyBatch::default();
         let mut returns = Vec::with_capacity(paths.len());
         for (path, r) in paths.iter().zip(rewards) {
-            let values = self.baseline.predict(path, d);
+            let values = match &self.value_net {
+                Some(v) => v.predict(path),
+                None => self.baseline.predict(path, d),
+            };
             let tail = if c.bootstrap_truncated && !path.terminated {
                 values[path.len()]
             } else {
@@ -134,7 +189,28 @@ impl PolicyLearner {
             normalise(&mut batch.advantages);
         }
         let stats = trpo::update(&self.shape, &mut self.params, &batch, &c.trpo);
-        self.baseline.fit(paths, &returns, d);
+        match &mut self.value_net {
+            Some(v) => v.fit(paths, &returns),
+            None => self.baseline.fit(paths, &returns, d),
+        }
         stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_baseline_is_the_mlp_only_for_adversarial_mountaincar() {
+        use BaselineKind::*;
+        assert_eq!(Auto.for_adversarial(EnvId::MountainCarV0), Mlp);
+        assert_eq!(Auto.for_adversarial(EnvId::CartPoleV0), Linear);
+        assert_eq!(Linear.for_adversarial(EnvId::MountainCarV0), Linear);
+        assert_eq!(Mlp.for_adversarial(EnvId::CartPoleV1), Mlp);
+        // For experts (and anything built directly), `Auto` has no value network.
+        let mut rng = crate::rng::Streams::new(1).get(crate::rng::Purpose::Init, 0, 0);
+        let p = PolicyLearner::new(EnvId::MountainCarV0, PolicyConfig::default(), &mut rng);
+        assert!(p.value_net.is_none());
     }
 }

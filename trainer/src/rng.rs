@@ -26,6 +26,8 @@ pub enum Purpose {
     Eval = 6,
     /// Anything else a test or tool needs.
     Other = 7,
+    /// The MLP value function's initialisation and minibatch shuffles.
+    ValueFit = 8,
 }
 
 /// The source of every random stream of a run.

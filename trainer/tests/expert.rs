@@ -105,3 +105,32 @@ fn cartpole_expert_reaches_200() {
     assert_eq!(s.eval.mean, 200.0, "{}", s.eval);
     std::fs::remove_dir_all(out).unwrap();
 }
+
+#[test]
+fn mlp_baseline_is_used_deterministic_and_resumable() {
+    use gairl_trainer::pg::BaselineKind;
+    let mut c = small();
+    c.policy.baseline = BaselineKind::Mlp;
+    let (one, two, parts, linear) = (tmp("m1"), tmp("m2"), tmp("mparts"), tmp("mlin"));
+    par::with_threads(1, || expert::run(&one, &c, false)).unwrap();
+    par::with_threads(2, || expert::run(&two, &c, false)).unwrap();
+    assert!(expert::run_until(&parts, &c, false, Some(2)).is_err());
+    expert::run(&parts, &c, true).unwrap();
+    expert::run(&linear, &small(), false).unwrap();
+    let model = |d: &PathBuf| std::fs::read(d.join("policy.gairl")).unwrap();
+    assert!(model(&one) == model(&two), "1 and 2 threads differ");
+    assert!(model(&one) == model(&parts), "resumed run differs");
+    assert!(
+        model(&one) != model(&linear),
+        "the MLP baseline must change the advantages, so the policy"
+    );
+    let cp: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(one.join("checkpoint.json")).unwrap()).unwrap();
+    assert!(
+        cp.to_string().contains("value_net"),
+        "the value network must be checkpointed"
+    );
+    for d in [one, two, parts, linear] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
