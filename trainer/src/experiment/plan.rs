@@ -107,10 +107,10 @@ pub struct Scale {
 
 impl Scale {
     /// The default: the paper's CartPole settings; MountainCar with 10000-step batches
-    /// (50 rollouts of 200 steps instead of 200) and 200 iterations instead of 300, which
-    /// fits Table 1 in well under an hour on two cores. Fewer iterations are not enough: the
-    /// adversarial runs find the goal only after 50-100 iterations (measured: at 100, one
-    /// of two GAIRL seeds had found it).
+    /// (50 rollouts of 200 steps instead of 200) and 100 iterations instead of 300, which
+    /// fits Table 1 in well under an hour on two cores. With the MLP baseline that the
+    /// adversarial runs use on MountainCar, GAIRL reached the expert's level by iteration
+    /// 25 (seed 1); with the paper's linear baseline, 200 iterations were not enough.
     pub fn default_scale(seeds: u64, expert_seed: u64) -> Scale {
         Scale {
             mode: "default",
@@ -127,7 +127,7 @@ impl Scale {
                 },
             },
             mountaincar: TaskScale {
-                iterations: 200,
+                iterations: 100,
                 batch_steps: 10_000,
                 n_demos: 50,
                 eval_episodes: 200,
