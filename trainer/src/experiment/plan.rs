@@ -255,13 +255,15 @@ pub const WINDOWS: [usize; 4] = [1, 2, 4, 8];
 pub const IMPORTANCE: [f64; 4] = [0.0, 0.1, 0.25, 0.5];
 
 /// Variants of the schedule experiment: (name, algorithm, adaptive, with MI penalty).
-pub const SCHEDULES: [(&str, Algo, bool, bool); 6] = [
+pub const SCHEDULES: [(&str, Algo, bool, bool); 8] = [
     ("gairl-fixed", Algo::Gairl, false, false),
     ("gairl-adaptive", Algo::Gairl, true, false),
     ("mixgan-fixed", Algo::Mixgan, false, false),
     ("mixgan-adaptive", Algo::Mixgan, true, false),
     ("mixgan-fixed-mi", Algo::Mixgan, false, true),
     ("mixgan-adaptive-mi", Algo::Mixgan, true, true),
+    ("optiongan-fixed", Algo::Optiongan, false, false),
+    ("optiongan-adaptive", Algo::Optiongan, true, false),
 ];
 
 /// Group name of a table1 run.
