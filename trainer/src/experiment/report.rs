@@ -823,6 +823,34 @@ fn options(
     write_text(dir, "options.csv", &csv, files)
 }
 
+/// Mean squared correlation between the reward options' outputs `D` over every window of
+/// the expert's demonstrations, for the model of run `r` (`None` without a gate).
+fn option_correlation(r: &RunResult, expert: &Expert) -> Result<Option<f64>> {
+    let spec = model::load(&r.dir.join("model.gairl"))?;
+    let Some(reward) = spec.reward else {
+        bail!("{}: no reward model", r.dir.display());
+    };
+    let shape = reward.shape;
+    if !shape.has_gate() {
+        return Ok(None);
+    }
+    let (d, n, omega) = (shape.disc.obs_dim, shape.disc.window, shape.options);
+    let windows = crate::irl::path_windows(&expert.demos.to_paths(), d, n);
+    let mut scratch = vec![0.0f32; shape.scratch_len()];
+    let mut out = Vec::new();
+    for w in windows.chunks_exact(n * d) {
+        shape.forward(&reward.weights[..], w, &mut scratch)?;
+        let (z, _) = shape
+            .logits_and_gate(&scratch)
+            .ok_or_else(|| anyhow::anyhow!("scratch too short"))?;
+        out.extend(z.iter().map(|&zi| 1.0 / (1.0 + libm::exp(-(zi as f64)))));
+    }
+    let samples = out.len() / omega;
+    Ok(Some(crate::grad::reward_loss::options_mean_sq_correlation(
+        &out, omega, samples,
+    )))
+}
+
 fn schedule(
     dir: &Path,
     scale: &Scale,
@@ -836,7 +864,7 @@ fn schedule(
     let mut curves = Vec::new();
     let mut rows = Vec::new();
     let mut csv = String::from(
-        "variant,seeds,final_across_seeds_mean,final_across_seeds_std,pooled_mean,pooled_std,final_batch_mean,final_batch_std,holds,last50_share_at_expert,first_reach_median,disc_epochs_mean\n",
+        "variant,seeds,final_across_seeds_mean,final_across_seeds_std,pooled_mean,pooled_std,final_batch_mean,final_batch_std,holds,last50_share_at_expert,first_reach_median,disc_epochs_mean,options_corr2_mean\n",
     );
     for (variant, _, _, _) in SCHEDULES {
         let runs = group(results, variant);
@@ -881,14 +909,24 @@ fn schedule(
             .map(|r| r.log.iter().map(|l| l.disc_epochs).sum::<usize>() as f64)
             .sum::<f64>()
             / runs.len().max(1) as f64;
+        let e = expert_of(experts, env)?;
+        let corr: Vec<f64> = runs
+            .iter()
+            .map(|r| option_correlation(r, e))
+            .collect::<Result<Vec<_>>>()?
+            .into_iter()
+            .flatten()
+            .collect();
+        let corr_mean = (!corr.is_empty()).then(|| corr.iter().sum::<f64>() / corr.len() as f64);
         let _ = writeln!(
             csv,
-            "{variant},{},{sm},{ss},{pm_},{ps},{fm},{fs},{holds},{share},{},{epochs}",
+            "{variant},{},{sm},{ss},{pm_},{ps},{fm},{fs},{holds},{share},{},{epochs},{}",
             runs.len(),
             first
                 .get(first.len() / 2)
                 .map(|v| v.to_string())
-                .unwrap_or_default()
+                .unwrap_or_default(),
+            corr_mean.map(|v| v.to_string()).unwrap_or_default()
         );
         rows.push(vec![
             variant.to_string(),
@@ -898,6 +936,10 @@ fn schedule(
             format!("{:.0} %", 100.0 * share),
             first_median,
             format!("{epochs:.0}"),
+            corr_mean.map_or("–".into(), |v| {
+                let per: Vec<String> = corr.iter().map(|c| format!("{c:.3}")).collect();
+                format!("{v:.3} ({})", per.join(", "))
+            }),
         ]);
         panels.push(curve_panel(
             variant,
@@ -928,6 +970,7 @@ fn schedule(
         "Last 50 iterations at ≥ 195",
         "First iteration at ≥ 195 (median)",
         "Discriminator epochs (mean)",
+        "Options' mean corr² on expert windows (per seed)",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -935,11 +978,12 @@ fn schedule(
     let mut md = header(scale, "# Update schedule and mutual-information penalty");
     let _ = write!(
         md,
-        "CartPole-v0, {} demos, {}-step batches, {} iterations, window 4, importance 0.25. Fixed: 3 discriminator epochs every 6 TRPO iterations. Adaptive: the paper's section 3.3.3 rule (`Schedule::adaptive()`). MI: mean squared correlation penalty between options, weight {}.\n\n{}\n{NOTES} The std across seeds of the final batch is the variance measure asked for.\n",
+        "CartPole-v0, {} demos, {}-step batches, {} iterations, window 4, importance 0.25. Fixed: 3 discriminator epochs every 6 TRPO iterations. Adaptive: the paper's section 3.3.3 rule (`Schedule::adaptive()`). MI: mean squared correlation penalty between options, weight {}. The last column is what that penalty minimises, measured on the final reward model over every window of the expert's {} demonstrations (mean over option pairs of the squared Pearson correlation of their outputs D).\n\n{}\n{NOTES} The std across seeds of the final batch is the variance measure asked for.\n",
         scale.cartpole.n_demos,
         scale.cartpole.batch_steps,
         scale.schedule_iterations,
         scale.mi_weight,
+        scale.recorded_demos,
         md_table(&headers, &rows)
     );
     write_text(dir, "schedule.md", &md, files)?;

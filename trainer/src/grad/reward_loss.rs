@@ -394,6 +394,19 @@ fn importance_term(
     (libm::sqrt(cv2), w * cv2)
 }
 
+/// The mean over option pairs of the squared correlation of their outputs `D` over `n`
+/// samples (`d` is `[n][omega]`): what the mutual-information penalty minimises.
+pub fn options_mean_sq_correlation(d: &[f64], omega: usize, n: usize) -> f64 {
+    if d.len() < n * omega {
+        return 0.0;
+    }
+    let off = RewardLoss {
+        mi_weight: 0.0,
+        ..RewardLoss::default()
+    };
+    mi_term(&off, d, omega, n, &mut []).0
+}
+
 /// Mean squared correlation between the options' outputs and `mi_weight` times it, adding
 /// its gradient into `dz`.
 ///
