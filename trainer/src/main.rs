@@ -54,7 +54,27 @@ struct InspectArgs {
     file: PathBuf,
 }
 
+/// `gairl ... | head` closes our stdout early, and `println!` then panics. Exit quietly
+/// with the status a shell expects of a process killed by SIGPIPE (128 + 13) instead of
+/// printing a panic; any other panic keeps the default report.
+fn exit_quietly_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    exit_quietly_on_broken_pipe();
     let cli = Cli::parse();
     let result: Result<()> = par::with_threads(cli.threads, || match cli.command {
         Command::Quickstart(a) => cli::quickstart(a),

@@ -295,3 +295,22 @@ fn expert_demos_bc_eval_export_end_to_end() {
     assert!(ok && out.contains("policy: 4 -> 100 -> 100 -> 2"), "{out}");
     std::fs::remove_dir_all(d).unwrap();
 }
+
+#[test]
+fn a_closed_stdout_ends_the_command_quietly() {
+    // `gairl experiment ... --plan | head`: thousands of lines into a pipe nobody reads.
+    let out = tmp("pipe");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gairl"))
+        .args(["experiment", "table1", "--plan", "--seeds", "3000", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let r = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(141), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let _ = std::fs::remove_dir_all(out);
+}
