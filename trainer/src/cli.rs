@@ -265,18 +265,15 @@ pub fn bc(a: BcArgs) -> Result<()> {
         c.seed,
         true,
     );
-    let spec = model::ModelSpec {
-        env,
-        policy: Some(model::PolicySpec {
-            shape: r.shape,
-            weights: r.params.clone(),
-        }),
-        reward: None,
-        meta: model::meta("bc", c.seed, c.steps as u64),
-    };
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create folder", a.out.display()))?;
-    model::save(&a.out.join("policy.gairl"), &spec)?;
+    model::save_policy(
+        &a.out.join("policy.gairl"),
+        env,
+        r.shape,
+        &r.params,
+        model::meta("bc", c.seed, c.steps as u64),
+    )?;
     fsio::write_atomic(&a.out.join("config.toml"), toml::to_string(&c)?.as_bytes())?;
     let mut csv = String::from("step,loss\n");
     for (s, l) in &r.curve {

@@ -560,16 +560,13 @@ fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalRes
             let ev = |greedy| {
                 eval::evaluate(env, &r.shape, &r.params, b.eval_episodes, b.bc.seed, greedy)
             };
-            let spec = model::ModelSpec {
+            model::save_policy(
+                &dir.join("policy.gairl"),
                 env,
-                policy: Some(model::PolicySpec {
-                    shape: r.shape,
-                    weights: r.params.clone(),
-                }),
-                reward: None,
-                meta: model::meta("bc", b.bc.seed, b.bc.steps as u64),
-            };
-            model::save(&dir.join("policy.gairl"), &spec)?;
+                r.shape,
+                &r.params,
+                model::meta("bc", b.bc.seed, b.bc.steps as u64),
+            )?;
             let s = BcSummary {
                 eval_greedy: ev(true),
                 eval_sampled: ev(false),

@@ -375,16 +375,13 @@ pub fn run_until(
         &format!("expert on {}", env.name()),
         Some(env.reward_threshold()),
     )?;
-    let spec = model::ModelSpec {
+    model::save_policy(
+        &out.join("policy.gairl"),
         env,
-        policy: Some(model::PolicySpec {
-            shape: l.shape,
-            weights: params.clone(),
-        }),
-        reward: None,
-        meta: model::meta("expert-trpo", config.seed, config.iterations),
-    };
-    model::save(&out.join("policy.gairl"), &spec)?;
+        l.shape,
+        &params,
+        model::meta("expert-trpo", config.seed, config.iterations),
+    )?;
     let eval = eval::evaluate(
         env,
         &l.shape,

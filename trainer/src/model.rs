@@ -3,6 +3,7 @@
 use crate::fsio;
 use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
+use gairl_core::policy::PolicyShape;
 pub use gairl_runtime::{MetaSpec, ModelSpec, PolicySpec, RewardSpec};
 use std::path::Path;
 
@@ -24,6 +25,26 @@ pub fn save(path: &Path, spec: &ModelSpec) -> Result<()> {
     let bytes = gairl_runtime::encode(spec)
         .map_err(|e| anyhow::anyhow!("{}: cannot encode model: {e}", path.display()))?;
     fsio::write_atomic(path, &bytes)
+}
+
+/// Writes a model file holding only a policy (experts, behavioural cloning).
+pub fn save_policy(
+    path: &Path,
+    env: EnvId,
+    shape: PolicyShape,
+    weights: &[f32],
+    meta: MetaSpec,
+) -> Result<()> {
+    let spec = ModelSpec {
+        env,
+        policy: Some(PolicySpec {
+            shape,
+            weights: weights.to_vec(),
+        }),
+        reward: None,
+        meta,
+    };
+    save(path, &spec)
 }
 
 /// Reads and fully validates a model file.

@@ -84,12 +84,44 @@ pub struct MlpBaseline {
     pub seed: u64,
 }
 
-/// Activations of one forward pass.
+/// One sample's activations and back-propagated errors, reused from sample to sample.
 struct Trace {
     x: Vec<f64>,
     h1: Vec<f64>,
     h2: Vec<f64>,
+    d1: Vec<f64>,
+    d2: Vec<f64>,
     out: f64,
+}
+
+impl Trace {
+    fn new(hidden: usize) -> Self {
+        Trace {
+            x: Vec::new(),
+            h1: vec![0.0; hidden],
+            h2: vec![0.0; hidden],
+            d1: vec![0.0; hidden],
+            d2: vec![0.0; hidden],
+            out: 0.0,
+        }
+    }
+}
+
+/// `out = tanh(b + x W)` for `W` of `x.len()` rows and `out.len()` columns, summed in row
+/// order.
+fn tanh_dense(x: &[f64], w: &[f32], b: &[f32], out: &mut [f64]) {
+    let h = out.len();
+    for (o, &bj) in out.iter_mut().zip(b) {
+        *o = bj as f64;
+    }
+    for (i, &xi) in x.iter().enumerate() {
+        for (o, &wij) in out.iter_mut().zip(&w[i * h..(i + 1) * h]) {
+            *o += xi * wij as f64;
+        }
+    }
+    for o in out.iter_mut() {
+        *o = libm::tanh(*o);
+    }
 }
 
 impl MlpBaseline {
@@ -134,57 +166,50 @@ impl MlpBaseline {
         x.push(t as f64 / 100.0);
     }
 
-    fn forward(&self, x: Vec<f64>) -> Trace {
+    /// Fills `tr.h1`, `tr.h2` and `tr.out` from `tr.x`.
+    fn forward(&self, tr: &mut Trace) {
         let h = self.config.hidden;
-        let n_in = x.len();
-        let p = &self.params;
-        let (w1, rest) = p.split_at(n_in * h);
+        let n_in = tr.x.len();
+        let (w1, rest) = self.params.split_at(n_in * h);
         let (b1, rest) = rest.split_at(h);
         let (w2, rest) = rest.split_at(h * h);
         let (b2, rest) = rest.split_at(h);
         let (w3, b3) = rest.split_at(h);
-        let dense = |input: &[f64], w: &[f32], b: &[f32]| -> Vec<f64> {
-            let mut a: Vec<f64> = b.iter().map(|&v| v as f64).collect();
-            for (i, &xi) in input.iter().enumerate() {
-                for (aj, &wij) in a.iter_mut().zip(&w[i * h..(i + 1) * h]) {
-                    *aj += xi * wij as f64;
-                }
-            }
-            a.iter().map(|&v| libm::tanh(v)).collect()
-        };
-        let h1 = dense(&x, w1, b1);
-        let h2 = dense(&h1, w2, b2);
-        let out = h2
+        tanh_dense(&tr.x, w1, b1, &mut tr.h1);
+        tanh_dense(&tr.h1, w2, b2, &mut tr.h2);
+        tr.out = tr
+            .h2
             .iter()
             .zip(w3)
             .fold(b3[0] as f64, |acc, (&a, &w)| acc + a * w as f64);
-        Trace { x, h1, h2, out }
     }
 
-    /// Adds `d loss / d params` for `loss = 0.5 * (out - y)^2` to `grad`.
-    fn backward(&self, tr: &Trace, y: f64, grad: &mut [f64]) {
+    /// Adds `d loss / d params` for `loss = 0.5 * (out - y)^2` to `grad`, after
+    /// [`MlpBaseline::forward`] on `tr`.
+    fn backward(&self, tr: &mut Trace, y: f64, grad: &mut [f64]) {
         let h = self.config.hidden;
         let n_in = tr.x.len();
         let e = tr.out - y;
         let p = &self.params;
         let o_w2 = n_in * h + h;
         let o_w3 = o_w2 + h * h + h;
+        let Trace {
+            x, h1, h2, d1, d2, ..
+        } = tr;
         // Output layer.
-        let mut d2 = vec![0.0; h];
         for j in 0..h {
-            grad[o_w3 + j] += e * tr.h2[j];
-            d2[j] = e * p[o_w3 + j] as f64 * (1.0 - tr.h2[j] * tr.h2[j]);
+            grad[o_w3 + j] += e * h2[j];
+            d2[j] = e * p[o_w3 + j] as f64 * (1.0 - h2[j] * h2[j]);
         }
         grad[o_w3 + h] += e;
         // Second hidden layer.
-        let mut d1 = vec![0.0; h];
         for i in 0..h {
             let mut back = 0.0;
             for j in 0..h {
-                grad[o_w2 + i * h + j] += tr.h1[i] * d2[j];
+                grad[o_w2 + i * h + j] += h1[i] * d2[j];
                 back += p[o_w2 + i * h + j] as f64 * d2[j];
             }
-            d1[i] = back * (1.0 - tr.h1[i] * tr.h1[i]);
+            d1[i] = back * (1.0 - h1[i] * h1[i]);
         }
         for j in 0..h {
             grad[o_w2 + h * h + j] += d2[j];
@@ -192,7 +217,7 @@ impl MlpBaseline {
         // First hidden layer.
         for i in 0..n_in {
             for j in 0..h {
-                grad[i * h + j] += tr.x[i] * d1[j];
+                grad[i * h + j] += x[i] * d1[j];
             }
         }
         for j in 0..h {
@@ -206,11 +231,12 @@ impl MlpBaseline {
             return vec![0.0; path.len() + 1];
         }
         let d = self.obs_dim;
-        let mut x = Vec::new();
+        let mut tr = Trace::new(self.config.hidden);
         (0..=path.len())
             .map(|t| {
-                self.input(&path.obs[t * d..(t + 1) * d], t, &mut x);
-                self.y_mean + self.y_std * self.forward(std::mem::take(&mut x)).out
+                self.input(&path.obs[t * d..(t + 1) * d], t, &mut tr.x);
+                self.forward(&mut tr);
+                self.y_mean + self.y_std * tr.out
             })
             .collect()
     }
@@ -258,7 +284,7 @@ impl MlpBaseline {
         self.y_std = libm::sqrt(var).max(1e-6);
         let mut order: Vec<usize> = (0..samples.len()).collect();
         let mut grad = vec![0.0; self.params.len()];
-        let mut x = Vec::new();
+        let mut tr = Trace::new(self.config.hidden);
         for epoch in 0..self.config.epochs {
             Streams::new(self.seed)
                 .get(Purpose::ValueFit, self.fits, epoch as u64)
@@ -267,9 +293,9 @@ impl MlpBaseline {
                 grad.iter_mut().for_each(|g| *g = 0.0);
                 for &s in mb {
                     let (k, t, y) = samples[s];
-                    self.input(&paths[k].obs[t * d..(t + 1) * d], t, &mut x);
-                    let tr = self.forward(std::mem::take(&mut x));
-                    self.backward(&tr, (y - self.y_mean) / self.y_std, &mut grad);
+                    self.input(&paths[k].obs[t * d..(t + 1) * d], t, &mut tr.x);
+                    self.forward(&mut tr);
+                    self.backward(&mut tr, (y - self.y_mean) / self.y_std, &mut grad);
                 }
                 let m = mb.len() as f64;
                 grad.iter_mut().for_each(|g| *g /= m);
@@ -310,9 +336,15 @@ mod tests {
         }
         let x = vec![0.3, -1.2, 0.7, 0.05];
         let y = 0.4;
+        let trace = |v: &MlpBaseline| {
+            let mut tr = Trace::new(v.config.hidden);
+            tr.x = x.clone();
+            v.forward(&mut tr);
+            tr
+        };
         let mut grad = vec![0.0; v.params.len()];
-        v.backward(&v.forward(x.clone()), y, &mut grad);
-        let loss = |v: &MlpBaseline| 0.5 * (v.forward(x.clone()).out - y).powi(2);
+        v.backward(&mut trace(&v), y, &mut grad);
+        let loss = |v: &MlpBaseline| 0.5 * (trace(v).out - y).powi(2);
         for (i, &g) in grad.iter().enumerate() {
             let h = 1e-2f32;
             let mut a = v.clone();

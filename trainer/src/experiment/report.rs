@@ -824,7 +824,8 @@ fn options(
 }
 
 /// Mean squared correlation between the reward options' outputs `D` over every window of
-/// the expert's demonstrations, for the model of run `r` (`None` without a gate).
+/// the expert's demonstrations (option logits collected here, correlated as in training),
+/// for the model of run `r` (`None` without a gate).
 fn option_correlation(r: &RunResult, expert: &Expert) -> Result<Option<f64>> {
     let spec = model::load(&r.dir.join("model.gairl"))?;
     let Some(reward) = spec.reward else {
@@ -837,17 +838,16 @@ fn option_correlation(r: &RunResult, expert: &Expert) -> Result<Option<f64>> {
     let (d, n, omega) = (shape.disc.obs_dim, shape.disc.window, shape.options);
     let windows = crate::irl::path_windows(&expert.demos.to_paths(), d, n);
     let mut scratch = vec![0.0f32; shape.scratch_len()];
-    let mut out = Vec::new();
+    let mut logits = Vec::new();
     for w in windows.chunks_exact(n * d) {
         shape.forward(&reward.weights[..], w, &mut scratch)?;
         let (z, _) = shape
             .logits_and_gate(&scratch)
             .ok_or_else(|| anyhow::anyhow!("scratch too short"))?;
-        out.extend(z.iter().map(|&zi| 1.0 / (1.0 + libm::exp(-(zi as f64)))));
+        logits.extend_from_slice(z);
     }
-    let samples = out.len() / omega;
     Ok(Some(crate::grad::reward_loss::options_mean_sq_correlation(
-        &out, omega, samples,
+        &logits, omega,
     )))
 }
 

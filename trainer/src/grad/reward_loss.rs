@@ -394,17 +394,20 @@ fn importance_term(
     (libm::sqrt(cv2), w * cv2)
 }
 
-/// The mean over option pairs of the squared correlation of their outputs `D` over `n`
-/// samples (`d` is `[n][omega]`): what the mutual-information penalty minimises.
-pub fn options_mean_sq_correlation(d: &[f64], omega: usize, n: usize) -> f64 {
-    if d.len() < n * omega {
-        return 0.0;
-    }
+/// The mean over option pairs of the squared correlation of their outputs
+/// `D = sigmoid(z)` over the samples of `logits` (`[n][omega]`): what the
+/// mutual-information penalty minimises, computed as in training.
+pub fn options_mean_sq_correlation(logits: &[f32], omega: usize) -> f64 {
+    let n = logits.len() / omega.max(1);
+    let d: Vec<f64> = logits[..n * omega]
+        .iter()
+        .map(|&z| sigmoid(f64::from(z)))
+        .collect();
     let off = RewardLoss {
         mi_weight: 0.0,
         ..RewardLoss::default()
     };
-    mi_term(&off, d, omega, n, &mut []).0
+    mi_term(&off, &d, omega, n, &mut []).0
 }
 
 /// Mean squared correlation between the options' outputs and `mi_weight` times it, adding
