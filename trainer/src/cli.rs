@@ -71,6 +71,9 @@ pub struct ExpertArgs {
     /// Baseline of the advantages: auto (= linear for experts), linear or mlp.
     #[arg(long, value_enum)]
     pub baseline: Option<crate::pg::BaselineKind>,
+    /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).
+    #[arg(long)]
+    pub entropy_coef: Option<f64>,
     /// TOML file with any of the settings (flags override it).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -103,6 +106,9 @@ impl ExpertArgs {
         }
         if let Some(b) = self.baseline {
             c.policy.baseline = b;
+        }
+        if let Some(v) = self.entropy_coef {
+            c.policy.trpo.entropy_coef = v;
         }
         c.validate()?;
         Ok(c)
@@ -527,6 +533,9 @@ pub struct TrainArgs {
     /// linear or mlp.
     #[arg(long, value_enum)]
     pub baseline: Option<crate::pg::BaselineKind>,
+    /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).
+    #[arg(long)]
+    pub entropy_coef: Option<f64>,
     /// TOML file with any of the settings (flags override it).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -582,6 +591,9 @@ impl TrainArgs {
         }
         if let Some(b) = self.baseline {
             c.policy.baseline = b;
+        }
+        if let Some(v) = self.entropy_coef {
+            c.policy.trpo.entropy_coef = v;
         }
         if let Some(f) = &self.reward_form {
             c.reward_form = Some(match f.as_str() {

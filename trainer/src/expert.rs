@@ -169,6 +169,9 @@ pub struct ExpertLogRow {
     pub surrogate_gain: f64,
     /// Whether TRPO accepted a step.
     pub accepted: bool,
+    /// Mean entropy (nats) of the policy that sampled the batch (absent in older logs).
+    #[serde(default)]
+    pub entropy: f64,
     /// Wall time since the run started, in seconds (excluded from determinism checks).
     pub wall_time_s: f64,
 }
@@ -205,12 +208,12 @@ pub fn write_logs(
     reference: Option<f64>,
 ) -> Result<()> {
     let mut csv = String::from(
-        "iteration,steps,episodes,return_mean,return_std,return_min,return_max,kl,surrogate_gain,accepted,wall_time_s\n",
+        "iteration,steps,episodes,return_mean,return_std,return_min,return_max,kl,surrogate_gain,accepted,entropy,wall_time_s\n",
     );
     let mut jsonl = String::new();
     for r in log {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
             r.iteration,
             r.steps,
             r.episodes,
@@ -221,6 +224,7 @@ pub fn write_logs(
             r.kl,
             r.surrogate_gain,
             r.accepted,
+            r.entropy,
             r.wall_time_s
         ));
         jsonl.push_str(&serde_json::to_string(r)?);
@@ -335,6 +339,7 @@ pub fn run_until(
             kl: stats.kl,
             surrogate_gain: stats.surrogate_gain,
             accepted: stats.accepted,
+            entropy: stats.entropy,
             wall_time_s: elapsed0 + t0.elapsed().as_secs_f64(),
         });
         start += 1;

@@ -482,6 +482,9 @@ pub struct TrainLogRow {
     pub surrogate_gain: f64,
     /// Whether TRPO accepted its step.
     pub accepted: bool,
+    /// Mean entropy (nats) of the policy that sampled the batch (absent in older logs).
+    #[serde(default)]
+    pub entropy: f64,
     /// Wall time since the start, in seconds.
     pub wall_time_s: f64,
 }
@@ -524,7 +527,7 @@ pub fn write_logs(
 ) -> Result<()> {
     let omega = log.first().map_or(0, |r| r.gate_load.len());
     let mut csv = String::from(
-        "iteration,steps,episodes,return_mean,return_std,reward_mean,reward_std,disc_epochs,disc_loss,acc_expert,acc_novice,policy_shift,disc_shift,kl,surrogate_gain,accepted,wall_time_s",
+        "iteration,steps,episodes,return_mean,return_std,reward_mean,reward_std,disc_epochs,disc_loss,acc_expert,acc_novice,policy_shift,disc_shift,kl,surrogate_gain,accepted,entropy,wall_time_s",
     );
     for k in 0..omega {
         let _ = write!(csv, ",gate_{k}");
@@ -534,7 +537,7 @@ pub fn write_logs(
     for r in log {
         let _ = write!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}",
             r.iteration,
             r.steps,
             r.episodes,
@@ -551,6 +554,7 @@ pub fn write_logs(
             r.kl,
             r.surrogate_gain,
             r.accepted,
+            r.entropy,
             r.wall_time_s
         );
         for g in &r.gate_load {
@@ -741,6 +745,7 @@ pub fn run_until(
             kl: stats.kl,
             surrogate_gain: stats.surrogate_gain,
             accepted: stats.accepted,
+            entropy: stats.entropy,
             wall_time_s: elapsed0 + t0.elapsed().as_secs_f64(),
         });
         it += 1;

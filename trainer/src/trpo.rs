@@ -6,6 +6,10 @@
 //! `diag(p) - p p^T`, then the backward pass `J^T`), the step `sqrt(2δ / x^T F x) x`, and a
 //! backtracking line search that takes the first step improving the surrogate within the
 //! KL bound, or else restores the old parameters.
+//!
+//! An optional entropy bonus (`entropy_coef`, the stabiliser the paper's conclusion lists)
+//! adds `β mean H(π_θ(·|s))` to the surrogate, so the step also keeps the policy from
+//! collapsing early; at `β = 0` (the default) the update is bit for bit the plain one.
 
 use crate::grad::policy::{BatchGrad, PolicyChunk, dot, forward_batch};
 use crate::par;
@@ -28,6 +32,8 @@ pub struct TrpoConfig {
     pub max_backtracks: usize,
     /// Use every k-th sample for Fisher-vector products (1 = all; baselines uses 5).
     pub fvp_subsample: usize,
+    /// Weight `β` of the mean policy entropy added to the surrogate (0 = none).
+    pub entropy_coef: f64,
 }
 
 impl Default for TrpoConfig {
@@ -39,6 +45,7 @@ impl Default for TrpoConfig {
             backtrack_ratio: 0.8,
             max_backtracks: 15,
             fvp_subsample: 1,
+            entropy_coef: 0.0,
         }
     }
 }
@@ -63,6 +70,12 @@ impl TrpoConfig {
         }
         if self.fvp_subsample == 0 {
             return Err("trpo.fvp_subsample must be at least 1".into());
+        }
+        if !(self.entropy_coef >= 0.0 && self.entropy_coef.is_finite()) {
+            return Err(format!(
+                "trpo.entropy_coef must be >= 0, got {}",
+                self.entropy_coef
+            ));
         }
         Ok(())
     }
@@ -102,6 +115,31 @@ pub struct TrpoStats {
     pub backtracks: usize,
     /// Whether the parameters changed.
     pub accepted: bool,
+    /// Mean entropy (nats) of the policy the batch was sampled with.
+    pub entropy: f64,
+}
+
+/// Entropy `H(p) = -Σ p log p` of one distribution, in nats (zero probabilities add 0).
+pub fn entropy(p: &[f32]) -> f64 {
+    let mut h = 0.0;
+    for &pj in p {
+        if pj > 0.0 {
+            h -= pj as f64 * libm::log(pj as f64);
+        }
+    }
+    h
+}
+
+/// Adds `β dH/dz` to `dl`, the gradient with respect to the logits `z` of a softmax `p`:
+/// `dH/dz_j = -p_j (log p_j + H)`.
+fn add_entropy_grad(p: &[f32], beta: f64, dl: &mut [f64]) {
+    let h = entropy(p);
+    for (dj, &pj) in dl.iter_mut().zip(p) {
+        if pj > 0.0 {
+            let pj = pj as f64;
+            *dj -= beta * pj * (libm::log(pj) + h);
+        }
+    }
 }
 
 /// The samples `idx` of `batch` in chunks of [`par::CHUNK`] (the chunks
@@ -140,11 +178,12 @@ pub fn update(
     batch: &PolicyBatch,
     cfg: &TrpoConfig,
 ) -> TrpoStats {
-    let rejected = TrpoStats {
+    let mut rejected = TrpoStats {
         kl: 0.0,
         surrogate_gain: 0.0,
         backtracks: cfg.max_backtracks,
         accepted: false,
+        entropy: 0.0,
     };
     let n = batch.len();
     if n == 0
@@ -160,8 +199,19 @@ pub fn update(
     let bg = BatchGrad::new(shape, params);
     let chunks = prepare_chunks(&bg, batch, d, None);
     let inv_n = 1.0 / n as f64;
+    let beta = cfg.entropy_coef;
+    let entropy_sum = par::chunked_sum(n, 1, |range| {
+        let chunk = &chunks[range.start / par::CHUNK];
+        let mut h = vec![0.0];
+        for p in chunk.forward().probs.chunks_exact(a_n) {
+            h[0] += entropy(p);
+        }
+        h
+    });
+    rejected.entropy = entropy_sum[0] * inv_n;
 
-    // Surrogate gradient at θ_old: mean A (onehot(a) - p) back through the network.
+    // Surrogate gradient at θ_old: mean A (onehot(a) - p) back through the network, plus
+    // the entropy bonus's gradient.
     let g = par::chunked_sum(n, np, |range| {
         let chunk = &chunks[range.start / par::CHUNK];
         debug_assert_eq!(chunk.len(), range.len());
@@ -179,6 +229,9 @@ pub fn update(
                     0.0
                 };
                 *dj = adv * (onehot - p[j] as f64);
+            }
+            if beta != 0.0 {
+                add_entropy_grad(p, beta, dl);
             }
         }
         bg.backward(chunk, &dl, &mut grad);
@@ -237,6 +290,9 @@ pub fn update(
             {
                 let a = batch.actions[i] as usize;
                 acc[0] += (p_new[a] as f64 / p_old[a] as f64) * batch.advantages[i];
+                if beta != 0.0 {
+                    acc[0] += beta * entropy(p_new);
+                }
                 let mut kl = 0.0;
                 for (&po, &pn) in p_old.iter().zip(p_new) {
                     if po > 0.0 {
@@ -263,6 +319,7 @@ pub fn update(
                 surrogate_gain: surr - surr_old,
                 backtracks: k,
                 accepted: true,
+                entropy: rejected.entropy,
             };
         }
         ratio *= cfg.backtrack_ratio;
@@ -347,6 +404,119 @@ mod tests {
             assert_eq!(bits(&p1), bits(&p2));
             assert_ne!(bits(&p1), bits(&params));
         }
+    }
+
+    #[test]
+    fn entropy_gradient_matches_central_differences() {
+        // dH/dz of a softmax, against differences of H(softmax(z)) in f64.
+        let softmax = |z: &[f64]| {
+            let m = z.iter().fold(f64::MIN, |m, &v| m.max(v));
+            let e: Vec<f64> = z.iter().map(|v| libm::exp(v - m)).collect();
+            let s: f64 = e.iter().sum();
+            e.iter().map(|v| v / s).collect::<Vec<f64>>()
+        };
+        let h = |z: &[f64]| -softmax(z).iter().map(|p| p * libm::log(*p)).sum::<f64>();
+        for z in [[0.3, -1.2, 0.7], [2.5, 0.0, -3.0], [0.0, 0.0, 0.0]] {
+            let p: Vec<f32> = softmax(&z).iter().map(|&v| v as f32).collect();
+            let mut dl = [0.0; 3];
+            add_entropy_grad(&p, 2.0, &mut dl);
+            for j in 0..3 {
+                let (mut up, mut down) = (z, z);
+                up[j] += 1e-5;
+                down[j] -= 1e-5;
+                let num = 2.0 * (h(&up) - h(&down)) / 2e-5;
+                assert!(
+                    (dl[j] - num).abs() < 1e-5,
+                    "z {z:?} j {j}: {} vs {num}",
+                    dl[j]
+                );
+            }
+        }
+        assert_eq!(entropy(&[1.0, 0.0]), 0.0);
+        assert!((entropy(&[0.5, 0.5]) - core::f64::consts::LN_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_entropy_bonus_raises_entropy_and_is_off_by_default() {
+        let shape = PolicyShape::paper(4, 2);
+        let (params, mut batch) = toy_batch(&shape, par::CHUNK + 77);
+        // No advantage at all: the plain surrogate cannot improve, so the step is rejected...
+        batch.advantages.iter_mut().for_each(|a| *a = 0.0);
+        let mut p0 = params.clone();
+        let plain = update(&shape, &mut p0, &batch, &TrpoConfig::default());
+        assert!(!plain.accepted, "{plain:?}");
+        assert_eq!(p0, params);
+        assert!(plain.entropy > 0.0 && plain.entropy < core::f64::consts::LN_2);
+        // ...while the entropy bonus alone moves the policy towards uniform actions.
+        let cfg = TrpoConfig {
+            entropy_coef: 0.1,
+            ..TrpoConfig::default()
+        };
+        let mut p1 = params.clone();
+        let s1 = update(&shape, &mut p1, &batch, &cfg);
+        assert!(s1.accepted, "{s1:?}");
+        assert_eq!(s1.entropy, plain.entropy);
+        let after = update(&shape, &mut p1.clone(), &batch, &TrpoConfig::default());
+        assert!(
+            after.entropy > s1.entropy,
+            "{} -> {}",
+            s1.entropy,
+            after.entropy
+        );
+        // The surrogate gain is β times the entropy gained.
+        let gained = after.entropy - s1.entropy;
+        assert!((s1.surrogate_gain - 0.1 * gained).abs() < 1e-9 * (1.0 + gained));
+        // And with advantages, β = 0 is the plain update bit for bit.
+        let (_, batch) = toy_batch(&shape, par::CHUNK + 77);
+        let (mut a, mut b) = (params.clone(), params.clone());
+        let explicit = TrpoConfig {
+            entropy_coef: 0.0,
+            ..TrpoConfig::default()
+        };
+        assert_eq!(
+            update(&shape, &mut a, &batch, &TrpoConfig::default()),
+            update(&shape, &mut b, &batch, &explicit)
+        );
+        assert_eq!(a, b);
+        assert!(
+            TrpoConfig {
+                entropy_coef: -0.1,
+                ..TrpoConfig::default()
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            TrpoConfig {
+                entropy_coef: f64::NAN,
+                ..TrpoConfig::default()
+            }
+            .validate()
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn update_with_entropy_bonus_is_bit_identical_for_any_thread_count() {
+        let shape = PolicyShape::paper(4, 2);
+        let (params, batch) = toy_batch(&shape, 2 * par::CHUNK + 77);
+        let cfg = TrpoConfig {
+            entropy_coef: 0.01,
+            ..TrpoConfig::default()
+        };
+        let run = |threads| {
+            let mut p = params.clone();
+            let stats = par::with_threads(threads, || update(&shape, &mut p, &batch, &cfg));
+            (p, stats)
+        };
+        let (p1, s1) = run(1);
+        let (p2, s2) = run(2);
+        assert!(s1.accepted, "{s1:?}");
+        assert_eq!(s1, s2);
+        assert_eq!(
+            p1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            p2.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
     }
 
     #[test]
