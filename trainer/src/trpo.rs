@@ -386,9 +386,10 @@ mod tests {
         let shape = PolicyShape::paper(4, 2);
         // More than two chunks, the last one partial.
         let (params, batch) = toy_batch(&shape, 2 * par::CHUNK + 77);
-        for sub in [1, 3] {
+        for (sub, beta) in [(1, 0.0), (3, 0.0), (1, 0.01)] {
             let cfg = TrpoConfig {
                 fvp_subsample: sub,
+                entropy_coef: beta,
                 ..TrpoConfig::default()
             };
             let run = |threads| {
@@ -493,29 +494,6 @@ mod tests {
             }
             .validate()
             .is_err()
-        );
-    }
-
-    #[test]
-    fn update_with_entropy_bonus_is_bit_identical_for_any_thread_count() {
-        let shape = PolicyShape::paper(4, 2);
-        let (params, batch) = toy_batch(&shape, 2 * par::CHUNK + 77);
-        let cfg = TrpoConfig {
-            entropy_coef: 0.01,
-            ..TrpoConfig::default()
-        };
-        let run = |threads| {
-            let mut p = params.clone();
-            let stats = par::with_threads(threads, || update(&shape, &mut p, &batch, &cfg));
-            (p, stats)
-        };
-        let (p1, s1) = run(1);
-        let (p2, s2) = run(2);
-        assert!(s1.accepted, "{s1:?}");
-        assert_eq!(s1, s2);
-        assert_eq!(
-            p1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
-            p2.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
         );
     }
 
