@@ -42,6 +42,40 @@ pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result
     })
 }
 
+/// The expert's settings: the defaults of its environment ([`ExpertConfig::for_env`]; the
+/// environment from `env_flag`, else the file's `env`, else CartPole-v0) with the TOML file
+/// at `path`, if any, laid over them.
+fn read_expert_config(path: Option<&Path>, env_flag: Option<&str>) -> Result<ExpertConfig> {
+    // Parsing into the type first keeps its error messages (line, unknown key) for bad files.
+    let file: ExpertConfig = read_config(path)?;
+    let env_name = env_flag.unwrap_or(&file.env);
+    let Some(env) = EnvId::parse(env_name) else {
+        return Ok(file); // `validate` names the unknown environment.
+    };
+    let Some(path) = path else {
+        return Ok(ExpertConfig::for_env(env));
+    };
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read config", path.display()))?;
+    let user: toml::Table =
+        toml::from_str(&text).with_context(|| format!("{}: not a TOML table", path.display()))?;
+    let mut merged = toml::Table::try_from(ExpertConfig::for_env(env))?;
+    overlay(&mut merged, user);
+    Ok(merged.try_into()?)
+}
+
+/// Lays `top` over `base`: tables merge key by key, anything else replaces.
+fn overlay(base: &mut toml::Table, top: toml::Table) {
+    for (k, v) in top {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
 fn parse_env(name: &str) -> Result<EnvId> {
     EnvId::parse(name).with_context(|| {
         format!(
@@ -53,16 +87,18 @@ fn parse_env(name: &str) -> Result<EnvId> {
 /// `gairl expert`.
 #[derive(Args, Debug)]
 pub struct ExpertArgs {
-    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0.
+    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0. Settings not given default
+    /// to the environment's recipe (MountainCar: 200 iterations of 10000 steps, entropy
+    /// bonus 0.01).
     #[arg(long)]
     pub env: Option<String>,
     /// Run seed.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// TRPO iterations.
+    /// TRPO iterations (default 60; 200 on MountainCar).
     #[arg(long)]
     pub iterations: Option<u64>,
-    /// Minimum steps per batch (whole episodes).
+    /// Minimum steps per batch, whole episodes (default 4000; 10000 on MountainCar).
     #[arg(long)]
     pub batch_steps: Option<usize>,
     /// Episodes of the final evaluation.
@@ -88,7 +124,7 @@ pub struct ExpertArgs {
 impl ExpertArgs {
     /// The resolved configuration.
     pub fn config(&self) -> Result<ExpertConfig> {
-        let mut c: ExpertConfig = read_config(self.config.as_deref())?;
+        let mut c = read_expert_config(self.config.as_deref(), self.env.as_deref())?;
         if let Some(v) = &self.env {
             c.env = v.clone();
         }
@@ -648,9 +684,8 @@ pub struct QuickstartArgs {
 pub fn quickstart(a: QuickstartArgs) -> Result<()> {
     let env = parse_env(&a.env)?;
     let expert_cfg = ExpertConfig {
-        env: env.name().into(),
         seed: a.seed,
-        ..ExpertConfig::default()
+        ..ExpertConfig::for_env(env)
     };
     let expert_dir = a.out.join("expert");
     let resume = expert_dir.join(crate::run::CHECKPOINT).exists();

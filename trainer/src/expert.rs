@@ -87,6 +87,22 @@ impl Default for ExpertConfig {
 }
 
 impl ExpertConfig {
+    /// The defaults for `env`: [`ExpertConfig::default`] on CartPole; on MountainCar the
+    /// recipe that reached the goal on seeds 1-5 (200 iterations of 10000 steps and an
+    /// entropy bonus of 0.01; without the bonus seed 3 never found the goal).
+    pub fn for_env(env: EnvId) -> ExpertConfig {
+        let mut c = ExpertConfig {
+            env: env.name().into(),
+            ..ExpertConfig::default()
+        };
+        if env == EnvId::MountainCarV0 {
+            c.iterations = 200;
+            c.batch_steps = 10_000;
+            c.policy.trpo.entropy_coef = 0.01;
+        }
+        c
+    }
+
     /// Parses the environment and checks every setting.
     pub fn validate(&self) -> Result<EnvId> {
         let Some(env) = EnvId::parse(&self.env) else {

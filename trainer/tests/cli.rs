@@ -314,3 +314,50 @@ fn a_closed_stdout_ends_the_command_quietly() {
     assert!(!err.contains("panicked"), "{err}");
     let _ = std::fs::remove_dir_all(out);
 }
+
+#[test]
+fn expert_defaults_follow_the_environment() {
+    // MountainCar's expert gets its own recipe (an entropy bonus, longer runs) under any
+    // flags and file keys laid over it; CartPole keeps the plain defaults.
+    let d = tmp("expert-defaults");
+    let resolved = |name: &str, args: &[&str]| -> toml::Table {
+        let out = d.join(name);
+        let mut all = vec!["--threads", "1", "expert", "--eval-episodes", "1"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let (ok, _, err) = gairl(&all);
+        assert!(ok, "{args:?}: {err}");
+        toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap()
+    };
+    let entropy = |t: &toml::Table| t["policy"]["trpo"]["entropy_coef"].as_float().unwrap();
+    let short = ["--iterations", "1", "--batch-steps", "200"];
+
+    let mut args = vec!["--env", "mountaincar-v0"];
+    args.extend_from_slice(&short);
+    let flags = resolved("flags", &args);
+    assert_eq!(entropy(&flags), 0.01);
+    assert_eq!(flags["iterations"].as_integer(), Some(1));
+
+    let file = d.join("mc.toml");
+    std::fs::write(
+        &file,
+        "env = \"mountaincar-v0\"\niterations = 1\n[policy.trpo]\nmax_kl = 0.02\n",
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let from_file = resolved("file", &["--config", f, "--batch-steps", "200"]);
+    assert_eq!(entropy(&from_file), 0.01);
+    assert_eq!(from_file["policy"]["trpo"]["max_kl"].as_float(), Some(0.02));
+    assert_eq!(from_file["iterations"].as_integer(), Some(1));
+
+    let mut args = vec!["--config", f, "--entropy-coef", "0"];
+    args.extend_from_slice(&short);
+    assert_eq!(entropy(&resolved("flag-wins", &args)), 0.0);
+
+    let mut args = vec!["--config", f, "--env", "cartpole-v0"];
+    args.extend_from_slice(&short);
+    let cartpole = resolved("cartpole", &args);
+    assert_eq!(entropy(&cartpole), 0.0);
+    assert_eq!(cartpole["env"].as_str(), Some("cartpole-v0"));
+    assert_eq!(cartpole["policy"]["trpo"]["max_kl"].as_float(), Some(0.02));
+}

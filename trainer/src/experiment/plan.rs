@@ -4,7 +4,6 @@ use super::{BcJob, Job, JobKind};
 use crate::bc::BcConfig;
 use crate::expert::ExpertConfig;
 use crate::irl::{Algo, TrainConfig};
-use crate::pg::PolicyConfig;
 use crate::schedule::Schedule;
 use gairl_core::env::EnvId;
 use serde::Serialize;
@@ -133,12 +132,8 @@ impl Scale {
                 n_demos: 50,
                 eval_episodes: 200,
                 expert: ExpertConfig {
-                    env: "mountaincar-v0".into(),
                     seed: expert_seed,
-                    iterations: 200,
-                    batch_steps: 10_000,
-                    policy: mountaincar_expert_policy(),
-                    ..ExpertConfig::default()
+                    ..ExpertConfig::for_env(EnvId::MountainCarV0)
                 },
             },
             curve_iterations: 50,
@@ -237,16 +232,6 @@ impl Scale {
             },
         }
     }
-}
-
-/// The MountainCar expert's policy settings: the defaults plus an entropy bonus of 0.01.
-/// Without it one seed in five (seed 3) never found the goal in 200 iterations; with it
-/// seeds 1-5 all reach -110 or better
-/// (`results/experts/mountaincar-seeds.csv`).
-fn mountaincar_expert_policy() -> PolicyConfig {
-    let mut p = PolicyConfig::default();
-    p.trpo.entropy_coef = 0.01;
-    p
 }
 
 /// Short name of an environment in run names.
