@@ -28,12 +28,19 @@ pub fn one_line(e: &anyhow::Error) -> String {
 
 /// Reads a TOML config file into `T` (unknown keys are errors), or `T::default()`.
 pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result<T> {
-    let Some(path) = path else {
-        return Ok(T::default());
-    };
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read config", path.display()))?;
-    toml::from_str(&text).map_err(|e| {
+    match path {
+        Some(path) => parse_config(path, &read_config_text(path)?),
+        None => Ok(T::default()),
+    }
+}
+
+fn read_config_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("{}: cannot read config", path.display()))
+}
+
+/// Parses the TOML `text` of the file at `path` into `T`, naming the file in errors.
+fn parse_config<T: DeserializeOwned>(path: &Path, text: &str) -> Result<T> {
+    toml::from_str(text).map_err(|e| {
         anyhow::anyhow!(
             "{}: {}",
             path.display(),
@@ -46,19 +53,18 @@ pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result
 /// environment from `env_flag`, else the file's `env`, else CartPole-v0) with the TOML file
 /// at `path`, if any, laid over them.
 fn read_expert_config(path: Option<&Path>, env_flag: Option<&str>) -> Result<ExpertConfig> {
-    // Parsing into the type first keeps its error messages (line, unknown key) for bad files.
-    let file: ExpertConfig = read_config(path)?;
-    let env_name = env_flag.unwrap_or(&file.env);
-    let Some(env) = EnvId::parse(env_name) else {
-        return Ok(file); // `validate` names the unknown environment.
-    };
     let Some(path) = path else {
-        return Ok(ExpertConfig::for_env(env));
+        let env = env_flag.and_then(EnvId::parse);
+        // An unknown environment is named by `validate` once the flag is applied.
+        return Ok(env.map_or_else(ExpertConfig::default, ExpertConfig::for_env));
     };
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read config", path.display()))?;
-    let user: toml::Table =
-        toml::from_str(&text).with_context(|| format!("{}: not a TOML table", path.display()))?;
+    let text = read_config_text(path)?;
+    // Parsing into the type first keeps its error messages (line, unknown key) for bad files.
+    let file: ExpertConfig = parse_config(path, &text)?;
+    let Some(env) = EnvId::parse(env_flag.unwrap_or(&file.env)) else {
+        return Ok(file);
+    };
+    let user: toml::Table = parse_config(path, &text)?;
     let mut merged = toml::Table::try_from(ExpertConfig::for_env(env))?;
     overlay(&mut merged, user);
     Ok(merged.try_into()?)

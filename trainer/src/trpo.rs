@@ -130,10 +130,9 @@ pub fn entropy(p: &[f32]) -> f64 {
     h
 }
 
-/// Adds `β dH/dz` to `dl`, the gradient with respect to the logits `z` of a softmax `p`:
-/// `dH/dz_j = -p_j (log p_j + H)`.
-fn add_entropy_grad(p: &[f32], beta: f64, dl: &mut [f64]) {
-    let h = entropy(p);
+/// Adds `β dH/dz` to `dl`, the gradient with respect to the logits `z` of a softmax `p`
+/// of entropy `h`: `dH/dz_j = -p_j (log p_j + h)`.
+fn add_entropy_grad(p: &[f32], h: f64, beta: f64, dl: &mut [f64]) {
     for (dj, &pj) in dl.iter_mut().zip(p) {
         if pj > 0.0 {
             let pj = pj as f64;
@@ -200,23 +199,15 @@ pub fn update(
     let chunks = prepare_chunks(&bg, batch, d, None);
     let inv_n = 1.0 / n as f64;
     let beta = cfg.entropy_coef;
-    let entropy_sum = par::chunked_sum(n, 1, |range| {
-        let chunk = &chunks[range.start / par::CHUNK];
-        let mut h = vec![0.0];
-        for p in chunk.forward().probs.chunks_exact(a_n) {
-            h[0] += entropy(p);
-        }
-        h
-    });
-    rejected.entropy = entropy_sum[0] * inv_n;
 
     // Surrogate gradient at θ_old: mean A (onehot(a) - p) back through the network, plus
-    // the entropy bonus's gradient.
-    let g = par::chunked_sum(n, np, |range| {
+    // the entropy bonus's gradient; the extra last slot sums the policy's entropy.
+    let g = par::chunked_sum(n, np + 1, |range| {
         let chunk = &chunks[range.start / par::CHUNK];
         debug_assert_eq!(chunk.len(), range.len());
-        let mut grad = vec![0.0; np];
+        let mut grad = vec![0.0; np + 1];
         let mut dl = vec![0.0; range.len() * a_n];
+        let mut h_sum = 0.0;
         for ((i, p), dl) in range
             .zip(chunk.forward().probs.chunks_exact(a_n))
             .zip(dl.chunks_exact_mut(a_n))
@@ -230,14 +221,18 @@ pub fn update(
                 };
                 *dj = adv * (onehot - p[j] as f64);
             }
+            let h = entropy(p);
+            h_sum += h;
             if beta != 0.0 {
-                add_entropy_grad(p, beta, dl);
+                add_entropy_grad(p, h, beta, dl);
             }
         }
-        bg.backward(chunk, &dl, &mut grad);
+        bg.backward(chunk, &dl, &mut grad[..np]);
+        grad[np] = h_sum;
         grad
     });
-    let g: Vec<f64> = g.iter().map(|v| v * inv_n).collect();
+    rejected.entropy = g[np] * inv_n;
+    let g: Vec<f64> = g[..np].iter().map(|v| v * inv_n).collect();
 
     // Fisher-vector product on every `fvp_subsample`-th sample, plus damping.
     let sub_idx: Vec<usize>;
@@ -420,7 +415,7 @@ mod tests {
         for z in [[0.3, -1.2, 0.7], [2.5, 0.0, -3.0], [0.0, 0.0, 0.0]] {
             let p: Vec<f32> = softmax(&z).iter().map(|&v| v as f32).collect();
             let mut dl = [0.0; 3];
-            add_entropy_grad(&p, 2.0, &mut dl);
+            add_entropy_grad(&p, entropy(&p), 2.0, &mut dl);
             for j in 0..3 {
                 let (mut up, mut down) = (z, z);
                 up[j] += 1e-5;

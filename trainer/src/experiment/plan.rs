@@ -121,9 +121,8 @@ impl Scale {
                 n_demos: 10,
                 eval_episodes: 20,
                 expert: ExpertConfig {
-                    env: "cartpole-v0".into(),
                     seed: expert_seed,
-                    ..ExpertConfig::default()
+                    ..ExpertConfig::for_env(EnvId::CartPoleV0)
                 },
             },
             mountaincar: TaskScale {
