@@ -1,7 +1,9 @@
 //! Replays every Gymnasium reference trajectory bit for bit.
 //!
-//! The reference folder is `$GAIRL_GYM_REF`, else `<workspace>/../shared/reference/gymnasium`.
+//! The reference folder is `$GAIRL_GYM_REF`, else the copy in the repository,
+//! `fixtures/reference/gymnasium/` (its README gives the provenance and the generator).
 //! A missing folder is a failure, not a skip: these tests are the proof of bit-exactness.
+//! The tests count what the folder holds, so a folder with more seeds replays them all.
 
 use std::path::{Path, PathBuf};
 
@@ -45,7 +47,7 @@ struct Trajectory {
 fn ref_dir() -> PathBuf {
     let dir = match std::env::var_os("GAIRL_GYM_REF") {
         Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/gymnasium"),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/reference/gymnasium"),
     };
     assert!(
         dir.is_dir(),
@@ -307,10 +309,13 @@ fn replay_every_file_with_the_platform_trig() {
 fn mountaincar_with_libm_differs_only_where_the_cosine_does() {
     let mut exact_files = 0;
     let mut parted = Vec::new();
-    for traj in trajectories()
+    let files: Vec<Trajectory> = trajectories()
         .into_iter()
         .filter(|t| t.name.starts_with("mountaincar_seed"))
-    {
+        .collect();
+    let total = files.len();
+    assert!(total >= 5, "expected at least 5 MountainCar files, found {total}");
+    for traj in files {
         let reset: Vec<f64> = hex64s(&traj.reset.state_hex)
             .into_iter()
             .map(f64::from_bits)
@@ -338,7 +343,7 @@ fn mountaincar_with_libm_differs_only_where_the_cosine_does() {
             exact_files += 1;
         }
     }
-    assert_eq!(exact_files + parted.len(), 5, "five MountainCar files");
+    assert_eq!(exact_files + parted.len(), total, "every MountainCar file is counted");
     println!("libm MountainCar: {exact_files} files exact; parted from glibc: {parted:?}");
 }
 

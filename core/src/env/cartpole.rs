@@ -111,7 +111,7 @@ mod tests {
 
     #[test]
     fn constants_match_gymnasium_bits() {
-        // Hex values from `shared/reference/gymnasium/meta.json`.
+        // Hex values from `fixtures/reference/gymnasium/meta.json`.
         assert_eq!(GRAVITY.to_bits(), 0x4023_9999_9999_999a);
         assert_eq!(MASSCART.to_bits(), 0x3ff0_0000_0000_0000);
         assert_eq!(MASSPOLE.to_bits(), 0x3fb9_9999_9999_999a);

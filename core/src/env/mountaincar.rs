@@ -136,7 +136,7 @@ mod tests {
 
     #[test]
     fn constants_match_gymnasium_bits() {
-        // Hex values from `shared/reference/gymnasium/meta.json`.
+        // Hex values from `fixtures/reference/gymnasium/meta.json`.
         assert_eq!(MIN_POSITION.to_bits(), 0xbff3_3333_3333_3333);
         assert_eq!(MAX_POSITION.to_bits(), 0x3fe3_3333_3333_3333);
         assert_eq!(MAX_SPEED.to_bits(), 0x3fb1_eb85_1eb8_51ec);
