@@ -1,0 +1,85 @@
+//! The whole pipeline across the three crates: the trainer learns a reward and a policy,
+//! writes a model file, and the no_std runtime, reading that file, computes exactly the
+//! bits the trainer computed (policy probabilities, actions, rewards, gate values and the
+//! environment's states) over full episodes.
+//!
+//! The committed fixtures prove this for four frozen models; this test proves it for a
+//! model trained now, by the code as it is, for each adversarial method.
+
+use gairl_core::env::EnvId;
+use gairl_trainer::demos::{self, Demos};
+use gairl_trainer::irl::{self, Algo, TrainConfig};
+use gairl_trainer::model;
+use gairl_trainer::schedule::Schedule;
+use std::path::{Path, PathBuf};
+
+fn workspace() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("gairl-pipeline-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    p
+}
+
+/// Demonstrations of the committed CartPole expert, recorded by the trainer.
+fn expert_demos() -> Demos {
+    let expert = workspace().join("fixtures/cartpole-v0-expert.gairl");
+    let (_, p) = model::load_policy(&expert, Some(EnvId::CartPoleV0)).unwrap();
+    demos::record(
+        EnvId::CartPoleV0,
+        &p.shape,
+        &p.weights,
+        10,
+        7,
+        false,
+        "fixture expert".into(),
+    )
+}
+
+/// A short run of `algo` with a window of two states (so the runtime's window matters).
+fn tiny(algo: Algo) -> TrainConfig {
+    TrainConfig {
+        algo,
+        iterations: 2,
+        batch_steps: 400,
+        n_demos: 5,
+        window: 2,
+        schedule: Schedule::Fixed {
+            epochs: 2,
+            every: 1,
+        },
+        eval_episodes: 1,
+        seed: 11,
+        ..TrainConfig::default()
+    }
+}
+
+#[test]
+fn trained_models_replay_bit_for_bit_in_the_runtime() {
+    let demos = expert_demos();
+    for algo in [Algo::Gairl, Algo::Mixgan, Algo::Optiongan] {
+        let dir = tmp(algo.name());
+        irl::run(&dir, &tiny(algo), &demos, false).unwrap();
+        let bytes = std::fs::read(dir.join("model.gairl")).unwrap();
+
+        // The trainer's side: decode the file and record what the core computes on it.
+        let spec = model::load(&dir.join("model.gairl")).unwrap();
+        assert!(
+            spec.policy.is_some() && spec.reward.is_some(),
+            "{}",
+            algo.name()
+        );
+        let golden = gairl_trainer::fixtures::golden(&spec, 3, 5).unwrap();
+
+        // The runtime's side: the same file, read in place, replayed against those records.
+        let report = gairl_runtime::golden::verify(&bytes, &golden).unwrap();
+        assert!(
+            report.passed(),
+            "{}: the runtime differs from the trainer: {report:?}",
+            algo.name()
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
