@@ -57,6 +57,15 @@ impl Algo {
             Algo::Optiongan => "optiongan",
         }
     }
+
+    /// The name as the paper writes it, for figures and messages.
+    pub fn title(self) -> &'static str {
+        match self {
+            Algo::Gairl => "GAIRL",
+            Algo::Mixgan => "MixGan",
+            Algo::Optiongan => "OptionGan",
+        }
+    }
 }
 
 /// Settings of `gairl train`.

@@ -22,11 +22,21 @@ const MARGIN_R: f64 = 18.0;
 const MARGIN_T: f64 = 34.0;
 const MARGIN_B: f64 = 50.0;
 const FIG_TITLE_H: f64 = 36.0;
+const TITLE_FONT: f64 = 16.0;
+const TITLE_LINE_H: f64 = 21.0;
+/// Space kept free on each side of the figure's title.
+const TITLE_PAD: f64 = 16.0;
+/// Bold glyphs are wider than `CHAR_W` by about this factor.
+const BOLD_W: f64 = 1.1;
 const LEGEND_ROW_H: f64 = 18.0;
 const LEGEND_SAMPLE_W: f64 = 24.0;
 const TICK_FONT: f64 = 11.0;
 /// Rough width of one character relative to the font size (no font metrics here).
 const CHAR_W: f64 = 0.6;
+/// Data closer to an automatic axis end than this share of its range gets headroom of
+/// `HEADROOM` of the range beyond that end.
+const HEADROOM_NEAR: f64 = 0.02;
+const HEADROOM: f64 = 0.05;
 /// Values this large are treated like infinities: mapping them to pixels would overflow.
 const MAX_VALUE: f64 = 1e300;
 
@@ -132,26 +142,41 @@ impl Figure {
             self.columns.min(n.max(1))
         };
         let rows = n.div_ceil(columns).max(1);
-        // Every panel gets room for the longest legend, so the grid stays regular.
-        let legend_rows = self
-            .panels
-            .iter()
-            .map(|p| legend_layout(p).1)
-            .max()
-            .unwrap_or(0);
-        let legend_h = if legend_rows > 0 {
-            legend_rows as f64 * LEGEND_ROW_H + 6.0
-        } else {
-            0.0
-        };
-        let cell_h = PANEL_H + legend_h;
-        let title_h = if self.title.is_empty() {
-            0.0
-        } else {
-            FIG_TITLE_H
-        };
         let width = columns as f64 * PANEL_W;
-        let height = title_h + rows as f64 * cell_h;
+        let title = wrap(&self.title, width - 2.0 * TITLE_PAD, TITLE_FONT * BOLD_W);
+        let title_h = if title.is_empty() {
+            0.0
+        } else {
+            FIG_TITLE_H + (title.len() - 1) as f64 * TITLE_LINE_H
+        };
+        // Panels whose legends are all the same share one, under the grid; otherwise every
+        // panel gets room for the longest legend, so the grid stays regular.
+        let shared = self.shared_legend();
+        let legend_h = |rows: usize| {
+            if rows > 0 {
+                rows as f64 * LEGEND_ROW_H + 6.0
+            } else {
+                0.0
+            }
+        };
+        let (panel_legend_h, figure_legend) = match &shared {
+            Some(entries) => {
+                let layout = legend_layout(entries, width - MARGIN_L - MARGIN_R);
+                (0.0, Some((entries, layout)))
+            }
+            None => {
+                let most = self
+                    .panels
+                    .iter()
+                    .map(|p| legend_layout(&legend_entries(p), PANEL_W - MARGIN_L - MARGIN_R).1)
+                    .max()
+                    .unwrap_or(0);
+                (legend_h(most), None)
+            }
+        };
+        let cell_h = PANEL_H + panel_legend_h;
+        let grid_h = title_h + rows as f64 * cell_h;
+        let height = grid_h + figure_legend.as_ref().map_or(0.0, |(_, l)| legend_h(l.1));
 
         let mut svg = String::new();
         let _ = writeln!(
@@ -166,21 +191,34 @@ impl Figure {
             num(width),
             num(height)
         );
-        if !self.title.is_empty() {
+        for (k, line) in title.iter().enumerate() {
             let _ = writeln!(
                 svg,
-                r#"<text x="{}" y="24" font-size="16" font-weight="bold" text-anchor="middle">{}</text>"#,
+                r#"<text x="{}" y="{}" font-size="{TITLE_FONT}" font-weight="bold" text-anchor="middle">{}</text>"#,
                 num(width / 2.0),
-                escape(&self.title)
+                num(24.0 + k as f64 * TITLE_LINE_H),
+                escape(line)
             );
         }
         for (i, panel) in self.panels.iter().enumerate() {
             let x0 = (i % columns) as f64 * PANEL_W;
             let y0 = title_h + (i / columns) as f64 * cell_h;
-            draw_panel(&mut svg, panel, i, x0, y0);
+            draw_panel(&mut svg, panel, i, x0, y0, shared.is_none());
+        }
+        if let Some((entries, (places, _))) = &figure_legend {
+            draw_legend(&mut svg, entries, places, MARGIN_L, grid_h);
         }
         svg.push_str("</svg>\n");
         svg
+    }
+
+    /// The legend every panel would draw, if there are several panels and it is the same
+    /// for all of them.
+    fn shared_legend(&self) -> Option<Vec<LegendEntry<'_>>> {
+        let (first, rest) = self.panels.split_first()?;
+        let entries = legend_entries(first);
+        let same = !rest.is_empty() && rest.iter().all(|p| legend_entries(p) == entries);
+        same.then_some(entries)
     }
 }
 
@@ -215,7 +253,7 @@ impl Panel {
     }
 }
 
-fn draw_panel(svg: &mut String, panel: &Panel, index: usize, x0: f64, y0: f64) {
+fn draw_panel(svg: &mut String, panel: &Panel, index: usize, x0: f64, y0: f64, legend: bool) {
     let (px, py) = (x0 + MARGIN_L, y0 + MARGIN_T);
     let (pw, ph) = (PANEL_W - MARGIN_L - MARGIN_R, PANEL_H - MARGIN_T - MARGIN_B);
     let (x_lo, x_hi) = panel.x_data_range().unwrap_or((0.0, 1.0));
@@ -378,11 +416,16 @@ fn draw_panel(svg: &mut String, panel: &Panel, index: usize, x0: f64, y0: f64) {
         num(pw),
         num(ph)
     );
-    draw_legend(svg, panel, px, y0 + PANEL_H);
+    if legend {
+        let entries = legend_entries(panel);
+        let (places, _) = legend_layout(&entries, pw);
+        draw_legend(svg, &entries, &places, px, y0 + PANEL_H);
+    }
     let _ = writeln!(svg, "</g>");
 }
 
 /// One legend entry: name, colour, dashed, with band sample.
+#[derive(Debug, PartialEq)]
 struct LegendEntry<'a> {
     name: &'a str,
     colour: &'static str,
@@ -414,12 +457,11 @@ fn legend_entries(panel: &Panel) -> Vec<LegendEntry<'_>> {
 }
 
 /// Where each legend entry goes (x offset, row) and how many rows there are: entries flow
-/// left to right and wrap at the panel's width.
-fn legend_layout(panel: &Panel) -> (Vec<(f64, usize)>, usize) {
-    let max_w = PANEL_W - MARGIN_L - MARGIN_R;
+/// left to right and wrap at `max_w`.
+fn legend_layout(entries: &[LegendEntry<'_>], max_w: f64) -> (Vec<(f64, usize)>, usize) {
     let (mut x, mut row) = (0.0, 0);
     let mut places = Vec::new();
-    for e in legend_entries(panel) {
+    for e in entries {
         let w = LEGEND_SAMPLE_W + 6.0 + text_width(e.name, TICK_FONT) + 16.0;
         if x > 0.0 && x + w > max_w {
             x = 0.0;
@@ -432,9 +474,14 @@ fn legend_layout(panel: &Panel) -> (Vec<(f64, usize)>, usize) {
     (places, rows)
 }
 
-fn draw_legend(svg: &mut String, panel: &Panel, x0: f64, y0: f64) {
-    let (places, _) = legend_layout(panel);
-    for (e, (dx, row)) in legend_entries(panel).iter().zip(places) {
+fn draw_legend(
+    svg: &mut String,
+    entries: &[LegendEntry<'_>],
+    places: &[(f64, usize)],
+    x0: f64,
+    y0: f64,
+) {
+    for (e, &(dx, row)) in entries.iter().zip(places) {
         let x = x0 + dx;
         let y = y0 + row as f64 * LEGEND_ROW_H + 8.0;
         if e.band {
@@ -467,6 +514,22 @@ fn draw_legend(svg: &mut String, panel: &Panel, x0: f64, y0: f64) {
             escape(e.name)
         );
     }
+}
+
+/// `text` broken at spaces into lines of at most `max_w` pixels at `font_size` (a word
+/// longer than a line stays whole); no lines for empty text.
+fn wrap(text: &str, max_w: f64, font_size: f64) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split_whitespace() {
+        match lines.last_mut() {
+            Some(line) if text_width(&format!("{line} {word}"), font_size) <= max_w => {
+                line.push(' ');
+                line.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
 }
 
 /// An axis: its limits and tick values at a "nice" step (1, 2 or 5 times a power of ten).
@@ -509,11 +572,17 @@ impl Axis {
         let step = nice_step((max - min) / 7.0);
         let lo = (min / step).floor() * step;
         let hi = (max / step).ceil() * step;
+        // Data on the frame (CartPole's 200 at a tick) hides under it: leave headroom, and
+        // keep the ticks where they were.
+        let near = HEADROOM_NEAR * (hi - lo);
+        let pad = HEADROOM * (hi - lo);
+        let frame_lo = if min - lo < near { lo - pad } else { lo };
+        let frame_hi = if hi - max < near { hi + pad } else { hi };
         Axis {
-            lo,
-            hi,
+            lo: frame_lo,
+            hi: frame_hi,
             step,
-            ticks: ticks_within(lo, hi, step),
+            ticks: ticks_within(frame_lo, frame_hi, step),
         }
     }
 
@@ -982,7 +1051,7 @@ mod tests {
                 .collect(),
             ..Panel::default()
         };
-        assert!(legend_layout(&many).1 > 2);
+        assert!(legend_layout(&legend_entries(&many), 356.0).1 > 2);
     }
 
     #[test]
@@ -996,9 +1065,64 @@ mod tests {
             ..Figure::default()
         }
         .with_shared_y();
+        // The union -5..10, with headroom at both ends since the data sits on ticks.
+        let (lo, hi) = fig.panels[0].y_range.unwrap();
+        assert!(
+            lo < -5.0 && lo > -6.0 && hi > 10.0 && hi < 11.0,
+            "{lo} {hi}"
+        );
         for p in &fig.panels {
-            assert_eq!(p.y_range, Some((-5.0, 10.0)));
+            assert_eq!(p.y_range, Some((lo, hi)));
         }
+    }
+
+    #[test]
+    fn data_on_a_tick_gets_headroom_and_keeps_its_ticks() {
+        // CartPole's returns: 20 up to exactly 200.
+        let a = Axis::fit(20.0, 200.0, None);
+        assert!(a.hi > 200.0 && a.hi <= 212.0, "{}", a.hi);
+        assert_eq!(a.lo, 0.0);
+        assert_eq!(a.ticks, [0.0, 50.0, 100.0, 150.0, 200.0]);
+        // Data clear of the ends keeps the rounded ends.
+        let b = Axis::fit(5.0, 187.0, None);
+        assert_eq!((b.lo, b.hi), (0.0, 200.0));
+    }
+
+    #[test]
+    fn long_titles_wrap_inside_the_figure() {
+        let title = "Schedules on CartPole-v0: fixed (3 epochs every 6 iterations) vs adaptive, without and with the MI penalty (5 seeds)";
+        let lines = wrap(title, 880.0 - 2.0 * TITLE_PAD, TITLE_FONT * BOLD_W);
+        assert!(lines.len() == 2, "{lines:?}");
+        assert_eq!(lines.join(" "), title);
+        for l in &lines {
+            assert!(text_width(l, TITLE_FONT * BOLD_W) <= 880.0 - 2.0 * TITLE_PAD);
+        }
+        assert!(wrap("", 100.0, 16.0).is_empty());
+        assert_eq!(wrap("unbreakable", 1.0, 16.0), ["unbreakable"]);
+    }
+
+    #[test]
+    fn panels_with_the_same_legend_share_one() {
+        let panel = |title: &str| Panel {
+            title: title.into(),
+            series: vec![
+                Series::new("GAIRL", vec![0.0, 1.0], vec![0.0, 1.0]),
+                Series::new("MixGan", vec![0.0, 1.0], vec![1.0, 0.0]),
+            ],
+            hlines: vec![("expert".into(), 0.5)],
+            ..Panel::default()
+        };
+        let legend_texts = |svg: &str| svg.matches(">MixGan</text>").count();
+        let same = Figure {
+            panels: vec![panel("a"), panel("b"), panel("c")],
+            columns: 2,
+            ..Figure::default()
+        };
+        assert_eq!(legend_texts(&same.to_svg()), 1);
+        assert_well_formed(&same.to_svg());
+        let mut different = same.clone();
+        different.panels[2].hlines.clear();
+        assert_eq!(legend_texts(&different.to_svg()), 3);
     }
 
     #[test]

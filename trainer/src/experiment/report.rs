@@ -146,6 +146,22 @@ fn references(experts: &[Expert], env: EnvId) -> Vec<(String, f64)> {
     h
 }
 
+/// A method or variant key (`mixgan`, `bc`, `optiongan-adaptive-mi`) as a figure shows it:
+/// the paper's names, the rest of the key as words (`OptionGan, adaptive, MI`).
+fn display_name(key: &str) -> String {
+    key.split('-')
+        .map(|part| match part {
+            "gairl" => Algo::Gairl.title(),
+            "mixgan" => Algo::Mixgan.title(),
+            "optiongan" => Algo::Optiongan.title(),
+            "bc" => "BC",
+            "mi" => "MI",
+            other => other,
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn curve_series(name: &str, c: &Curve) -> Series {
     Series::new(name, c.x.clone(), c.mean.clone()).with_band(c.min.clone(), c.max.clone())
 }
@@ -322,7 +338,7 @@ fn table1(
             row_s.push(format!("{} ({})", pm(sm, ss), per_seed.join(", ")));
             if *m != "bc" {
                 let c = curve(&runs);
-                series.push(curve_series(m, &c));
+                series.push(curve_series(&display_name(m), &c));
                 curves.push((format!("{}/{m}", env.name()), c));
             }
         }
@@ -458,7 +474,7 @@ fn sweep(
                 format!("{gate_cv:.3}"),
             ]);
             panels.push(curve_panel(
-                &format!("{} {setting_name} = {label}", s.algo.name()),
+                &format!("{} {setting_name} = {label}", s.algo.title()),
                 vec![curve_series("mean over seeds", &c)],
                 references(experts, env),
             ));
@@ -514,7 +530,7 @@ fn frames(
             file,
             title: format!(
                 "Figure {fig}: {} on CartPole-v0, window n = 1, 2, 4, 8 ({} seeds)",
-                algo.name(),
+                algo.title(),
                 scale.seeds.len()
             ),
         })
@@ -554,7 +570,7 @@ fn importance(
             file,
             title: format!(
                 "Figure {fig}: {} on CartPole-v0, n = 4, importance weight 0, 0.1, 0.25, 0.5 ({} seeds)",
-                algo.name(),
+                algo.title(),
                 scale.seeds.len()
             ),
         })
@@ -609,7 +625,7 @@ fn mountaincar(
             best.join(", "),
         ]);
         panels.push(curve_panel(
-            algo.name(),
+            algo.title(),
             vec![curve_series("mean over seeds", &c)],
             references(experts, env),
         ));
@@ -756,7 +772,7 @@ fn options(
                 &Figure {
                     title: format!(
                         "Figure 8: {} (n = 1, seed {}) gate over a {}^4 mesh of the expert's state box; each point averages the other dimensions ({} states)",
-                        algo.name(),
+                        algo.title(),
                         r.job.seed,
                         scale.mesh_points,
                         m.cell
@@ -942,7 +958,7 @@ fn schedule(
             }),
         ]);
         panels.push(curve_panel(
-            variant,
+            &display_name(variant),
             vec![curve_series("mean over seeds", &c)],
             references(experts, env),
         ));
