@@ -494,13 +494,21 @@ fn run_one(name: Name, opts: &Options) -> Result<ExperimentReport> {
             "command": opts.command,
             "scale": scale,
             "trainer_version": model::TRAINER_VERSION,
-            "commit": std::env::var("GAIRL_COMMIT").ok(),
+            "commit": commit(),
             "threads": rayon::current_num_threads(),
             "jobs": jobs_for(opts, todo.len()),
             "report": rep,
         }),
     )?;
     Ok(rep)
+}
+
+/// The commit the trainer was built from (`-dirty` if tracked files differed), or the
+/// `GAIRL_COMMIT` environment variable where set (e.g. for a build outside git).
+fn commit() -> Option<String> {
+    std::env::var("GAIRL_COMMIT")
+        .ok()
+        .or_else(|| option_env!("GAIRL_BUILD_COMMIT").map(str::to_string))
 }
 
 /// Where `job` stands: done in its folder, finished elsewhere, interrupted or new.

@@ -184,7 +184,14 @@ fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
             assert!(r["demo_indices"].is_array(), "{r}");
         }
         assert!(!manifest["experts"].as_array().unwrap().is_empty());
-        assert!(dir.join("meta.json").exists());
+        // The commit comes from the build, in a git checkout, without GAIRL_COMMIT.
+        let meta: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("meta.json")).unwrap()).unwrap();
+        if std::env::var_os("GAIRL_COMMIT").is_none() && option_env!("GAIRL_BUILD_COMMIT").is_some()
+        {
+            let commit = meta["commit"].as_str().unwrap_or_default();
+            assert!(commit.len() >= 40, "{name}: meta.json commit {commit:?}");
+        }
     }
     // Table 1 has a row per task next to the paper's.
     let t1 = std::fs::read_to_string(root.join("table1/table1.md")).unwrap();
