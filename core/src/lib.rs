@@ -6,6 +6,27 @@
 //! functions, so a policy or reward evaluated on a workstation and on a microcontroller gives
 //! the same bits.
 //!
+//! ## Example: a policy from a slice of weights
+//! No allocation: the weights are any [`params::Params`] (here a `[f32]` array; on firmware
+//! little-endian bytes read in place from flash) and the caller owns the scratch buffer.
+//! ```
+//! use gairl_core::math::Activation;
+//! use gairl_core::policy::{self, PolicyShape};
+//!
+//! // CartPole: 4 observations, two hidden layers of 8 tanh units, 2 actions.
+//! let shape = PolicyShape { obs_dim: 4, hidden: [8, 8], n_actions: 2, activation: Activation::Tanh };
+//! let weights = [0.01f32; 4 * 8 + 8 + 8 * 8 + 8 + 8 * 2 + 2];
+//! assert_eq!(weights.len(), shape.param_count());
+//! let mut scratch = [0.0f32; 8 + 8 + 2 + 2];
+//! assert_eq!(scratch.len(), shape.scratch_len());
+//!
+//! let probs = shape.forward(&weights[..], &[0.01, 0.0, -0.02, 0.1], &mut scratch)?;
+//! assert!((probs[0] + probs[1] - 1.0).abs() < 1e-6);
+//! let action = policy::greedy(probs);       // or policy::sample(probs, u) with u in [0, 1)
+//! assert!(action < 2);
+//! # Ok::<(), gairl_core::Error>(())
+//! ```
+//!
 //! ## Determinism rules
 //! * Transcendental functions go through [`libm`] or through the functions in [`math`], which
 //!   are built only from `+ - * /`, comparisons and bit operations.

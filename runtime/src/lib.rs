@@ -45,17 +45,22 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 
 #[cfg(feature = "alloc")]
 extern crate alloc;
 
 pub mod crc;
 #[cfg(feature = "alloc")]
+#[cfg_attr(docsrs, doc(cfg(feature = "alloc")))]
 pub mod encode;
 pub mod error;
+// The fuzz target's entry point: shared with the corpus test, not API.
 #[cfg(feature = "fuzzing")]
+#[doc(hidden)]
 pub mod fuzzing;
 #[cfg(feature = "golden")]
+#[cfg_attr(docsrs, doc(cfg(feature = "golden")))]
 pub mod golden;
 pub mod header;
 pub mod model;
@@ -67,6 +72,7 @@ mod sizes;
 mod wire;
 
 #[cfg(feature = "alloc")]
+#[cfg_attr(docsrs, doc(cfg(feature = "alloc")))]
 pub use encode::{EncodeError, MetaSpec, ModelSpec, PolicySpec, RewardSpec, encode};
 pub use error::{DecodeError, EvalError, LoadError, Section};
 pub use header::Header;
