@@ -1,0 +1,149 @@
+//! `runtime/FORMAT.md` section 12 is complete: `runtime/spec/reference.py`, written from it
+//! with the Python standard library alone, computes `tanh`, `expf`, `sigmoid`, `relu` and the
+//! softmax with exactly gairl-core's bits over dense sweeps and every special value.
+//! (Needs `python3` on the PATH, as the machines that run CI have.)
+
+use gairl_core::math;
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+/// `count` values spread evenly over the bit patterns of `lo..=hi` (both positive), with
+/// their negatives.
+fn sweep(lo: f32, hi: f32, count: u32) -> Vec<f32> {
+    let (a, b) = (lo.to_bits(), hi.to_bits());
+    let step = ((b - a) / count).max(1);
+    (a..=b)
+        .step_by(step as usize)
+        .map(f32::from_bits)
+        .flat_map(|x| [x, -x])
+        .collect()
+}
+
+/// `count` evenly spaced values from `lo` to `hi`, with their negatives.
+fn linear(lo: f64, hi: f64, count: u32) -> Vec<f32> {
+    (0..=count)
+        .map(|i| (lo + (hi - lo) * f64::from(i) / f64::from(count)) as f32)
+        .flat_map(|x| [x, -x])
+        .collect()
+}
+
+fn specials() -> Vec<f32> {
+    let mut v = vec![
+        0.0,
+        -0.0,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+        f32::MIN_POSITIVE,
+        f32::from_bits(1),
+        f32::MAX,
+        1e-30,
+        9.02,
+        9.1,
+        88.72,
+        -87.33,
+        -103.97,
+        -104.0,
+    ];
+    for x in [9.1f32, 0.346_574, 1.039_720_8, 1.0] {
+        v.extend([
+            f32::from_bits(x.to_bits() - 1),
+            f32::from_bits(x.to_bits() + 1),
+        ]);
+    }
+    let neg: Vec<f32> = v.iter().map(|x| -x).collect();
+    v.extend(neg);
+    v
+}
+
+/// A small fixed generator for the softmax inputs (no dependency, same on every machine).
+fn lcg(state: &mut u64) -> f32 {
+    *state = state
+        .wrapping_mul(6_364_136_223_846_793_005)
+        .wrapping_add(1);
+    ((*state >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 40.0
+}
+
+fn same(a: u32, b: u32) -> bool {
+    a == b || (f32::from_bits(a).is_nan() && f32::from_bits(b).is_nan())
+}
+
+#[test]
+fn the_spec_reproduces_the_core_bit_for_bit() {
+    let mut cases: Vec<(&str, Vec<f32>, Vec<f32>)> = Vec::new();
+    let one = |name: &'static str, f: fn(f32) -> f32, xs: Vec<f32>| {
+        xs.into_iter()
+            .map(move |x| (name, vec![x], vec![f(x)]))
+            .collect::<Vec<_>>()
+    };
+    // Log-spaced bit patterns reach the tiny and huge inputs, the linear sweep the dense
+    // middle, where a reassociated product (`r * (r * poly)`) would differ.
+    let mut tanh_in = sweep(1e-8, 12.0, 12_000);
+    tanh_in.extend(linear(0.0, 9.2, 40_000));
+    tanh_in.extend(specials());
+    cases.extend(one("tanh", math::tanh, tanh_in));
+    let mut exp_in = sweep(1e-8, 104.0, 6_000);
+    exp_in.extend(linear(0.0, 20.0, 10_000));
+    exp_in.extend(specials());
+    cases.extend(one("expf", libm::expf, exp_in));
+    let mut sig_in = sweep(1e-6, 100.0, 3_000);
+    sig_in.extend(specials());
+    cases.extend(one("sigmoid", math::sigmoid, sig_in));
+    cases.extend(one("relu", math::relu, specials()));
+    let mut state = 7;
+    for n in 0..300 {
+        let z: Vec<f32> = (0..2 + n % 3).map(|_| lcg(&mut state)).collect();
+        let mut p = vec![0.0f32; z.len()];
+        math::softmax(&z, &mut p);
+        cases.push(("softmax", z, p));
+    }
+
+    let input: String = cases
+        .iter()
+        .map(|(name, xs, _)| {
+            let hex: Vec<String> = xs.iter().map(|x| format!("{:08x}", x.to_bits())).collect();
+            format!("{name} {}\n", hex.join(" "))
+        })
+        .collect();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../runtime/spec/reference.py");
+    let mut child = Command::new("python3")
+        .arg(script)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("python3 runs runtime/spec/reference.py");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "reference.py failed");
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), cases.len());
+    let mut differ = Vec::new();
+    for ((name, xs, want), line) in cases.iter().zip(&lines) {
+        let got: Vec<u32> = line
+            .split_whitespace()
+            .map(|h| u32::from_str_radix(h, 16).unwrap())
+            .collect();
+        let ok =
+            got.len() == want.len() && got.iter().zip(want).all(|(&g, w)| same(g, w.to_bits()));
+        if !ok {
+            differ.push(format!("{name}({xs:?}): spec {line}, core {want:?}"));
+        }
+    }
+    assert!(
+        differ.is_empty(),
+        "{} of {} values differ, first: {:?}",
+        differ.len(),
+        cases.len(),
+        &differ[..differ.len().min(5)]
+    );
+    println!(
+        "{} values: the spec's reference equals gairl-core",
+        cases.len()
+    );
+}
