@@ -6,7 +6,8 @@ one + - * / of two f32 values that gives the correctly rounded f32 result (f64 h
 than 2 * 24 + 2 bits), so this is binary32 arithmetic, bit for bit.
 
 Usage: lines on stdin, `FUNC HEX [HEX ...]` (f32 bit patterns); one line out per line in,
-the result's bit patterns in hex. FUNC is tanh, expf, sigmoid, relu or softmax.
+the result's bit patterns in hex. FUNC is tanh, expf, log1pf, sigmoid, softplus, relu,
+softmax or a reward form (form-d, form-d-minus-one, form-log-d, form-neg-log-one-minus-d).
 `tests/tests/spec_reference.rs` pipes a sweep
 through it and compares with gairl-core.
 """
@@ -141,12 +142,66 @@ def expf(x):
     return y if k == 0 else scalbnf(y, k)
 
 
+# ---------------------------------------------------------------- log1pf (libm 0.2.16)
+L_LN2_HI = from_bits(0x3F317180)
+L_LN2_LO = from_bits(0x3717F7D1)
+LG1, LG2, LG3, LG4 = (from_bits(b) for b in (0x3F2AAAAA, 0x3ECCCE13, 0x3E91E9EE, 0x3E789E26))
+
+
+def log1pf(x):
+    ix = bits(x)
+    k, c, f = 1, 0.0, 0.0
+    if ix < 0x3ED413D0 or ix >> 31:
+        if ix >= 0xBF800000:  # x <= -1
+            return -math.inf if x == -1.0 else math.nan
+        if ((ix << 1) & 0xFFFFFFFF) < ((0x33800000 << 1) & 0xFFFFFFFF):  # |x| < 2^-24
+            return x
+        if ix <= 0xBE95F619:
+            k, c, f = 0, 0.0, x
+    elif ix >= 0x7F800000:
+        return x
+    if k > 0:
+        u = add(1.0, x)
+        iu = bits(u) + (0x3F800000 - 0x3F3504F3)
+        k = (iu >> 23) - 0x7F
+        if k < 25:
+            c = sub(1.0, sub(u, x)) if k >= 2 else sub(x, sub(u, 1.0))
+            c = div(c, u)
+        else:
+            c = 0.0
+        f = sub(from_bits((iu & 0x007FFFFF) + 0x3F3504F3), 1.0)
+    s = div(f, add(2.0, f))
+    z = mul(s, s)
+    w = mul(z, z)
+    t1 = mul(w, add(LG2, mul(w, LG4)))
+    t2 = mul(z, add(LG1, mul(w, LG3)))
+    r = add(t2, t1)
+    hfsq = mul(mul(0.5, f), f)
+    dk = float(k)
+    v = add(mul(s, add(hfsq, r)), add(mul(dk, L_LN2_LO), c))
+    return add(add(sub(v, hfsq), f), mul(dk, L_LN2_HI))
+
+
 # ---------------------------------------------------------------- the rest of section 12
 def sigmoid(x):
     if x >= 0.0:
         return div(1.0, add(1.0, expf(-x)))
     e = expf(x)
     return div(e, add(1.0, e))
+
+
+def softplus(x):
+    pos = x if x > 0.0 else 0.0
+    return add(pos, log1pf(expf(-from_bits(bits(x) & 0x7FFFFFFF))))
+
+
+# The reward forms of a logit (FORMAT.md section 6 and 12).
+FORMS = {
+    "form-d": sigmoid,
+    "form-d-minus-one": lambda z: -sigmoid(-z),
+    "form-log-d": lambda z: -softplus(-z),
+    "form-neg-log-one-minus-d": softplus,
+}
 
 
 def relu(x):
@@ -165,7 +220,15 @@ def softmax(z):
     return [div(v, s) for v in e]
 
 
-FUNCS = {"tanh": tanh, "expf": expf, "sigmoid": sigmoid, "relu": relu}
+FUNCS = {
+    "tanh": tanh,
+    "expf": expf,
+    "log1pf": log1pf,
+    "sigmoid": sigmoid,
+    "softplus": softplus,
+    "relu": relu,
+    **FORMS,
+}
 
 
 def main():

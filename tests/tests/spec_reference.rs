@@ -1,9 +1,10 @@
 //! `runtime/FORMAT.md` section 12 is complete: `runtime/spec/reference.py`, written from it
-//! with the Python standard library alone, computes `tanh`, `expf`, `sigmoid`, `relu` and the
-//! softmax with exactly gairl-core's bits over dense sweeps and every special value.
+//! with the Python standard library alone, computes `tanh`, `expf`, `log1pf`, `sigmoid`,
+//! `softplus`, `relu`, the softmax and the reward forms with exactly gairl-core's bits over dense sweeps and every special value.
 //! (Needs `python3` on the PATH, as the machines that run CI have.)
 
 use gairl_core::math;
+use gairl_core::reward::RewardForm;
 use std::io::Write;
 use std::process::{Command, Stdio};
 
@@ -88,7 +89,30 @@ fn the_spec_reproduces_the_core_bit_for_bit() {
     cases.extend(one("expf", libm::expf, exp_in));
     let mut sig_in = sweep(1e-6, 100.0, 3_000);
     sig_in.extend(specials());
-    cases.extend(one("sigmoid", math::sigmoid, sig_in));
+    cases.extend(one("sigmoid", math::sigmoid, sig_in.clone()));
+    let mut log_in = sweep(1e-8, 1e30, 6_000);
+    log_in.extend(linear(0.0, 0.999, 6_000));
+    log_in.extend(specials());
+    cases.extend(one("log1pf", libm::log1pf, log_in));
+    cases.extend(one("softplus", math::softplus, sig_in.clone()));
+    for form in [
+        RewardForm::D,
+        RewardForm::DMinusOne,
+        RewardForm::LogD,
+        RewardForm::NegLogOneMinusD,
+    ] {
+        let name = match form {
+            RewardForm::D => "form-d",
+            RewardForm::DMinusOne => "form-d-minus-one",
+            RewardForm::LogD => "form-log-d",
+            RewardForm::NegLogOneMinusD => "form-neg-log-one-minus-d",
+        };
+        let of: Vec<(&str, Vec<f32>, Vec<f32>)> = sig_in
+            .iter()
+            .map(|&z| (name, vec![z], vec![form.of_logit(z)]))
+            .collect();
+        cases.extend(of);
+    }
     cases.extend(one("relu", math::relu, specials()));
     let mut state = 7;
     for n in 0..300 {
