@@ -1,7 +1,7 @@
 //! Environment step cost: `cargo bench -p gairl-core --bench env`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gairl_core::env::{Env, EnvId};
+use gairl_core::env::{Action, Env, EnvId, Environment};
 use std::hint::black_box;
 
 fn bench_env(c: &mut Criterion) {
@@ -28,7 +28,7 @@ fn bench_env(c: &mut Criterion) {
                         _ => usize::from(s[2] + 0.5 * s[3] > 0.0),
                     };
                     done = env
-                        .step(black_box(action), obs)
+                        .step(Action::Discrete(black_box(action)), obs)
                         .map(|r| r.done())
                         .unwrap_or(true);
                 }

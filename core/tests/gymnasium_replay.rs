@@ -7,7 +7,9 @@
 
 use std::path::{Path, PathBuf};
 
-use gairl_core::env::{Env, EnvError, EnvId, Pcg64, Trig, cartpole, mountaincar};
+use gairl_core::env::{
+    Action, Env, EnvError, EnvId, Environment, Pcg64, Trig, cartpole, mountaincar,
+};
 use serde::Deserialize;
 use serde_json::Value;
 
@@ -190,7 +192,9 @@ fn replay(traj: &Trajectory, id: EnvId, trig: Trig) -> Result<usize, String> {
         same("record type", rec.kind.as_str(), "step").map_err(at)?;
         same("step numbering", t as usize, replayed + 1).map_err(at)?;
         let action = rec.action.ok_or_else(|| at("no action".into()))?;
-        let step = env.step(action, &mut obs).map_err(|e| at(e.to_string()))?;
+        let step = env
+            .step(Action::Discrete(action), &mut obs)
+            .map_err(|e| at(e.to_string()))?;
         replayed += 1;
         let obs_got: Vec<u32> = obs.iter().map(|v| v.to_bits()).collect();
         same("state", state_bits(&env), hex64s(&rec.state_hex)).map_err(at)?;
@@ -216,7 +220,7 @@ fn replay(traj: &Trajectory, id: EnvId, trig: Trig) -> Result<usize, String> {
             let before = state_bits(&env);
             same(
                 "step after end",
-                env.step(action, &mut obs),
+                env.step(Action::Discrete(action), &mut obs),
                 Err(EnvError::EpisodeOver),
             )
             .map_err(at)?;
@@ -314,7 +318,10 @@ fn mountaincar_with_libm_differs_only_where_the_cosine_does() {
         .filter(|t| t.name.starts_with("mountaincar_seed"))
         .collect();
     let total = files.len();
-    assert!(total >= 5, "expected at least 5 MountainCar files, found {total}");
+    assert!(
+        total >= 5,
+        "expected at least 5 MountainCar files, found {total}"
+    );
     for traj in files {
         let reset: Vec<f64> = hex64s(&traj.reset.state_hex)
             .into_iter()
@@ -327,7 +334,8 @@ fn mountaincar_with_libm_differs_only_where_the_cosine_does() {
         for rec in &traj.steps {
             let arg = 3.0 * env.state()[0];
             let cos_differs = libm::cos(arg).to_bits() != f64::cos(arg).to_bits();
-            env.step(rec.action.unwrap(), &mut obs).unwrap();
+            env.step(Action::Discrete(rec.action.unwrap()), &mut obs)
+                .unwrap();
             if state_bits(&env) != hex64s(&rec.state_hex) {
                 assert!(
                     cos_differs,
@@ -343,7 +351,11 @@ fn mountaincar_with_libm_differs_only_where_the_cosine_does() {
             exact_files += 1;
         }
     }
-    assert_eq!(exact_files + parted.len(), total, "every MountainCar file is counted");
+    assert_eq!(
+        exact_files + parted.len(),
+        total,
+        "every MountainCar file is counted"
+    );
     println!("libm MountainCar: {exact_files} files exact; parted from glibc: {parted:?}");
 }
 

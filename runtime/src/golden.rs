@@ -26,7 +26,7 @@
 //! ## What is compared (each counted in [`Report::checked`])
 //! Per step record `t` of an episode:
 //! * `obs` (each value): at `t = 0` the observation of the recorded float64 initial state
-//!   ([`Env::reset_to_state`]), for `t > 0` the observation after stepping the environment
+//!   ([`Environment::reset_to_state`]), for `t > 0` the observation after stepping the environment
 //!   (default [`gairl_core::env::Trig::LIBM`]) with the previous record's sampled action;
 //! * whether the episode is over (false for `t < T`, true at `t = T`);
 //! * `probs` (each value), `greedy`, `sampled` (with the recorded `u`) from the
@@ -39,7 +39,7 @@
 //! as `obs` mismatches only and does not cascade. Floats compare with `to_bits()`; an
 //! expected NaN matches any NaN (NaN bits differ between targets; no fixture holds one).
 
-use gairl_core::env::{Env, EnvId, MAX_OBS};
+use gairl_core::env::{Action, Env, EnvId, Environment, MAX_OBS};
 
 use crate::error::{EvalError, LoadError};
 use crate::model::load;
@@ -613,7 +613,7 @@ pub fn verify_with<
             obs.iter_mut().zip(rec.obs.iter()).for_each(|(o, v)| *o = v);
             // Dynamics: step with the previous record's sampled action.
             if let Some(a) = prev_action {
-                env_ok = env_ok && env.step(a, env_obs).is_ok();
+                env_ok = env_ok && env.step(Action::Discrete(a), env_obs).is_ok();
             }
             if env_ok {
                 report.compare_f32s(at, Quantity::Obs, rec.obs, env_obs);

@@ -6,7 +6,7 @@
 mod common;
 
 use common::*;
-use gairl_core::env::{Env, EnvId};
+use gairl_core::env::{Action, Env, EnvId, Environment};
 use gairl_core::math::Activation;
 use gairl_core::policy::{self, PolicyShape};
 use gairl_core::reward::{Combine, RewardForm, RewardShape};
@@ -83,7 +83,7 @@ fn compare(spec: &ModelSpec, episodes: u64, sampled: bool) -> Totals {
             assert_eq!(bits(got.logits), bits(z));
             assert_eq!(bits(got.gate), bits(g));
             totals.steps += 1;
-            if env.step(action, &mut obs).unwrap().done() {
+            if env.step(Action::Discrete(action), &mut obs).unwrap().done() {
                 break;
             }
         }

@@ -14,7 +14,7 @@ use crate::model::{self, ModelSpec};
 use crate::rng::{Purpose, Streams};
 use crate::schedule::Schedule;
 use anyhow::{Result, bail};
-use gairl_core::env::{Env, EnvId};
+use gairl_core::env::{Action, Env, EnvId, Environment};
 use gairl_core::math::Activation;
 use gairl_core::policy;
 use gairl_core::window::StateWindow;
@@ -99,7 +99,7 @@ pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
             if env.episode_over() {
                 break;
             }
-            env.step(sampled, &mut obs)?;
+            env.step(Action::Discrete(sampled), &mut obs)?;
             steps += 1;
         }
         put(&mut out, steps);

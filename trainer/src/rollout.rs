@@ -7,7 +7,7 @@
 
 use crate::par;
 use crate::rng::{Purpose, Rng32, Streams};
-use gairl_core::env::{Env, EnvId};
+use gairl_core::env::{Action, Env, EnvId, Environment};
 use gairl_core::policy::{self, PolicyShape};
 
 /// One episode. `obs` holds `T + 1` observations `s_0 .. s_T` (the last one after the final
@@ -105,7 +105,7 @@ pub fn run_episode(env_id: EnvId, actor: Actor<'_>, rng: &mut Rng32) -> Path {
             }
             Actor::Uniform => rng.below(n_actions as u64) as usize,
         };
-        let Ok(step) = env.step(action, current) else {
+        let Ok(step) = env.step(Action::Discrete(action), current) else {
             break;
         };
         path.actions.push(action as u32);

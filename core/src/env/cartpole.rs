@@ -53,7 +53,7 @@ impl CartPole {
 
     /// Gymnasium's reset draw: four `uniform(-0.05, 0.05)` values in the order
     /// x, x_dot, theta, theta_dot, from doubles `d` in [0, 1) given by `sampler`.
-    pub fn reset_with(sampler: &mut impl FnMut() -> f64) -> CartPole {
+    pub fn reset_with(sampler: &mut (impl FnMut() -> f64 + ?Sized)) -> CartPole {
         let range = RESET_HIGH - RESET_LOW;
         let mut state = [0.0; OBS_DIM];
         for s in state.iter_mut() {

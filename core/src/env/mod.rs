@@ -1,17 +1,22 @@
-//! CartPole and MountainCar, bit-identical to Gymnasium's `gymnasium.make(ID)`.
+//! Environments bit-identical to Gymnasium's `gymnasium.make(ID)`, behind one interface.
 //!
-//! [`CartPole`] and [`MountainCar`] are the raw float64 dynamics. [`Env`] adds what
-//! `gymnasium.make` wraps around them: action checking, the order "reset before step", the
-//! `TimeLimit` truncation and seeded resets through [`Pcg64`]. Observations are written into
-//! a caller's `&mut [f32]` of length [`EnvId::obs_dim`], so nothing allocates.
+//! [`Environment`] is what every caller steps; [`Task`] is the raw dynamics, which
+//! [`TimeLimit`] wraps into an [`Environment`] (action checking, the order "reset before
+//! step", truncation, seeded resets through [`Pcg64`]). [`CartPole`] and [`MountainCar`]
+//! are the raw float64 dynamics of the registered [`EnvId`]s, which [`Env`] builds.
+//! Observations are written into a caller's `&mut [f32]`, so nothing allocates.
 
 pub mod cartpole;
+mod environment;
 pub mod mountaincar;
 pub mod seeding;
+mod time_limit;
 
 pub use cartpole::CartPole;
+pub use environment::{Action, EnvError, Environment, Space, Step, Task};
 pub use mountaincar::{MountainCar, Push};
 pub use seeding::{Pcg64, SeedSequence};
+pub use time_limit::TimeLimit;
 
 /// Longest observation of any environment here (CartPole's 4).
 pub const MAX_OBS: usize = 4;
@@ -92,109 +97,6 @@ impl EnvId {
     }
 }
 
-/// Why an [`Env`] call was refused. A refused call leaves the environment unchanged.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EnvError {
-    /// The action index is not below [`EnvId::n_actions`].
-    BadAction {
-        /// The action passed.
-        action: usize,
-        /// Number of valid actions.
-        n_actions: usize,
-    },
-    /// The observation buffer's length is not [`EnvId::obs_dim`].
-    ObsBufferLen {
-        /// Required length.
-        expected: usize,
-        /// Length passed.
-        got: usize,
-    },
-    /// The state passed to [`Env::reset_to_state`] is not [`EnvId::obs_dim`] long.
-    StateLen {
-        /// Required length.
-        expected: usize,
-        /// Length passed.
-        got: usize,
-    },
-    /// `step` before the first reset (Gymnasium's `ResetNeeded`).
-    NotReset,
-    /// `step` after the episode terminated or was truncated (Gymnasium only warns; we refuse).
-    EpisodeOver,
-}
-
-impl core::fmt::Display for EnvError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            EnvError::BadAction { action, n_actions } => {
-                write!(
-                    f,
-                    "action {action} is out of range (expected < {n_actions})"
-                )
-            }
-            EnvError::ObsBufferLen { expected, got } => {
-                write!(
-                    f,
-                    "observation buffer has length {got}, expected {expected}"
-                )
-            }
-            EnvError::StateLen { expected, got } => {
-                write!(f, "state has length {got}, expected {expected}")
-            }
-            EnvError::NotReset => f.write_str("step called before reset"),
-            EnvError::EpisodeOver => {
-                f.write_str("step called after the episode ended; call reset first")
-            }
-        }
-    }
-}
-
-impl core::error::Error for EnvError {}
-
-/// What one [`Env::step`] returns besides the observation.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Step {
-    /// Gymnasium's reward: 1.0 per CartPole step, -1.0 per MountainCar step.
-    pub reward: f64,
-    /// The dynamics reached a terminal state.
-    pub terminated: bool,
-    /// `TimeLimit` cut the episode: the step count reached `max_episode_steps`
-    /// (set even when `terminated` is also true, as in Gymnasium).
-    pub truncated: bool,
-}
-
-impl Step {
-    /// The episode is over (`terminated || truncated`).
-    pub fn done(&self) -> bool {
-        self.terminated || self.truncated
-    }
-}
-
-/// The dynamics behind an [`Env`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Dynamics {
-    CartPole(CartPole),
-    MountainCar(MountainCar),
-}
-
-/// Where an [`Env`] is in its episode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Phase {
-    NotReset,
-    Running,
-    Over,
-}
-
-/// An environment as `gymnasium.make(id)` builds it: dynamics plus `TimeLimit` and
-/// the reset-before-step order.
-#[derive(Clone, Copy, Debug)]
-pub struct Env {
-    id: EnvId,
-    dynamics: Dynamics,
-    elapsed: u32,
-    phase: Phase,
-    trig: Trig,
-}
-
 /// The sine and cosine the dynamics call.
 ///
 /// [`Trig::LIBM`] (the default) gives the same bits on every target, which is what the
@@ -225,6 +127,100 @@ impl Default for Trig {
     }
 }
 
+/// The dynamics of a registered environment, as one [`Task`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Dynamics {
+    CartPole(CartPole),
+    MountainCar(MountainCar),
+}
+
+/// A registered environment's dynamics with the trigonometry they call.
+#[derive(Clone, Copy, Debug)]
+struct Builtin {
+    dynamics: Dynamics,
+    trig: Trig,
+}
+
+impl Task for Builtin {
+    fn obs_dim(&self) -> usize {
+        match self.dynamics {
+            Dynamics::CartPole(_) => cartpole::OBS_DIM,
+            Dynamics::MountainCar(_) => mountaincar::OBS_DIM,
+        }
+    }
+
+    fn action_space(&self) -> Space<'_> {
+        Space::Discrete(match self.dynamics {
+            Dynamics::CartPole(_) => cartpole::N_ACTIONS,
+            Dynamics::MountainCar(_) => mountaincar::N_ACTIONS,
+        })
+    }
+
+    fn reset_with(&mut self, sampler: &mut dyn FnMut() -> f64) {
+        self.dynamics = match self.dynamics {
+            Dynamics::CartPole(_) => Dynamics::CartPole(CartPole::reset_with(sampler)),
+            Dynamics::MountainCar(_) => Dynamics::MountainCar(MountainCar::reset_with(sampler)),
+        };
+    }
+
+    fn step(&mut self, action: Action<'_>) -> Result<Step, EnvError> {
+        self.action_space().check(action)?;
+        let index = match action {
+            Action::Discrete(a) => a,
+            Action::Continuous(_) => return Err(EnvError::ActionKind),
+        };
+        let (reward, terminated) = match &mut self.dynamics {
+            Dynamics::CartPole(cp) => (cartpole::REWARD, cp.step_with(index == 1, self.trig)),
+            Dynamics::MountainCar(mc) => {
+                let push = Push::from_index(index).ok_or(EnvError::BadAction {
+                    action: index,
+                    n_actions: mountaincar::N_ACTIONS,
+                })?;
+                (mountaincar::REWARD, mc.step_with(push, self.trig))
+            }
+        };
+        Ok(Step {
+            reward,
+            terminated,
+            truncated: false,
+        })
+    }
+
+    fn observe(&self, obs_out: &mut [f32]) {
+        for (o, &s) in obs_out.iter_mut().zip(self.state()) {
+            // Round to nearest, as numpy's float64 -> float32 cast.
+            *o = s as f32;
+        }
+    }
+
+    fn state(&self) -> &[f64] {
+        match &self.dynamics {
+            Dynamics::CartPole(cp) => &cp.state,
+            Dynamics::MountainCar(mc) => &mc.state,
+        }
+    }
+
+    fn set_state(&mut self, state: &[f64]) -> Result<(), EnvError> {
+        let bad_len = EnvError::StateLen {
+            expected: self.obs_dim(),
+            got: state.len(),
+        };
+        match &mut self.dynamics {
+            Dynamics::CartPole(cp) => cp.state = state.try_into().map_err(|_| bad_len)?,
+            Dynamics::MountainCar(mc) => mc.state = state.try_into().map_err(|_| bad_len)?,
+        }
+        Ok(())
+    }
+}
+
+/// A registered environment as `gymnasium.make(id)` builds it: an [`Environment`] over
+/// the id's dynamics with its `TimeLimit`.
+#[derive(Clone, Copy, Debug)]
+pub struct Env {
+    id: EnvId,
+    inner: TimeLimit<Builtin>,
+}
+
 impl Env {
     /// A new environment with an all-zero state; it must be reset before `step`.
     pub fn new(id: EnvId) -> Env {
@@ -237,12 +233,10 @@ impl Env {
             EnvId::CartPoleV0 | EnvId::CartPoleV1 => Dynamics::CartPole(CartPole::default()),
             EnvId::MountainCarV0 => Dynamics::MountainCar(MountainCar::default()),
         };
+        let task = Builtin { dynamics, trig };
         Env {
             id,
-            dynamics,
-            elapsed: 0,
-            phase: Phase::NotReset,
-            trig,
+            inner: TimeLimit::new(task, id.max_episode_steps()),
         }
     }
 
@@ -250,128 +244,48 @@ impl Env {
     pub fn id(&self) -> EnvId {
         self.id
     }
+}
 
-    /// Starts an episode at an exact float64 state of length [`EnvId::obs_dim`].
-    pub fn reset_to_state(&mut self, state: &[f64]) -> Result<(), EnvError> {
-        let bad_len = EnvError::StateLen {
-            expected: self.id.obs_dim(),
-            got: state.len(),
-        };
-        match &mut self.dynamics {
-            Dynamics::CartPole(cp) => cp.state = state.try_into().map_err(|_| bad_len)?,
-            Dynamics::MountainCar(mc) => mc.state = state.try_into().map_err(|_| bad_len)?,
-        }
-        self.start();
-        Ok(())
+/// Every call goes to the [`TimeLimit`] around the id's dynamics.
+impl Environment for Env {
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
     }
 
-    /// Starts an episode with Gymnasium's reset draw, taking doubles in [0, 1) from
-    /// `sampler` exactly as numpy's `Generator.random()` would give them (4 for CartPole,
-    /// 1 for MountainCar). Keep a [`Pcg64`] and pass its `next_f64` here to emulate
-    /// Gymnasium's later `reset()` calls without a seed.
-    pub fn reset_with(&mut self, sampler: &mut impl FnMut() -> f64) {
-        self.dynamics = match self.dynamics {
-            Dynamics::CartPole(_) => Dynamics::CartPole(CartPole::reset_with(sampler)),
-            Dynamics::MountainCar(_) => Dynamics::MountainCar(MountainCar::reset_with(sampler)),
-        };
-        self.start();
+    fn action_space(&self) -> Space<'_> {
+        self.inner.action_space()
     }
 
-    /// Gymnasium's `env.reset(seed=seed)`. Returns the env's generator after the draw,
-    /// so that `reset_with(&mut || rng.next_f64())` continues as `env.reset()` would.
-    pub fn reset_seeded(&mut self, seed: u64) -> Pcg64 {
-        let mut rng = Pcg64::from_seed_sequence(seed);
-        self.reset_with(&mut || rng.next_f64());
-        rng
+    fn max_episode_steps(&self) -> u32 {
+        self.inner.max_episode_steps()
     }
 
-    /// Clears the `TimeLimit` counter and opens the episode.
-    fn start(&mut self) {
-        self.elapsed = 0;
-        self.phase = Phase::Running;
+    fn reset_with(&mut self, sampler: &mut dyn FnMut() -> f64) {
+        self.inner.reset_with(sampler);
     }
 
-    /// Applies `action`, writes the new observation into `obs_out` and reports reward and
-    /// episode end. Errors (checked in this order: episode state, buffer length, action)
-    /// leave the environment unchanged.
-    pub fn step(&mut self, action: usize, obs_out: &mut [f32]) -> Result<Step, EnvError> {
-        match self.phase {
-            Phase::NotReset => return Err(EnvError::NotReset),
-            Phase::Over => return Err(EnvError::EpisodeOver),
-            Phase::Running => {}
-        }
-        let bad_action = EnvError::BadAction {
-            action,
-            n_actions: self.id.n_actions(),
-        };
-        self.check_obs_len(obs_out)?;
-        let (reward, terminated) = match &mut self.dynamics {
-            Dynamics::CartPole(cp) => {
-                let push_right = match action {
-                    0 => false,
-                    1 => true,
-                    _ => return Err(bad_action),
-                };
-                (cartpole::REWARD, cp.step_with(push_right, self.trig))
-            }
-            Dynamics::MountainCar(mc) => {
-                let push = Push::from_index(action).ok_or(bad_action)?;
-                (mountaincar::REWARD, mc.step_with(push, self.trig))
-            }
-        };
-        // TimeLimit: count after the step, truncate at the limit whatever `terminated` is.
-        self.elapsed = self.elapsed.saturating_add(1);
-        let truncated = self.elapsed >= self.id.max_episode_steps();
-        if terminated || truncated {
-            self.phase = Phase::Over;
-        }
-        self.observe(obs_out)?;
-        Ok(Step {
-            reward,
-            terminated,
-            truncated,
-        })
+    fn reset_to_state(&mut self, state: &[f64]) -> Result<(), EnvError> {
+        self.inner.reset_to_state(state)
     }
 
-    /// The float64 state (`env.unwrapped.state`), [`EnvId::obs_dim`] values long.
-    pub fn state(&self) -> &[f64] {
-        match &self.dynamics {
-            Dynamics::CartPole(cp) => &cp.state,
-            Dynamics::MountainCar(mc) => &mc.state,
-        }
+    fn step(&mut self, action: Action<'_>, obs_out: &mut [f32]) -> Result<Step, EnvError> {
+        self.inner.step(action, obs_out)
     }
 
-    /// Writes the current float32 observation into `obs_out` (length [`EnvId::obs_dim`]).
-    pub fn observe(&self, obs_out: &mut [f32]) -> Result<(), EnvError> {
-        self.check_obs_len(obs_out)?;
-        for (o, &s) in obs_out.iter_mut().zip(self.state()) {
-            // Round to nearest, as numpy's float64 -> float32 cast.
-            *o = s as f32;
-        }
-        Ok(())
+    fn observe(&self, obs_out: &mut [f32]) -> Result<(), EnvError> {
+        self.inner.observe(obs_out)
     }
 
-    /// Steps taken since the last reset (`TimeLimit._elapsed_steps`).
-    pub fn elapsed_steps(&self) -> u32 {
-        self.elapsed
+    fn state(&self) -> &[f64] {
+        self.inner.state()
     }
 
-    /// True once the episode has terminated or been truncated, until the next reset.
-    pub fn episode_over(&self) -> bool {
-        self.phase == Phase::Over
+    fn elapsed_steps(&self) -> u32 {
+        self.inner.elapsed_steps()
     }
 
-    /// Refuses an observation buffer of the wrong length.
-    fn check_obs_len(&self, obs_out: &[f32]) -> Result<(), EnvError> {
-        let expected = self.id.obs_dim();
-        if obs_out.len() == expected {
-            Ok(())
-        } else {
-            Err(EnvError::ObsBufferLen {
-                expected,
-                got: obs_out.len(),
-            })
-        }
+    fn episode_over(&self) -> bool {
+        self.inner.episode_over()
     }
 }
 
@@ -414,7 +328,10 @@ mod tests {
     #[test]
     fn step_before_reset_is_refused() {
         let mut env = Env::new(EnvId::CartPoleV1);
-        assert_eq!(env.step(0, &mut [0.0; 4]), Err(EnvError::NotReset));
+        assert_eq!(
+            env.step(Action::Discrete(0), &mut [0.0; 4]),
+            Err(EnvError::NotReset)
+        );
     }
 
     #[test]
@@ -428,7 +345,7 @@ mod tests {
             let obs = obs.get_mut(..id.obs_dim()).unwrap();
             for action in [n, n + 1, usize::MAX] {
                 assert_eq!(
-                    env.step(action, obs),
+                    env.step(Action::Discrete(action), obs),
                     Err(EnvError::BadAction {
                         action,
                         n_actions: n
@@ -448,7 +365,7 @@ mod tests {
             expected: 2,
             got: 4,
         };
-        assert_eq!(env.step(1, &mut [0.0; 4]), Err(want));
+        assert_eq!(env.step(Action::Discrete(1), &mut [0.0; 4]), Err(want));
         assert_eq!(env.observe(&mut [0.0; 4]), Err(want));
         assert_eq!(
             env.observe(&mut []),
@@ -458,7 +375,7 @@ mod tests {
             })
         );
         assert!(same_env(&env, &before));
-        assert!(env.step(1, &mut [0.0; 2]).is_ok());
+        assert!(env.step(Action::Discrete(1), &mut [0.0; 2]).is_ok());
     }
 
     #[test]
@@ -471,7 +388,10 @@ mod tests {
                 got: 2
             })
         );
-        assert_eq!(env.step(0, &mut [0.0; 4]), Err(EnvError::NotReset));
+        assert_eq!(
+            env.step(Action::Discrete(0), &mut [0.0; 4]),
+            Err(EnvError::NotReset)
+        );
     }
 
     #[test]
@@ -480,65 +400,28 @@ mod tests {
         let mut env = Env::new(EnvId::CartPoleV1);
         env.reset_to_state(&[0.0, 0.0, 0.3, 0.0]).unwrap();
         let mut obs = [0.0; 4];
-        let s = env.step(1, &mut obs).unwrap();
+        let s = env.step(Action::Discrete(1), &mut obs).unwrap();
         assert!(s.terminated && !s.truncated && s.reward == 1.0);
-        assert_eq!(env.step(1, &mut obs), Err(EnvError::EpisodeOver));
+        assert_eq!(
+            env.step(Action::Discrete(1), &mut obs),
+            Err(EnvError::EpisodeOver)
+        );
         // Truncation: MountainCar never reaches the goal by coasting.
         let mut env = Env::new(EnvId::MountainCarV0);
         env.reset_seeded(0);
         let mut obs = [0.0; 2];
         for t in 1..=200 {
-            let s = env.step(1, &mut obs).unwrap();
+            let s = env.step(Action::Discrete(1), &mut obs).unwrap();
             assert_eq!(s.truncated, t == 200);
             assert!(!s.terminated);
         }
         assert!(env.episode_over());
-        assert_eq!(env.step(1, &mut obs), Err(EnvError::EpisodeOver));
+        assert_eq!(
+            env.step(Action::Discrete(1), &mut obs),
+            Err(EnvError::EpisodeOver)
+        );
         env.reset_seeded(0);
         assert_eq!(env.elapsed_steps(), 0);
-        assert!(env.step(1, &mut obs).is_ok());
-    }
-
-    #[test]
-    fn truncated_even_when_terminated() {
-        // A state that terminates on the 200th step of CartPole-v0: both flags are set.
-        let mut env = Env::new(EnvId::CartPoleV0);
-        env.reset_to_state(&[3.0, 0.0, 0.0, 0.0]).unwrap();
-        env.elapsed = 199;
-        let s = env.step(0, &mut [0.0; 4]).unwrap();
-        assert!(s.terminated && s.truncated);
-    }
-
-    #[test]
-    fn error_messages_are_nonempty() {
-        use core::fmt::Write;
-        struct Len(usize);
-        impl Write for Len {
-            fn write_str(&mut self, s: &str) -> core::fmt::Result {
-                self.0 += s.len();
-                Ok(())
-            }
-        }
-        let errors = [
-            EnvError::BadAction {
-                action: 2,
-                n_actions: 2,
-            },
-            EnvError::ObsBufferLen {
-                expected: 4,
-                got: 2,
-            },
-            EnvError::StateLen {
-                expected: 2,
-                got: 4,
-            },
-            EnvError::NotReset,
-            EnvError::EpisodeOver,
-        ];
-        for e in errors {
-            let mut n = Len(0);
-            write!(n, "{e}").unwrap();
-            assert!(n.0 > 10);
-        }
+        assert!(env.step(Action::Discrete(1), &mut obs).is_ok());
     }
 }

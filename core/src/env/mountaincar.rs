@@ -62,7 +62,7 @@ impl MountainCar {
 
     /// Gymnasium's reset draw: position `uniform(-0.6, -0.4)` from one double `d` in
     /// [0, 1) given by `sampler`, velocity 0.
-    pub fn reset_with(sampler: &mut impl FnMut() -> f64) -> MountainCar {
+    pub fn reset_with(sampler: &mut (impl FnMut() -> f64 + ?Sized)) -> MountainCar {
         let position = RESET_LOW + (RESET_HIGH - RESET_LOW) * sampler();
         MountainCar {
             state: [position, 0.0],
