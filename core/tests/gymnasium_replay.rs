@@ -283,6 +283,7 @@ fn replay_files(prefix: &str, trig: Trig) {
 const PLATFORM: Trig = Trig {
     sin: f64::sin,
     cos: f64::cos,
+    pow: f64::powf,
 };
 
 #[test]

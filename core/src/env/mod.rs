@@ -6,12 +6,14 @@
 //! are the raw float64 dynamics of the registered [`EnvId`]s, which [`Env`] builds.
 //! Observations are written into a caller's `&mut [f32]`, so nothing allocates.
 
+pub mod acrobot;
 pub mod cartpole;
 mod environment;
 pub mod mountaincar;
 pub mod seeding;
 mod time_limit;
 
+pub use acrobot::Acrobot;
 pub use cartpole::CartPole;
 pub use environment::{Action, EnvError, Environment, Space, Step, Task};
 pub use mountaincar::{MountainCar, Push};
@@ -97,27 +99,33 @@ impl EnvId {
     }
 }
 
-/// The sine and cosine the dynamics call.
+/// The sine, cosine and power the dynamics call (the power only for Acrobot's `x**2`).
 ///
 /// [`Trig::LIBM`] (the default) gives the same bits on every target, which is what the
 /// trainer and the firmware use. Gymnasium calls the platform's libm (glibc on Linux), whose
 /// results differ from `libm`'s by one ulp on a few percent of inputs and also vary with
-/// the CPU (glibc picks an FMA or a plain code path at run time). A std program that wants
-/// Gymnasium's trajectories seed for seed on its own machine passes the platform's
-/// functions, e.g. `Trig { sin: f64::sin, cos: f64::cos }`.
+/// the CPU (glibc picks an FMA or a plain code path at run time); glibc's `pow(x, 2)` is not
+/// always `x * x` either. A std program that wants Gymnasium's trajectories seed for seed
+/// on its own machine passes the platform's functions, e.g.
+/// `Trig { sin: f64::sin, cos: f64::cos, pow: f64::powf }` (keep the compiler from turning
+/// `powf(x, 2.0)` into `x * x`, e.g. with `std::hint::black_box` on the exponent).
 #[derive(Clone, Copy, Debug)]
 pub struct Trig {
     /// Sine.
     pub sin: fn(f64) -> f64,
     /// Cosine.
     pub cos: fn(f64) -> f64,
+    /// `pow(x, y)`; called with `y = 2` only.
+    pub pow: fn(f64, f64) -> f64,
 }
 
 impl Trig {
-    /// The `libm` crate's `sin` and `cos`: bit-identical on every target.
+    /// The `libm` crate's `sin`, `cos` and `pow`: bit-identical on every target
+    /// (`libm::pow(x, 2.0)` is exactly `x * x`).
     pub const LIBM: Trig = Trig {
         sin: libm::sin,
         cos: libm::cos,
+        pow: libm::pow,
     };
 }
 
