@@ -4,72 +4,6 @@
 //!
 //! Both traits are object safe (`&mut dyn Environment` works without `alloc`) and total:
 //! a refused call returns an [`EnvError`] and leaves the environment unchanged.
-//!
-//! A user-defined environment: a motor whose speed follows the commanded voltage, rewarded
-//! for staying near a target speed, 100 steps per episode.
-//!
-//! ```
-//! use gairl_core::env::{Action, EnvError, Environment, Space, Step, Task, TimeLimit};
-//!
-//! /// First-order motor model: `w' = w + dt * (k * u - w) / tau`, `u` in {-1, 0, +1} volts.
-//! #[derive(Clone, Copy, Default)]
-//! struct Motor {
-//!     state: [f64; 1],
-//! }
-//!
-//! impl Task for Motor {
-//!     fn obs_dim(&self) -> usize {
-//!         1
-//!     }
-//!     fn action_space(&self) -> Space<'_> {
-//!         Space::Discrete(3)
-//!     }
-//!     fn reset_with(&mut self, sampler: &mut dyn FnMut() -> f64) {
-//!         self.state = [-1.0 + 2.0 * sampler()];
-//!     }
-//!     fn step(&mut self, action: Action<'_>) -> Result<Step, EnvError> {
-//!         let Action::Discrete(a) = action else {
-//!             return Err(EnvError::ActionKind);
-//!         };
-//!         let u = a.min(2) as f64 - 1.0; // TimeLimit has checked a < 3
-//!         let [w] = self.state;
-//!         let w = w + 0.01 * (2.0 * u - w) / 0.05;
-//!         self.state = [w];
-//!         let error = w - 0.5;
-//!         Ok(Step { reward: -(error * error), terminated: false, truncated: false })
-//!     }
-//!     fn observe(&self, obs_out: &mut [f32]) {
-//!         obs_out.iter_mut().zip(self.state).for_each(|(o, s)| *o = s as f32);
-//!     }
-//!     fn state(&self) -> &[f64] {
-//!         &self.state
-//!     }
-//!     fn set_state(&mut self, state: &[f64]) -> Result<(), EnvError> {
-//!         self.state = state
-//!             .try_into()
-//!             .map_err(|_| EnvError::StateLen { expected: 1, got: state.len() })?;
-//!         Ok(())
-//!     }
-//! }
-//!
-//! let mut env = TimeLimit::new(Motor::default(), 100);
-//! let mut rng = env.reset_seeded(7); // Gymnasium's reset(seed=7) draw
-//! let mut obs = [0.0f32; 1];
-//! let mut steps = 0;
-//! loop {
-//!     let push = if obs[0] < 0.5 { 2 } else { 0 };
-//!     let step = env.step(Action::Discrete(push), &mut obs)?;
-//!     steps += 1;
-//!     if step.done() {
-//!         assert!(step.truncated && !step.terminated);
-//!         break;
-//!     }
-//! }
-//! assert_eq!(steps, 100);
-//! assert_eq!(env.step(Action::Discrete(1), &mut obs), Err(EnvError::EpisodeOver));
-//! env.reset_with(&mut || rng.next_f64()); // Gymnasium's next reset() without a seed
-//! # Ok::<(), EnvError>(())
-//! ```
 
 use super::Pcg64;
 
@@ -221,6 +155,73 @@ impl core::error::Error for EnvError {}
 /// An environment as `gymnasium.make(id)` builds it: dynamics, `TimeLimit` truncation and
 /// the order "reset before step". Observations go into a caller's `&mut [f32]` of length
 /// [`Environment::obs_dim`], so nothing allocates.
+///
+/// A user's own environment is a [`Task`] wrapped in [`super::TimeLimit`]. Here a motor
+/// whose speed follows the commanded voltage, rewarded for staying near a target speed,
+/// 100 steps per episode:
+///
+/// ```
+/// use gairl_core::env::{Action, EnvError, Environment, Space, Step, Task, TimeLimit};
+///
+/// /// First-order motor model: `w' = w + dt * (k * u - w) / tau`, `u` in {-1, 0, +1} volts.
+/// #[derive(Clone, Copy, Default)]
+/// struct Motor {
+///     state: [f64; 1],
+/// }
+///
+/// impl Task for Motor {
+///     fn obs_dim(&self) -> usize {
+///         1
+///     }
+///     fn action_space(&self) -> Space<'_> {
+///         Space::Discrete(3)
+///     }
+///     fn reset_with(&mut self, sampler: &mut dyn FnMut() -> f64) {
+///         self.state = [-1.0 + 2.0 * sampler()];
+///     }
+///     fn step(&mut self, action: Action<'_>) -> Result<Step, EnvError> {
+///         let Action::Discrete(a) = action else {
+///             return Err(EnvError::ActionKind);
+///         };
+///         let u = a.min(2) as f64 - 1.0; // TimeLimit has checked a < 3
+///         let [w] = self.state;
+///         let w = w + 0.01 * (2.0 * u - w) / 0.05;
+///         self.state = [w];
+///         let error = w - 0.5;
+///         Ok(Step { reward: -(error * error), terminated: false, truncated: false })
+///     }
+///     fn observe(&self, obs_out: &mut [f32]) {
+///         obs_out.iter_mut().zip(self.state).for_each(|(o, s)| *o = s as f32);
+///     }
+///     fn state(&self) -> &[f64] {
+///         &self.state
+///     }
+///     fn set_state(&mut self, state: &[f64]) -> Result<(), EnvError> {
+///         self.state = state
+///             .try_into()
+///             .map_err(|_| EnvError::StateLen { expected: 1, got: state.len() })?;
+///         Ok(())
+///     }
+/// }
+///
+/// let mut env = TimeLimit::new(Motor::default(), 100);
+/// let mut rng = env.reset_seeded(7); // Gymnasium's reset(seed=7) draw
+/// let mut obs = [0.0f32; 1];
+/// let mut steps = 0;
+/// loop {
+///     let push = if obs[0] < 0.5 { 2 } else { 0 };
+///     let step = env.step(Action::Discrete(push), &mut obs)?;
+///     steps += 1;
+///     if step.done() {
+///         assert!(step.truncated && !step.terminated);
+///         break;
+///     }
+/// }
+/// assert_eq!(steps, 100);
+/// assert_eq!(env.step(Action::Discrete(1), &mut obs), Err(EnvError::EpisodeOver));
+/// env.reset_with(&mut || rng.next_f64()); // Gymnasium's next reset() without a seed
+/// # Ok::<(), EnvError>(())
+/// ```
 pub trait Environment {
     /// Length of the float32 observation.
     fn obs_dim(&self) -> usize;

@@ -20,7 +20,7 @@ pub use mountaincar::{MountainCar, Push};
 pub use seeding::{Pcg64, SeedSequence};
 pub use time_limit::TimeLimit;
 
-/// Longest observation of any environment here (CartPole's 4).
+/// Longest observation of any [`EnvId`] (CartPole's 4; Acrobot's 6 is not an `EnvId`).
 pub const MAX_OBS: usize = 4;
 
 /// A registered Gymnasium environment.
