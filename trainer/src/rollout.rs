@@ -60,16 +60,27 @@ pub enum Actor<'a> {
     Uniform,
 }
 
+/// Most steps of an episode whose buffers are reserved up front.
+const MAX_PREALLOC_STEPS: usize = 10_000;
+
 /// Runs one episode of `env_id` from a reset drawn from `rng`, acting with `actor`.
 pub fn run_episode(env_id: EnvId, actor: Actor<'_>, rng: &mut Rng32) -> Path {
-    let mut env = Env::new(env_id);
+    run_episode_on(&mut Env::new(env_id), actor, rng)
+}
+
+/// [`run_episode`] on any environment with discrete actions, e.g. a user's own
+/// [`gairl_core::env::Task`] in a [`gairl_core::env::TimeLimit`]: reset from `rng`, then
+/// step until the episode ends. A refused step (a continuous action space, or a policy
+/// with the wrong number of actions) ends the path there.
+pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng32) -> Path {
     env.reset_with(&mut || rng.uniform_f64());
-    let d = env_id.obs_dim();
-    let n_actions = env_id.n_actions();
-    let cap = env_id.max_episode_steps() as usize;
+    let d = env.obs_dim();
+    let n_actions = env.action_space().n_actions().unwrap_or(0);
+    // Preallocate for the time limit, but not for a user's near-endless one.
+    let cap = (env.max_episode_steps() as usize).min(MAX_PREALLOC_STEPS);
     let mut obs = Vec::with_capacity((cap + 1) * d);
-    let mut current = [0.0f32; gairl_core::env::MAX_OBS];
-    let current = &mut current[..d];
+    let mut current = vec![0.0f32; d];
+    let current = &mut current[..];
     let _ = env.observe(current);
     obs.extend_from_slice(current);
     let mut path = Path {
@@ -103,6 +114,7 @@ pub fn run_episode(env_id: EnvId, actor: Actor<'_>, rng: &mut Rng32) -> Path {
                     policy::sample(probs, u)
                 }
             }
+            Actor::Uniform if n_actions == 0 => break,
             Actor::Uniform => rng.below(n_actions as u64) as usize,
         };
         let Ok(step) = env.step(Action::Discrete(action), current) else {
@@ -178,6 +190,7 @@ pub fn collect(
 mod tests {
     use super::*;
     use crate::init;
+    use gairl_core::env::{Acrobot, Trig, acrobot};
 
     #[test]
     fn batches_do_not_depend_on_the_thread_count() {
@@ -248,5 +261,39 @@ mod tests {
             assert!(p.actions.iter().all(|&a| a < 3));
             assert_eq!(p.true_return(), -200.0);
         }
+    }
+
+    #[test]
+    fn episodes_run_on_an_environment_that_is_no_env_id() {
+        // Acrobot-v1: six observation values, more than any EnvId's.
+        let mut env = Acrobot::v1(Trig::LIBM);
+        let mut rng = Streams::new(5).get(Purpose::Noise, 0, 0);
+        let p = run_episode_on(&mut env, Actor::Uniform, &mut rng);
+        assert!(p.terminated || p.len() == 500, "{} steps", p.len());
+        assert_eq!(p.obs.len(), (p.len() + 1) * acrobot::OBS_DIM);
+        assert!(p.actions.iter().all(|&a| a < 3));
+        // -1 per step, 0 on the step that reaches the goal.
+        let goal = usize::from(p.terminated);
+        assert_eq!(p.true_return(), -((p.len() - goal) as f64));
+        // The same stream gives the same episode.
+        let mut rng = Streams::new(5).get(Purpose::Noise, 0, 0);
+        assert_eq!(run_episode_on(&mut env, Actor::Uniform, &mut rng), p);
+    }
+
+    #[test]
+    fn run_episode_is_run_episode_on_the_env_id() {
+        let streams = Streams::new(2);
+        let a = run_episode(
+            EnvId::MountainCarV0,
+            Actor::Uniform,
+            &mut streams.get(Purpose::Noise, 0, 0),
+        );
+        let mut env = Env::new(EnvId::MountainCarV0);
+        let b = run_episode_on(
+            &mut env,
+            Actor::Uniform,
+            &mut streams.get(Purpose::Noise, 0, 0),
+        );
+        assert_eq!(a, b);
     }
 }
