@@ -7,8 +7,11 @@
 //!
 //! Gymnasium's reset state is float32 (widened exactly here) and its first observation
 //! takes numpy's float32 `cos`/`sin` of it; we round the float64 values instead, which
-//! matches every reference reset. As with MountainCar, the sine and cosine are a choice
-//! ([`Trig`]); see `core/tests/classic_control_replay.rs` for where `libm` parts from glibc.
+//! matches every reference reset. As with MountainCar, the sine, cosine and power are a
+//! choice ([`Trig`]): Gymnasium's `x**2` is glibc's `pow(x, 2)`, which is not always
+//! `x * x` (what `libm::pow` gives). With the platform's functions every reference file
+//! replays bit for bit; with [`Trig::LIBM`] each parts from Gymnasium after 2-43 steps
+//! (`core/tests/classic_control_replay.rs` proves where and why).
 
 use core::f64::consts::PI;
 
@@ -185,17 +188,16 @@ impl Task for Acrobot {
     }
 
     fn step(&mut self, action: Action<'_>) -> Result<Step, EnvError> {
-        let bad = EnvError::BadAction {
-            action: match action {
-                Action::Discrete(a) => a,
-                Action::Continuous(_) => usize::MAX,
-            },
-            n_actions: N_ACTIONS,
-        };
         let Action::Discrete(index) = action else {
             return Err(EnvError::ActionKind);
         };
-        let torque = AVAIL_TORQUE.get(index).copied().ok_or(bad)?;
+        let torque = AVAIL_TORQUE
+            .get(index)
+            .copied()
+            .ok_or(EnvError::BadAction {
+                action: index,
+                n_actions: N_ACTIONS,
+            })?;
         let terminated = self.step_torque(torque);
         Ok(Step {
             reward: if terminated { 0.0 } else { REWARD },
