@@ -7,6 +7,8 @@ use crate::eval;
 use crate::expert::{self, ExpertConfig};
 use crate::fsio;
 use crate::model;
+use crate::outputs::Files;
+use crate::run;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use gairl_core::env::EnvId;
@@ -204,6 +206,13 @@ pub struct DemosArgs {
 /// Runs `gairl demos`.
 pub fn demos(a: DemosArgs) -> Result<()> {
     let env = a.env.as_deref().map(parse_env).transpose()?;
+    let mut files = Files::new().output("--out", &a.out);
+    for (flag, p) in [("--model", &a.model), ("--from", &a.from)] {
+        if let Some(p) = p {
+            files = files.input(flag, p);
+        }
+    }
+    files.check()?;
     let d = match (&a.model, &a.from) {
         (Some(m), None) => {
             if a.episodes == 0 {
@@ -237,6 +246,30 @@ pub fn demos(a: DemosArgs) -> Result<()> {
         a.out.display()
     );
     Ok(())
+}
+
+/// Files every run folder holds besides its model.
+const RUN_FILES: [&str; 6] = [
+    "config.toml",
+    "log.csv",
+    "log.jsonl",
+    "curve.svg",
+    "summary.json",
+    run::CHECKPOINT,
+];
+
+/// Refuses a `--demos` file that the run into `out` would overwrite.
+fn check_run_inputs(demos: &Path, out: &Path, models: &[&str]) -> Result<()> {
+    let outs: Vec<PathBuf> = models
+        .iter()
+        .chain(&RUN_FILES)
+        .map(|f| out.join(f))
+        .collect();
+    outs.iter()
+        .fold(Files::new().input("--demos", demos), |f, p| {
+            f.output("--out", p)
+        })
+        .check()
 }
 
 /// `gairl bc`.
@@ -287,6 +320,7 @@ pub fn bc(a: BcArgs) -> Result<()> {
             BcLoss::CrossEntropy
         };
     }
+    check_run_inputs(&a.demos, &a.out, &["policy.gairl"])?;
     let mut d = Demos::load(&a.demos)?;
     let env = match &a.env {
         Some(e) => parse_env(e)?,
@@ -304,6 +338,13 @@ pub fn bc(a: BcArgs) -> Result<()> {
     if let Some(n) = a.n_demos {
         d = d.choose(n, c.seed)?.0;
     }
+    let _lock = run::lock(&a.out)?;
+    if ["config.toml", "policy.gairl"]
+        .iter()
+        .any(|f| a.out.join(f).exists())
+    {
+        return Err(run::holds_a_run(&a.out, false));
+    }
     let r = bc::train(&d, &c)?;
     let ev = eval::evaluate(
         env,
@@ -313,8 +354,6 @@ pub fn bc(a: BcArgs) -> Result<()> {
         c.seed,
         true,
     );
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("{}: cannot create folder", a.out.display()))?;
     model::save_policy(
         &a.out.join("policy.gairl"),
         env,
@@ -370,19 +409,8 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     if a.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
-    let (menv, p) = model::load_policy(&a.model, None)?;
-    let env = match &a.env {
-        Some(e) => parse_env(e)?,
-        None => menv,
-    };
-    if env.obs_dim() != menv.obs_dim() || env.n_actions() != menv.n_actions() {
-        bail!(
-            "{}: a policy for {} cannot act in {}",
-            a.model.display(),
-            menv.name(),
-            env.name()
-        );
-    }
+    let env = a.env.as_deref().map(parse_env).transpose()?;
+    let (env, p) = model::load_policy(&a.model, env)?;
     let r = eval::evaluate(env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy);
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
@@ -414,6 +442,13 @@ pub fn export(a: ExportArgs) -> Result<()> {
     if a.c_header.is_none() && a.rust.is_none() {
         bail!("give --c-header FILE and/or --rust FILE");
     }
+    let mut files = Files::new().input("--model", &a.model);
+    for (flag, p) in [("--c-header", &a.c_header), ("--rust", &a.rust)] {
+        if let Some(p) = p {
+            files = files.output(flag, p);
+        }
+    }
+    files.check()?;
     if !a
         .name
         .chars()
@@ -653,6 +688,7 @@ impl TrainArgs {
 /// Runs `gairl train`.
 pub fn train(a: TrainArgs) -> Result<()> {
     let c = a.config()?;
+    check_run_inputs(&a.demos, &a.out, &["model.gairl"])?;
     let demos = Demos::load(&a.demos)?;
     let s = crate::irl::run(&a.out, &c, &demos, a.resume)?;
     println!("{}", s.eval);

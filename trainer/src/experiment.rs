@@ -535,10 +535,10 @@ pub fn status(root: &Path, exp: Name, job: &Job) -> Result<Status> {
             if !d.join("summary.json").exists() {
                 continue;
             }
-            if let Ok(text) = std::fs::read_to_string(d.join("config.toml")) {
-                if job.matches(&text) {
-                    return Ok(Status::Reused(d));
-                }
+            if let Ok(text) = std::fs::read_to_string(d.join("config.toml"))
+                && job.matches(&text)
+            {
+                return Ok(Status::Reused(d));
             }
         }
     }

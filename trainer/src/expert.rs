@@ -120,10 +120,10 @@ impl ExpertConfig {
         if self.eval_episodes == 0 {
             bail!("eval_episodes must be at least 1");
         }
-        if let Some(Shaping::Energy { scale }) = self.shaping {
-            if !scale.is_finite() {
-                bail!("shaping.scale must be finite");
-            }
+        if let Some(Shaping::Energy { scale }) = self.shaping
+            && !scale.is_finite()
+        {
+            bail!("shaping.scale must be finite");
         }
         self.policy.validate().map_err(anyhow::Error::msg)?;
         Ok(env)
@@ -293,7 +293,8 @@ pub fn run_until(
     let env = config.validate()?;
     let shaping = config.effective_shaping(env);
     let streams = Streams::new(config.seed);
-    let restored: Option<Checkpoint<ExpertConfig, ExpertState>> = run::open(out, resume, config)?;
+    let (_lock, restored): (_, Option<Checkpoint<ExpertConfig, ExpertState>>) =
+        run::open(out, resume, config)?;
     fsio::write_atomic(
         &out.join("config.toml"),
         toml::to_string(config)?.as_bytes(),
@@ -373,7 +374,7 @@ pub fn run_until(
         let stop = interrupt.load(std::sync::atomic::Ordering::SeqCst)
             || stop_after.is_some_and(|k| start >= k);
         if stop && start < config.iterations {
-            pb.abandon();
+            drop(pb);
             write_logs(
                 out,
                 &state.log,

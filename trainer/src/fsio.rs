@@ -30,6 +30,32 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     result.with_context(|| format!("{}: cannot write", path.display()))
 }
 
+/// Whether `name` is a temporary of [`write_atomic`]: `.NAME.tmp-PID`.
+fn is_temporary(name: &str) -> bool {
+    let Some((head, pid)) = name.rsplit_once(".tmp-") else {
+        return false;
+    };
+    head.len() > 1
+        && head.starts_with('.')
+        && !pid.is_empty()
+        && pid.bytes().all(|b| b.is_ascii_digit())
+}
+
+/// Removes the temporaries of [`write_atomic`] in `dir` that a killed process left behind.
+/// Call it only while holding the folder's lock, when no other writer can be at work.
+pub fn remove_stale_temporaries(dir: &Path) -> Result<()> {
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("{}: cannot list", dir.display()))?;
+    for entry in entries.flatten() {
+        if entry.file_name().to_str().is_some_and(is_temporary) {
+            let p = entry.path();
+            std::fs::remove_file(&p)
+                .with_context(|| format!("{}: cannot remove stale temporary", p.display()))?;
+        }
+    }
+    Ok(())
+}
+
 /// Serialises `value` as pretty JSON to `path`, atomically.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     let mut text = serde_json::to_string_pretty(value).context("cannot serialise to JSON")?;
@@ -61,6 +87,41 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn only_temporaries_of_atomic_writes_count_as_stale() {
+        let dir = std::env::temp_dir().join(format!("gairl-fsio-stale-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let names = [
+            ".checkpoint.json.tmp-123",
+            ".log.csv.tmp-9",
+            "checkpoint.json",
+            ".lock",
+            "a.tmp-12",
+            ".x.tmp-",
+            ".x.tmp-12a",
+        ];
+        for n in names {
+            std::fs::write(dir.join(n), b"x").unwrap();
+        }
+        remove_stale_temporaries(&dir).unwrap();
+        let mut left: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        left.sort();
+        assert_eq!(
+            left,
+            [
+                ".lock",
+                ".x.tmp-",
+                ".x.tmp-12a",
+                "a.tmp-12",
+                "checkpoint.json"
+            ]
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

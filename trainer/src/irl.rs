@@ -648,7 +648,8 @@ pub fn run_until(
     }
     let streams = Streams::new(config.seed);
     let (chosen, demo_indices) = demos.choose(config.n_demos, config.seed)?;
-    let restored: Option<Checkpoint<TrainConfig, TrainState>> = run::open(out, resume, config)?;
+    let (_lock, restored): (_, Option<Checkpoint<TrainConfig, TrainState>>) =
+        run::open(out, resume, config)?;
     fsio::write_atomic(
         &out.join("config.toml"),
         toml::to_string(config)?.as_bytes(),
@@ -763,7 +764,7 @@ pub fn run_until(
         let stop = interrupt.load(std::sync::atomic::Ordering::SeqCst)
             || stop_after.is_some_and(|k| it >= k);
         if stop && it < config.iterations {
-            pb.abandon();
+            drop(pb);
             write_logs(
                 out,
                 &state.log,
@@ -867,7 +868,7 @@ fn discriminator_phase(
     let mut disc_shift = 0.0;
     match config.schedule {
         Schedule::Fixed { epochs: k, every } => {
-            if it % every == 0 {
+            if it.is_multiple_of(every) {
                 let data = build();
                 let before = rewards_now(reward);
                 for _ in 0..k {

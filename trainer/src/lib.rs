@@ -25,6 +25,7 @@ pub mod irl;
 pub mod linalg;
 pub mod model;
 pub mod npz;
+pub mod outputs;
 pub mod par;
 pub mod pg;
 pub mod plot;

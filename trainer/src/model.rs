@@ -56,21 +56,31 @@ pub fn load(path: &Path) -> Result<ModelSpec> {
     Ok(model.to_spec())
 }
 
-/// Reads a model that must hold a policy for `env` (if given).
+/// Whether a policy trained in `trained` may act in `env`: only where the dynamics are the
+/// same. CartPole-v0 and v1 share observations, actions and physics and differ only in the
+/// time limit (200 or 500 steps), so a v0 policy acting in v1 is a fair question (does it
+/// keep balancing?) and its demonstrations are true v1 episodes; MountainCar is another
+/// task altogether.
+pub fn same_dynamics(trained: EnvId, env: EnvId) -> bool {
+    let cartpole = |e| matches!(e, EnvId::CartPoleV0 | EnvId::CartPoleV1);
+    trained == env || (cartpole(trained) && cartpole(env))
+}
+
+/// Reads a model that must hold a policy, and returns the environment it is to act in:
+/// `env` if given (refused unless [`same_dynamics`]), else the model's.
 pub fn load_policy(path: &Path, env: Option<EnvId>) -> Result<(EnvId, PolicySpec)> {
     let spec = load(path)?;
-    if let Some(env) = env {
-        if env != spec.env {
-            bail!(
-                "{}: the model is for {}, not {}",
-                path.display(),
-                spec.env.name(),
-                env.name()
-            );
-        }
+    let env = env.unwrap_or(spec.env);
+    if !same_dynamics(spec.env, env) {
+        bail!(
+            "{}: a policy for {} cannot act in {}",
+            path.display(),
+            spec.env.name(),
+            env.name()
+        );
     }
     match spec.policy {
-        Some(p) => Ok((spec.env, p)),
+        Some(p) => Ok((env, p)),
         None => bail!("{}: the model holds no policy", path.display()),
     }
 }

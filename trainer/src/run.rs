@@ -12,8 +12,8 @@ use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, OnceLock};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// Name of the checkpoint file inside a run folder.
 pub const CHECKPOINT: &str = "checkpoint.json";
@@ -31,27 +31,77 @@ pub struct Checkpoint<C, S> {
     pub state: S,
 }
 
-/// Prepares `out` for a run: refuses to overwrite an existing run unless resuming, and
-/// returns the checkpoint to resume from, if any.
-pub fn open<C, S>(out: &Path, resume: bool, config: &C) -> Result<Option<Checkpoint<C, S>>>
+/// Name of the lock file inside a run folder.
+pub const LOCK: &str = ".lock";
+
+/// An output folder held by this process: an advisory lock on its `.lock` file. The OS
+/// releases it when the process ends, however it ends, so a killed run never blocks the
+/// next one.
+#[derive(Debug)]
+pub struct Lock {
+    _file: std::fs::File,
+}
+
+/// Creates `out` if needed, locks it for this run, and removes the temporary files that
+/// runs killed mid-write left behind (any live writer would hold the lock).
+pub fn lock(out: &Path) -> Result<Lock> {
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("{}: cannot create folder", out.display()))?;
+    let path = out.join(LOCK);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("{}: cannot create lock file", path.display()))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => bail!(
+            "{}: another gairl run is writing to this folder; wait for it or choose another --out",
+            out.display()
+        ),
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(e).with_context(|| format!("{}: cannot lock", path.display()));
+        }
+    }
+    fsio::remove_stale_temporaries(out)?;
+    Ok(Lock { _file: file })
+}
+
+/// The refusal to start a run in a folder that holds one.
+pub fn holds_a_run(out: &Path, resumable: bool) -> anyhow::Error {
+    let resume = if resumable {
+        "pass --resume to continue it, or "
+    } else {
+        ""
+    };
+    anyhow::anyhow!(
+        "{} already holds a run; {resume}choose another --out",
+        out.display()
+    )
+}
+
+/// Prepares `out` for a run: locks it, refuses to overwrite an existing run unless
+/// resuming, and returns the lock (hold it for the run) and the checkpoint to resume from.
+pub fn open<C, S>(out: &Path, resume: bool, config: &C) -> Result<(Lock, Option<Checkpoint<C, S>>)>
 where
     C: Serialize + DeserializeOwned + PartialEq + std::fmt::Debug,
     S: DeserializeOwned,
 {
     let ckpt = out.join(CHECKPOINT);
+    // Checked before the lock creates the folder, so that the refusal writes nothing.
+    if resume && !ckpt.exists() {
+        bail!("{}: no checkpoint to resume from", ckpt.display());
+    }
+    let lock = lock(out)?;
     if !ckpt.exists() {
         if resume {
             bail!("{}: no checkpoint to resume from", ckpt.display());
         }
-        std::fs::create_dir_all(out)
-            .with_context(|| format!("{}: cannot create folder", out.display()))?;
-        return Ok(None);
+        return Ok((lock, None));
     }
     if !resume {
-        bail!(
-            "{} already holds a run; pass --resume to continue it, or choose another --out",
-            out.display()
-        );
+        return Err(holds_a_run(out, true));
     }
     let c: Checkpoint<C, S> = fsio::read_json(&ckpt)?;
     if &c.config != config {
@@ -61,7 +111,7 @@ where
             out.display()
         );
     }
-    Ok(Some(c))
+    Ok((lock, Some(c)))
 }
 
 /// Writes a checkpoint atomically.
@@ -71,15 +121,24 @@ pub fn save<C: Serialize, S: Serialize>(out: &Path, c: &Checkpoint<C, S>) -> Res
 
 static INTERRUPTED: OnceLock<Arc<AtomicBool>> = OnceLock::new();
 
+/// Exit status of a process stopped by a second Ctrl-C (128 + SIGINT, as shells report).
+pub const EXIT_INTERRUPTED: i32 = 130;
+
 /// Installs the Ctrl-C handler (once per process) and returns the flag it sets. Long loops
-/// check it between iterations, save, and stop cleanly.
+/// check it between iterations, save, and stop cleanly. The first Ctrl-C says so on stderr;
+/// a second one exits at once (the last checkpoint is whole: every write is atomic).
 pub fn interrupt_flag() -> Arc<AtomicBool> {
     INTERRUPTED
         .get_or_init(|| {
             let flag = Arc::new(AtomicBool::new(false));
             let f = flag.clone();
             // Failing to install (e.g. a handler already present) only loses clean stops.
-            let _ = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst));
+            let _ = ctrlc::set_handler(move || {
+                if f.swap(true, Ordering::SeqCst) {
+                    std::process::exit(EXIT_INTERRUPTED);
+                }
+                say("stopping after this iteration; Ctrl-C again to stop now");
+            });
             flag
         })
         .clone()
@@ -90,13 +149,55 @@ pub fn interrupted() -> bool {
     INTERRUPTED.get().is_some_and(|f| f.load(Ordering::SeqCst))
 }
 
+/// The progress bars alive, innermost last: messages are printed around the innermost.
+static BARS: Mutex<Vec<(u64, ProgressBar)>> = Mutex::new(Vec::new());
+
+/// Numbers the bars, to find one again in [`BARS`].
+static NEXT_BAR: AtomicU64 = AtomicU64::new(0);
+
+/// Prints `line` on stderr on a line of its own, above any progress bar.
+pub fn say(line: &str) {
+    let bar = BARS
+        .lock()
+        .ok()
+        .and_then(|b| b.last().map(|(_, pb)| pb.clone()));
+    match bar {
+        Some(pb) => pb.suspend(|| eprintln!("{line}")),
+        None => eprintln!("{line}"),
+    }
+}
+
+/// A progress bar that clears itself when dropped, so that nothing printed after it (an
+/// error line above all) lands on its line.
+pub struct Bar(u64, ProgressBar);
+
+impl std::ops::Deref for Bar {
+    type Target = ProgressBar;
+    fn deref(&self) -> &ProgressBar {
+        &self.1
+    }
+}
+
+impl Drop for Bar {
+    fn drop(&mut self) {
+        self.1.finish_and_clear();
+        if let Ok(mut bars) = BARS.lock() {
+            bars.retain(|(id, _)| *id != self.0);
+        }
+    }
+}
+
 /// A progress bar on stderr (drawn only on a terminal), counting `what`.
-pub fn progress(total: u64, what: &str) -> ProgressBar {
+pub fn progress(total: u64, what: &str) -> Bar {
     let pb = ProgressBar::new(total);
     let style = ProgressStyle::with_template(&format!("{{spinner}} {what} {{pos}}/{{len}} [{{elapsed_precise}} < {{eta_precise}}] {{wide_bar}} {{msg}}"))
         .unwrap_or_else(|_| ProgressStyle::default_bar());
     pb.set_style(style);
-    pb
+    let id = NEXT_BAR.fetch_add(1, Ordering::SeqCst);
+    if let Ok(mut bars) = BARS.lock() {
+        bars.push((id, pb.clone()));
+    }
+    Bar(id, pb)
 }
 
 /// The path of a file in a run folder.

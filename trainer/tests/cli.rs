@@ -361,3 +361,242 @@ fn expert_defaults_follow_the_environment() {
     assert_eq!(cartpole["env"].as_str(), Some("cartpole-v0"));
     assert_eq!(cartpole["policy"]["trpo"]["max_kl"].as_float(), Some(0.02));
 }
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fixtures")
+        .join(name)
+}
+
+#[test]
+fn no_command_writes_over_its_input_or_one_output_over_another() {
+    let d = tmp("clobber");
+    let m = d.join("m.gairl");
+    std::fs::copy(fixture("cartpole-v0-expert.gairl"), &m).unwrap();
+    let original = std::fs::read(&m).unwrap();
+    let ms = m.to_str().unwrap();
+    let same = d.join("sub/../m.gairl");
+    let (ok, _, err) = gairl(&["export", "--model", ms, "--c-header", ms]);
+    assert!(
+        !ok && err.contains("--c-header") && err.contains("--model"),
+        "{err}"
+    );
+    std::fs::create_dir_all(d.join("sub")).unwrap();
+    let (ok, _, err) = gairl(&["demos", "--model", ms, "--out", same.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("--out") && err.contains("--model"),
+        "{err}"
+    );
+    std::fs::hard_link(&m, d.join("link.gairl")).unwrap();
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--from",
+        d.join("link.gairl").to_str().unwrap(),
+        "--out",
+        ms,
+    ]);
+    assert!(!ok && err.contains("--from"), "{err}");
+    assert_eq!(
+        std::fs::read(&m).unwrap(),
+        original,
+        "the model was damaged"
+    );
+    let h = d.join("m.h");
+    let hs = h.to_str().unwrap();
+    refused(
+        &["export", "--model", ms, "--c-header", hs, "--rust", hs],
+        &["m.h", "--rust", "--c-header"],
+        &h,
+    );
+    // The demonstrations of bc and train are not files of their run folder.
+    let out = d.join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    let demos = out.join("config.toml");
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--model",
+        ms,
+        "--episodes",
+        "1",
+        "--out",
+        d.join("demos.json").to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    std::fs::copy(d.join("demos.json"), &demos).unwrap();
+    for cmd in ["bc", "train"] {
+        let (ok, _, err) = gairl(&[
+            cmd,
+            "--demos",
+            demos.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!ok && err.contains("--demos"), "{cmd}: {err}");
+    }
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn bc_refuses_to_overwrite_a_run() {
+    let d = tmp("bc-twice");
+    let demos = d.join("demos.json");
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--model",
+        fixture("cartpole-v0-expert.gairl").to_str().unwrap(),
+        "--episodes",
+        "2",
+        "--out",
+        demos.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let out = d.join("bc");
+    let bc = |seed: &str| {
+        gairl(&[
+            "bc",
+            "--demos",
+            demos.to_str().unwrap(),
+            "--steps",
+            "5",
+            "--eval-episodes",
+            "1",
+            "--seed",
+            seed,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let (ok, _, err) = bc("1");
+    assert!(ok, "{err}");
+    let first = std::fs::read(out.join("policy.gairl")).unwrap();
+    let (ok, _, err) = bc("2");
+    assert!(!ok && err.contains("already holds a run"), "{err}");
+    assert_eq!(std::fs::read(out.join("policy.gairl")).unwrap(), first);
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn a_run_folder_in_use_is_refused_and_a_killed_run_leaves_it_usable() {
+    let d = tmp("lock");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    // Another process holding the folder: here, this test.
+    std::fs::create_dir_all(&out).unwrap();
+    let held = std::fs::File::create(out.join(".lock")).unwrap();
+    held.try_lock().unwrap();
+    let short = [
+        "--iterations",
+        "2",
+        "--batch-steps",
+        "100",
+        "--eval-episodes",
+        "1",
+    ];
+    let mut args = vec!["expert", "--seed", "2"];
+    args.extend_from_slice(&short);
+    args.extend_from_slice(&["--out", o]);
+    let (ok, _, err) = gairl(&args);
+    assert!(
+        !ok && err.contains("another gairl run") && err.contains(o),
+        "{err}"
+    );
+    assert!(
+        !out.join("config.toml").exists(),
+        "the refused run wrote into the folder"
+    );
+    drop(held);
+
+    // A run killed mid-write: its lock dies with it and its temporaries are cleaned.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gairl"))
+        .args([
+            "expert",
+            "--iterations",
+            "100000",
+            "--batch-steps",
+            "100",
+            "--out",
+            o,
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    while !out.join(CHECKPOINT).exists() {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let stale = out.join(".checkpoint.json.tmp-4000000");
+    std::fs::write(&stale, b"half a checkpoint").unwrap();
+    // Resuming with other settings is refused, but for that reason, not the dead lock;
+    // the folder was locked and cleaned first.
+    let (ok, _, err) = gairl(&["expert", "--iterations", "7", "--resume", "--out", o]);
+    assert!(!ok && err.contains("different configuration"), "{err}");
+    assert!(!stale.exists(), "stale temporary left behind");
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+const CHECKPOINT: &str = "checkpoint.json";
+
+#[test]
+fn eval_and_demos_share_one_rule_for_the_environment() {
+    // A CartPole-v0 policy may act in v1 (same dynamics, longer time limit) in both
+    // commands, and in MountainCar in neither.
+    let d = tmp("env-rule");
+    let m = fixture("cartpole-v0-expert.gairl");
+    let m = m.to_str().unwrap();
+    let out = d.join("v1.json");
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--model",
+        m,
+        "--env",
+        "cartpole-v1",
+        "--episodes",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["env"], "cartpole-v1");
+    let (ok, _, err) = gairl(&[
+        "eval",
+        "--model",
+        m,
+        "--env",
+        "cartpole-v1",
+        "--episodes",
+        "1",
+    ]);
+    assert!(ok, "{err}");
+    let mc = d.join("mc.json");
+    let refusal = [m, "cartpole-v0", "cannot act in mountaincar-v0"];
+    refused(
+        &[
+            "eval",
+            "--model",
+            m,
+            "--env",
+            "mountaincar-v0",
+            "--episodes",
+            "1",
+        ],
+        &refusal,
+        &mc,
+    );
+    refused(
+        &[
+            "demos",
+            "--model",
+            m,
+            "--env",
+            "mountaincar-v0",
+            "--out",
+            mc.to_str().unwrap(),
+        ],
+        &refusal,
+        &mc,
+    );
+    std::fs::remove_dir_all(d).unwrap();
+}
