@@ -94,6 +94,8 @@ where
         bail!("{}: no checkpoint to resume from", ckpt.display());
     }
     let lock = lock(out)?;
+    // Before anything is written, so that Ctrl-C never kills a run mid-write.
+    let _ = interrupt_flag();
     if !ckpt.exists() {
         if resume {
             bail!("{}: no checkpoint to resume from", ckpt.display());

@@ -600,3 +600,74 @@ fn eval_and_demos_share_one_rule_for_the_environment() {
     );
     std::fs::remove_dir_all(d).unwrap();
 }
+
+/// Starts `gairl expert` into `out` with `batch_steps` per iteration, once its Ctrl-C
+/// handler is in place (it is installed before config.toml is written).
+fn start_expert(out: &Path, batch_steps: &str) -> std::process::Child {
+    let child = Command::new(env!("CARGO_BIN_EXE_gairl"))
+        .args([
+            "--threads",
+            "1",
+            "expert",
+            "--iterations",
+            "100000",
+            "--batch-steps",
+            batch_steps,
+        ])
+        .arg("--out")
+        .arg(out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    while !out.join("config.toml").exists() {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    child
+}
+
+fn ctrl_c(child: &std::process::Child) {
+    let ok = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "kill -INT failed");
+}
+
+#[test]
+fn ctrl_c_is_acknowledged_and_a_second_one_stops_at_once() {
+    let d = tmp("ctrl-c");
+    // Once: one line says what happens, the iteration ends, the checkpoint is saved, and
+    // the error line starts a line of its own.
+    let child = start_expert(&d.join("once"), "200");
+    ctrl_c(&child);
+    let r = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 2, "{err:?}");
+    assert_eq!(
+        lines[0],
+        "stopping after this iteration; Ctrl-C again to stop now"
+    );
+    assert!(
+        lines[1].starts_with("error: interrupted after iteration"),
+        "{err:?}"
+    );
+    assert!(d.join("once").join("checkpoint.json").exists());
+
+    // Twice, in the middle of a long iteration: exit 130 at once.
+    let child = start_expert(&d.join("twice"), "1000000");
+    ctrl_c(&child);
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    ctrl_c(&child);
+    let t = std::time::Instant::now();
+    let r = child.wait_with_output().unwrap();
+    assert_eq!(r.status.code(), Some(130));
+    assert!(
+        t.elapsed().as_secs() < 5,
+        "the second Ctrl-C did not stop the run"
+    );
+    std::fs::remove_dir_all(d).unwrap();
+}
