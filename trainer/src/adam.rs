@@ -51,6 +51,21 @@ impl Adam {
         }
     }
 
+    /// Checks restored state against `n` parameters and the `config` in force.
+    pub fn check(&self, config: &AdamConfig, n: usize) -> Result<(), String> {
+        if &self.config != config {
+            return Err("Adam settings differ from the configuration".into());
+        }
+        if self.m.len() != n || self.v.len() != n {
+            return Err(format!(
+                "Adam moments hold {} and {} values for {n} parameters",
+                self.m.len(),
+                self.v.len()
+            ));
+        }
+        Ok(())
+    }
+
     /// One step downhill along `grad` (of a loss to minimise). Non-finite gradients are
     /// refused (returns `false`, nothing changes), so one bad batch cannot poison the state.
     pub fn step(&mut self, params: &mut [f32], grad: &[f64]) -> bool {

@@ -41,6 +41,18 @@ impl LinearBaseline {
             .collect()
     }
 
+    /// Checks restored coefficients against the observation size.
+    pub fn check(&self, obs_dim: usize) -> Result<(), String> {
+        match &self.coeffs {
+            Some(c) if c.len() != 2 * obs_dim + 4 => Err(format!(
+                "linear baseline holds {} coefficients, {obs_dim} observations need {}",
+                c.len(),
+                2 * obs_dim + 4
+            )),
+            _ => Ok(()),
+        }
+    }
+
     /// Fits to `returns[p][t]`, the discounted return from step `t` of path `p`.
     pub fn fit(&mut self, paths: &[Path], returns: &[Vec<f64>], obs_dim: usize) {
         let k = 2 * obs_dim + 4;

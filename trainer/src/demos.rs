@@ -168,6 +168,27 @@ impl Demos {
         ))
     }
 
+    /// FNV-1a-64 of the demonstrations' content (environment, then every episode's sizes,
+    /// observation bits, actions, return bits and end), as `0x` and 16 hex digits. It names
+    /// what was demonstrated, not the file: the same episodes as .json or .npz agree.
+    pub fn fingerprint(&self) -> String {
+        let mut bytes = Vec::with_capacity(16 + 4 * self.steps() * (self.env.obs_dim() + 1));
+        bytes.extend_from_slice(self.env.name().as_bytes());
+        for ep in &self.episodes {
+            bytes.extend_from_slice(&(ep.obs.len() as u64).to_le_bytes());
+            bytes.extend_from_slice(&(ep.actions.len() as u64).to_le_bytes());
+            ep.obs
+                .iter()
+                .for_each(|o| bytes.extend_from_slice(&o.to_bits().to_le_bytes()));
+            ep.actions
+                .iter()
+                .for_each(|a| bytes.extend_from_slice(&a.to_le_bytes()));
+            bytes.extend_from_slice(&ep.ret.to_bits().to_le_bytes());
+            bytes.push(ep.terminated as u8);
+        }
+        format!("{:#018x}", gairl_runtime::schema::fnv1a64(&bytes))
+    }
+
     /// The episodes as rollout paths (rewards are unknown to the learner: zeros).
     pub fn to_paths(&self) -> Vec<Path> {
         self.episodes

@@ -203,6 +203,25 @@ pub struct ExpertState {
     pub best: Option<(f64, u64, Vec<f32>)>,
 }
 
+impl ExpertState {
+    /// Checks a restored state against the configuration: a checkpoint edited or cut short
+    /// must be refused, not resumed with networks of the wrong size.
+    pub fn check(&self, env: EnvId, config: &ExpertConfig, iteration: u64) -> Result<(), String> {
+        run::check_progress(iteration, config.iterations, self.log.len())?;
+        self.learner.check(env, &config.policy)?;
+        match &self.best {
+            Some((_, it, p)) if *it >= iteration || p.len() != self.learner.params.len() => {
+                Err(format!(
+                    "the best iterate (iteration {it}, {} parameters) does not fit",
+                    p.len()
+                ))
+            }
+            None if iteration > 0 => Err("no best iterate after iteration 0".into()),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// The result of a finished expert run.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ExpertSummary {
@@ -300,7 +319,12 @@ pub fn run_until(
         toml::to_string(config)?.as_bytes(),
     )?;
     let (mut start, mut state, elapsed0) = match restored {
-        Some(c) => (c.iteration, c.state, c.elapsed_s),
+        Some(c) => {
+            c.state
+                .check(env, config, c.iteration)
+                .map_err(|e| run::corrupt(out, &e))?;
+            (c.iteration, c.state, c.elapsed_s)
+        }
         None => {
             let learner =
                 PolicyLearner::new(env, config.policy, &mut streams.get(Purpose::Init, 0, 0));

@@ -498,8 +498,47 @@ pub struct TrainState {
     pub reward: RewardLearner,
     /// Indices of the demonstrations used.
     pub demo_indices: Vec<usize>,
+    /// [`Demos::fingerprint`] of the demonstrations file the run started from (absent in
+    /// checkpoints written before it was recorded, which are resumed unchecked).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demos_fingerprint: Option<String>,
     /// Log so far.
     pub log: Vec<TrainLogRow>,
+}
+
+impl TrainState {
+    /// Checks a restored state against the configuration: a checkpoint edited or cut short
+    /// must be refused, not resumed with networks of the wrong size.
+    pub fn check(&self, env: EnvId, config: &TrainConfig, iteration: u64) -> Result<(), String> {
+        run::check_progress(iteration, config.iterations, self.log.len())?;
+        let policy = PolicyConfig {
+            baseline: config.policy.baseline.for_adversarial(env),
+            ..config.policy
+        };
+        self.policy.check(env, &policy)?;
+        let r = &self.reward;
+        if r.shape != config.reward_shape(env) {
+            return Err("reward model shape differs from the configuration".into());
+        }
+        let n = r.shape.param_count();
+        if r.params.len() != n {
+            return Err(format!(
+                "reward model holds {} parameters, its shape needs {n}",
+                r.params.len()
+            ));
+        }
+        r.adam
+            .check(&config.disc_adam, n)
+            .map_err(|e| format!("reward model: {e}"))?;
+        if self.demo_indices.len() != config.n_demos {
+            return Err(format!(
+                "{} demonstrations recorded, the run uses {}",
+                self.demo_indices.len(),
+                config.n_demos
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The result of a finished run.
@@ -648,15 +687,38 @@ pub fn run_until(
     }
     let streams = Streams::new(config.seed);
     let (chosen, demo_indices) = demos.choose(config.n_demos, config.seed)?;
+    let fingerprint = demos.fingerprint();
     let (_lock, restored): (_, Option<Checkpoint<TrainConfig, TrainState>>) =
         run::open(out, resume, config)?;
+    // The demonstrations go in a comment: config.toml stays a TrainConfig that --config
+    // and the experiments read as before.
+    let record = format!(
+        "# demonstrations: {} episodes of {}, content fnv1a-64 {fingerprint}, from: {}\n",
+        demos.episodes.len(),
+        demos.env.name(),
+        demos.source.replace(['\n', '\r'], " ")
+    );
     fsio::write_atomic(
         &out.join("config.toml"),
-        toml::to_string(config)?.as_bytes(),
+        (record + &toml::to_string(config)?).as_bytes(),
     )?;
     let shape = config.reward_shape(env);
     let (mut it, mut state, elapsed0) = match restored {
         Some(c) => {
+            c.state
+                .check(env, config, c.iteration)
+                .map_err(|e| run::corrupt(out, &e))?;
+            if c.state
+                .demos_fingerprint
+                .as_ref()
+                .is_some_and(|f| *f != fingerprint)
+            {
+                bail!(
+                    "{}: the demonstrations changed since the run started (content {}, now {fingerprint}); resume with the same demonstrations or start a new run in another --out",
+                    out.display(),
+                    c.state.demos_fingerprint.as_deref().unwrap_or_default()
+                );
+            }
             if c.state.demo_indices != demo_indices {
                 bail!(
                     "{}: the run used other demonstrations; resume with the same --demos file",
@@ -678,6 +740,7 @@ pub fn run_until(
                 ),
                 reward: RewardLearner::new(shape, config.disc_adam, &streams),
                 demo_indices: demo_indices.clone(),
+                demos_fingerprint: Some(fingerprint.clone()),
                 log: Vec::new(),
             },
             0.0,

@@ -162,6 +162,27 @@ impl PolicyLearner {
         }
     }
 
+    /// Checks restored state against the settings `config` that a fresh learner for `env`
+    /// would get: shapes, parameter counts and the baseline's sizes.
+    pub fn check(&self, env: EnvId, config: &PolicyConfig) -> Result<(), String> {
+        if &self.config != config || self.shape != config.shape(env) {
+            return Err("policy settings differ from the configuration".into());
+        }
+        let n = self.shape.param_count();
+        if self.params.len() != n {
+            return Err(format!(
+                "policy holds {} parameters, its shape needs {n}",
+                self.params.len()
+            ));
+        }
+        self.baseline.check(self.shape.obs_dim)?;
+        match (&self.value_net, config.baseline == BaselineKind::Mlp) {
+            (Some(v), true) => v.check(&config.value, self.shape.obs_dim),
+            (None, false) => Ok(()),
+            _ => Err("the value network does not match the configured baseline".into()),
+        }
+    }
+
     /// One policy update from `paths` with per-step rewards `rewards[p][t]`.
     pub fn update(&mut self, paths: &[Path], rewards: &[Vec<f64>]) -> TrpoStats {
         let d = self.shape.obs_dim;

@@ -116,6 +116,27 @@ where
     Ok((lock, Some(c)))
 }
 
+/// Checks a restored iteration count and log length against the configured iterations.
+pub fn check_progress(iteration: u64, iterations: u64, log_rows: usize) -> Result<(), String> {
+    if iteration > iterations {
+        return Err(format!(
+            "iteration {iteration} is past the run's {iterations} iterations"
+        ));
+    }
+    if log_rows as u64 != iteration {
+        return Err(format!("{log_rows} log rows after {iteration} iterations"));
+    }
+    Ok(())
+}
+
+/// The error for a checkpoint in `out` whose state fails its check with `problem`.
+pub fn corrupt(out: &Path, problem: &str) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{}: {problem}; the checkpoint is damaged, start a new run in another --out",
+        out.join(CHECKPOINT).display()
+    )
+}
+
 /// Writes a checkpoint atomically.
 pub fn save<C: Serialize, S: Serialize>(out: &Path, c: &Checkpoint<C, S>) -> Result<()> {
     fsio::write_json(&out.join(CHECKPOINT), c)

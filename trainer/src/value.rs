@@ -151,6 +151,31 @@ impl MlpBaseline {
         }
     }
 
+    /// Checks restored state against the settings and observation size in force.
+    pub fn check(&self, config: &ValueConfig, obs_dim: usize) -> Result<(), String> {
+        if &self.config != config || self.obs_dim != obs_dim {
+            return Err("value network settings differ from the configuration".into());
+        }
+        let n = Self::param_count(obs_dim + 1, config.hidden);
+        if self.params.len() != n {
+            return Err(format!(
+                "value network holds {} parameters, its shape needs {n}",
+                self.params.len()
+            ));
+        }
+        let fitted = self.input_shift.len();
+        if !(fitted == 0 || fitted == obs_dim) || self.input_scale.len() != fitted {
+            return Err(format!(
+                "value network input scaling holds {} and {} values for {obs_dim} observations",
+                fitted,
+                self.input_scale.len()
+            ));
+        }
+        self.adam
+            .check(&config.adam, n)
+            .map_err(|e| format!("value network: {e}"))
+    }
+
     fn param_count(n_in: usize, h: usize) -> usize {
         n_in * h + h + h * h + h + h + 1
     }

@@ -671,3 +671,199 @@ fn ctrl_c_is_acknowledged_and_a_second_one_stops_at_once() {
     );
     std::fs::remove_dir_all(d).unwrap();
 }
+
+/// Records `episodes` demonstrations of the CartPole fixture expert with `seed` into `out`.
+fn record_demos(out: &Path, episodes: &str, seed: &str) {
+    let m = fixture("cartpole-v0-expert.gairl");
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--model",
+        m.to_str().unwrap(),
+        "--episodes",
+        episodes,
+        "--seed",
+        seed,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+}
+
+const SHORT_TRAIN: [&str; 8] = [
+    "--iterations",
+    "2",
+    "--batch-steps",
+    "100",
+    "--n-demos",
+    "2",
+    "--seed",
+    "3",
+];
+
+#[test]
+fn resume_refuses_other_demonstrations() {
+    let d = tmp("resume-demos");
+    let demos = d.join("demos.json");
+    record_demos(&demos, "2", "0");
+    let out = d.join("run");
+    let train = |extra: &[&str]| {
+        let mut args = vec!["train", "--demos", demos.to_str().unwrap()];
+        args.extend_from_slice(&SHORT_TRAIN);
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        gairl(&args)
+    };
+    let (ok, _, err) = train(&[]);
+    assert!(ok, "{err}");
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(
+        config.starts_with("# demonstrations: 2 episodes of cartpole-v0, content fnv1a-64 0x"),
+        "{config}"
+    );
+    // The same demonstrations as .npz are the same content: accepted.
+    let npz = d.join("demos.npz");
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--from",
+        demos.to_str().unwrap(),
+        "--out",
+        npz.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = train(&["--resume"]);
+    assert!(ok, "{err}");
+    // Other episodes under the same name: refused.
+    record_demos(&demos, "2", "1");
+    let (ok, _, err) = train(&["--resume"]);
+    assert!(!ok && err.contains("demonstrations changed"), "{err}");
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn resume_refuses_a_damaged_checkpoint() {
+    let d = tmp("resume-damaged");
+    let demos = d.join("demos.json");
+    record_demos(&demos, "2", "0");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    let mut args = vec!["train", "--demos", demos.to_str().unwrap()];
+    args.extend_from_slice(&SHORT_TRAIN);
+    args.extend_from_slice(&["--out", o]);
+    let (ok, _, err) = gairl(&args);
+    assert!(ok, "{err}");
+    let ckpt = out.join("checkpoint.json");
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&ckpt).unwrap()).unwrap();
+    args.push("--resume");
+    let (ok, _, err) = gairl(&args);
+    assert!(ok, "the undamaged checkpoint resumes: {err}");
+    type Damage = fn(&mut serde_json::Value);
+    let damages: [(&str, Damage, &str); 6] = [
+        (
+            "policy params",
+            |c| {
+                c["state"]["policy"]["params"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(10)
+            },
+            "policy holds 10 parameters",
+        ),
+        (
+            "reward params",
+            |c| {
+                c["state"]["reward"]["params"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(10)
+            },
+            "reward model holds 10 parameters",
+        ),
+        (
+            "adam",
+            |c| {
+                c["state"]["reward"]["adam"]["v"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(3)
+            },
+            "Adam moments",
+        ),
+        (
+            "baseline",
+            |c| {
+                c["state"]["policy"]["baseline"]["coeffs"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(3)
+            },
+            "linear baseline holds 3",
+        ),
+        (
+            "log",
+            |c| c["state"]["log"].as_array_mut().unwrap().truncate(1),
+            "1 log rows after 2 iterations",
+        ),
+        (
+            "iteration",
+            |c| c["iteration"] = 9.into(),
+            "past the run's 2 iterations",
+        ),
+    ];
+    for (what, damage, needle) in damages {
+        let mut c = good.clone();
+        damage(&mut c);
+        std::fs::write(&ckpt, serde_json::to_string(&c).unwrap()).unwrap();
+        let (ok, _, err) = gairl(&args);
+        assert!(!ok, "{what}: resumed");
+        assert!(
+            err.contains("checkpoint.json") && err.contains(needle),
+            "{what}: {err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+
+    // The expert's checkpoint too, and its best iterate.
+    let e = d.join("expert");
+    let mut args = vec![
+        "expert",
+        "--iterations",
+        "2",
+        "--batch-steps",
+        "100",
+        "--eval-episodes",
+        "1",
+    ];
+    args.extend_from_slice(&["--out", e.to_str().unwrap()]);
+    let (ok, _, err) = gairl(&args);
+    assert!(ok, "{err}");
+    args.push("--resume");
+    let ckpt = e.join("checkpoint.json");
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&ckpt).unwrap()).unwrap();
+    let damages: [(&str, Damage, &str); 2] = [
+        (
+            "params",
+            |c| {
+                c["state"]["learner"]["params"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(10)
+            },
+            "policy holds 10 parameters",
+        ),
+        (
+            "best",
+            |c| c["state"]["best"][2].as_array_mut().unwrap().truncate(10),
+            "best iterate",
+        ),
+    ];
+    for (what, damage, needle) in damages {
+        let mut c = good.clone();
+        damage(&mut c);
+        std::fs::write(&ckpt, serde_json::to_string(&c).unwrap()).unwrap();
+        let (ok, _, err) = gairl(&args);
+        assert!(!ok && err.contains(needle), "expert {what}: {err}");
+    }
+    std::fs::remove_dir_all(d).unwrap();
+}
