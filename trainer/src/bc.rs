@@ -59,6 +59,19 @@ impl Default for BcConfig {
     }
 }
 
+impl BcConfig {
+    /// Checks every setting.
+    pub fn validate(&self) -> Result<()> {
+        if self.steps == 0 || self.batch_size == 0 {
+            bail!("bc needs steps >= 1 and batch_size >= 1");
+        }
+        if !(self.adam.lr > 0.0 && self.adam.lr.is_finite()) {
+            bail!("adam.lr must be positive, got {}", self.adam.lr);
+        }
+        self.policy.validate().map_err(anyhow::Error::msg)
+    }
+}
+
 /// The trained policy and its training curve.
 #[derive(Debug, Clone)]
 pub struct BcResult {
@@ -75,9 +88,7 @@ pub struct BcResult {
 /// Trains a policy on `demos`.
 pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
     demos.validate()?;
-    if cfg.steps == 0 || cfg.batch_size == 0 {
-        bail!("bc needs steps >= 1 and batch_size >= 1");
-    }
+    cfg.validate()?;
     let env = demos.env;
     let shape = cfg.policy.shape(env);
     let streams = Streams::new(cfg.seed);

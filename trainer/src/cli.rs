@@ -21,9 +21,14 @@ pub fn one_line(e: &anyhow::Error) -> String {
     let mut parts: Vec<String> = Vec::new();
     for cause in e.chain() {
         let s = cause.to_string();
-        if !parts.iter().any(|p| p.contains(&s)) {
-            parts.push(s);
+        if parts.iter().any(|p| p.contains(&s)) {
+            continue;
         }
+        // A cause that repeats the context it is wrapped in (`a.npz` then `a.npz: bad`).
+        if parts.last().is_some_and(|p| s.starts_with(p.as_str())) {
+            parts.pop();
+        }
+        parts.push(s);
     }
     parts.join(": ")
 }
@@ -46,8 +51,36 @@ fn parse_config<T: DeserializeOwned>(path: &Path, text: &str) -> Result<T> {
         anyhow::anyhow!(
             "{}: {}",
             path.display(),
-            e.to_string().trim().replace('\n', " ")
+            without_rust_types(e.to_string().trim()).replace('\n', " ")
         )
+    })
+}
+
+/// serde's "expected struct ValueConfig" names a Rust type; a TOML user wants a table.
+fn without_rust_types(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(i) = rest.find("struct ") {
+        out.push_str(&rest[..i]);
+        rest = rest[i + "struct ".len()..].trim_start_matches(|c: char| c.is_alphanumeric());
+        out.push_str("a table");
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Checks `merged` (the file's settings with flags laid over them) with `check`. A problem
+/// the file's own settings already have is the file's: the message then names it.
+fn validated<T, R>(
+    merged: &T,
+    file: Option<(&Path, &T)>,
+    check: impl Fn(&T) -> Result<R>,
+) -> Result<R> {
+    check(merged).map_err(|e| match file {
+        Some((path, f)) if check(f).is_err_and(|fe| fe.to_string() == e.to_string()) => {
+            anyhow::anyhow!("{}: {e}", path.display())
+        }
+        _ => e,
     })
 }
 
@@ -132,7 +165,8 @@ pub struct ExpertArgs {
 impl ExpertArgs {
     /// The resolved configuration.
     pub fn config(&self) -> Result<ExpertConfig> {
-        let mut c = read_expert_config(self.config.as_deref(), self.env.as_deref())?;
+        let file = read_expert_config(self.config.as_deref(), self.env.as_deref())?;
+        let mut c = file.clone();
         if let Some(v) = &self.env {
             c.env = v.clone();
         }
@@ -154,7 +188,8 @@ impl ExpertArgs {
         if let Some(v) = self.entropy_coef {
             c.policy.trpo.entropy_coef = v;
         }
-        c.validate()?;
+        let file = self.config.as_deref().map(|p| (p, &file));
+        validated(&c, file, ExpertConfig::validate)?;
         Ok(c)
     }
 }
@@ -306,7 +341,8 @@ pub struct BcArgs {
 
 /// Runs `gairl bc`.
 pub fn bc(a: BcArgs) -> Result<()> {
-    let mut c: BcConfig = read_config(a.config.as_deref())?;
+    let file: BcConfig = read_config(a.config.as_deref())?;
+    let mut c = file.clone();
     if let Some(v) = a.seed {
         c.seed = v;
     }
@@ -320,6 +356,11 @@ pub fn bc(a: BcArgs) -> Result<()> {
             BcLoss::CrossEntropy
         };
     }
+    validated(
+        &c,
+        a.config.as_deref().map(|p| (p, &file)),
+        BcConfig::validate,
+    )?;
     check_run_inputs(&a.demos, &a.out, &["policy.gairl"])?;
     let mut d = Demos::load(&a.demos)?;
     let env = match &a.env {
@@ -437,6 +478,117 @@ pub struct ExportArgs {
     pub name: String,
 }
 
+/// Words C (C23, and macros of its standard headers) or Rust (2024, strict and reserved)
+/// keeps for itself: a symbol named so does not compile in one of them.
+const KEYWORDS: &[&str] = &[
+    // C
+    "alignas",
+    "alignof",
+    "auto",
+    "bool",
+    "break",
+    "case",
+    "char",
+    "const",
+    "constexpr",
+    "continue",
+    "default",
+    "do",
+    "double",
+    "else",
+    "enum",
+    "extern",
+    "false",
+    "float",
+    "for",
+    "goto",
+    "if",
+    "inline",
+    "int",
+    "long",
+    "nullptr",
+    "register",
+    "restrict",
+    "return",
+    "short",
+    "signed",
+    "sizeof",
+    "static",
+    "static_assert",
+    "struct",
+    "switch",
+    "thread_local",
+    "true",
+    "typedef",
+    "typeof",
+    "typeof_unqual",
+    "union",
+    "unsigned",
+    "void",
+    "volatile",
+    "while",
+    "NULL",
+    "EOF",
+    "errno",
+    "assert",
+    // Rust (those C has are above)
+    "as",
+    "async",
+    "await",
+    "crate",
+    "dyn",
+    "fn",
+    "impl",
+    "in",
+    "let",
+    "loop",
+    "match",
+    "mod",
+    "move",
+    "mut",
+    "pub",
+    "ref",
+    "self",
+    "Self",
+    "super",
+    "trait",
+    "type",
+    "unsafe",
+    "use",
+    "where",
+    "abstract",
+    "become",
+    "box",
+    "final",
+    "gen",
+    "macro",
+    "override",
+    "priv",
+    "try",
+    "unsized",
+    "virtual",
+    "yield",
+    "_",
+];
+
+/// Refuses a symbol name that is not an identifier in both C and Rust, or is a keyword of
+/// either; names starting with `__` or `_` and a capital are reserved to C's implementation.
+fn check_symbol(name: &str) -> Result<()> {
+    let identifier = name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && name.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_');
+    if !identifier {
+        bail!(
+            "--name '{name}' is not a C and Rust identifier (letters, digits and '_', not starting with a digit)"
+        );
+    }
+    let reserved = name.starts_with("__")
+        || (name.starts_with('_') && name[1..].starts_with(|c: char| c.is_ascii_uppercase()));
+    if KEYWORDS.contains(&name) || reserved {
+        bail!("--name '{name}' is a keyword or reserved name in C or Rust; choose another");
+    }
+    Ok(())
+}
+
 /// Runs `gairl export`.
 pub fn export(a: ExportArgs) -> Result<()> {
     if a.c_header.is_none() && a.rust.is_none() {
@@ -449,14 +601,7 @@ pub fn export(a: ExportArgs) -> Result<()> {
         }
     }
     files.check()?;
-    if !a
-        .name
-        .chars()
-        .all(|c| c.is_ascii_alphanumeric() || c == '_')
-        || a.name.starts_with(|c: char| c.is_ascii_digit())
-    {
-        bail!("--name '{}' is not a valid C and Rust identifier", a.name);
-    }
+    check_symbol(&a.name)?;
     let bytes = std::fs::read(&a.model)
         .with_context(|| format!("{}: cannot read model", a.model.display()))?;
     gairl_runtime::load(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", a.model.display()))?;
@@ -628,7 +773,8 @@ impl TrainArgs {
     /// The resolved configuration.
     pub fn config(&self) -> Result<crate::irl::TrainConfig> {
         use gairl_core::reward::RewardForm;
-        let mut c: crate::irl::TrainConfig = read_config(self.config.as_deref())?;
+        let file: crate::irl::TrainConfig = read_config(self.config.as_deref())?;
+        let mut c = file.clone();
         if let Some(v) = self.algo {
             c.algo = v;
         }
@@ -680,7 +826,8 @@ impl TrainArgs {
                 _ => RewardForm::NegLogOneMinusD,
             });
         }
-        c.validate()?;
+        let file = self.config.as_deref().map(|p| (p, &file));
+        validated(&c, file, crate::irl::TrainConfig::validate)?;
         Ok(c)
     }
 }
@@ -690,6 +837,16 @@ pub fn train(a: TrainArgs) -> Result<()> {
     let c = a.config()?;
     check_run_inputs(&a.demos, &a.out, &["model.gairl"])?;
     let demos = Demos::load(&a.demos)?;
+    let env = c.validate()?;
+    if demos.env.obs_dim() != env.obs_dim() {
+        bail!(
+            "{}: demonstrations of {} ({} observations) do not fit {}",
+            a.demos.display(),
+            demos.env.name(),
+            demos.env.obs_dim(),
+            env.name()
+        );
+    }
     let s = crate::irl::run(&a.out, &c, &demos, a.resume)?;
     println!("{}", s.eval);
     println!(

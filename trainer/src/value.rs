@@ -44,9 +44,16 @@ impl Default for ValueConfig {
 impl ValueConfig {
     /// Checks every setting.
     pub fn validate(&self) -> Result<(), String> {
-        if !(1..=1024).contains(&self.hidden) || self.epochs == 0 || self.minibatch == 0 {
+        if !(1..=1024).contains(&self.hidden) {
             return Err(format!(
-                "policy.value: hidden must be in 1..=1024 and epochs, minibatch at least 1, got {self:?}"
+                "policy.value.hidden must be in 1..=1024, got {}",
+                self.hidden
+            ));
+        }
+        if self.epochs == 0 || self.minibatch == 0 {
+            return Err(format!(
+                "policy.value.epochs and policy.value.minibatch must be at least 1, got {} and {}",
+                self.epochs, self.minibatch
             ));
         }
         if !(self.adam.lr > 0.0 && self.adam.lr.is_finite()) {

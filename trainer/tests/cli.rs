@@ -136,7 +136,7 @@ fn bad_inputs_are_refused_cleanly() {
             "--out",
             o,
         ],
-        &["mountaincar-v0", "cartpole-v0"],
+        &["mc.json", "mountaincar-v0", "cartpole-v0"],
         &out,
     );
 
@@ -865,5 +865,112 @@ fn resume_refuses_a_damaged_checkpoint() {
         let (ok, _, err) = gairl(&args);
         assert!(!ok && err.contains(needle), "expert {what}: {err}");
     }
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn messages_name_the_file_and_speak_toml() {
+    let d = tmp("messages");
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    let p = |name: &str| d.join(name).to_str().unwrap().to_string();
+    let demos = d.join("demos.json");
+    record_demos(&demos, "1", "0");
+    let ds = demos.to_str().unwrap();
+
+    // A bad value from a file names the file; the same value from a flag does not.
+    std::fs::write(d.join("zero.toml"), "iterations = 0\n").unwrap();
+    std::fs::write(d.join("ok.toml"), "iterations = 3\n").unwrap();
+    refused(
+        &["expert", "--config", &p("zero.toml"), "--out", o],
+        &["zero.toml", "iterations"],
+        &out,
+    );
+    refused(
+        &[
+            "train",
+            "--config",
+            &p("zero.toml"),
+            "--demos",
+            ds,
+            "--out",
+            o,
+        ],
+        &["zero.toml", "iterations"],
+        &out,
+    );
+    std::fs::write(d.join("bc.toml"), "steps = 0\n").unwrap();
+    refused(
+        &["bc", "--config", &p("bc.toml"), "--demos", ds, "--out", o],
+        &["bc.toml", "steps"],
+        &out,
+    );
+    let (ok, _, err) = gairl(&[
+        "expert",
+        "--config",
+        &p("ok.toml"),
+        "--iterations",
+        "0",
+        "--out",
+        o,
+    ]);
+    assert!(
+        !ok && err.contains("iterations") && !err.contains("ok.toml"),
+        "{err}"
+    );
+
+    // [policy.value] problems in TOML's words, not a Rust struct dump.
+    std::fs::write(d.join("value.toml"), "[policy.value]\nhidden = 0\n").unwrap();
+    refused(
+        &["expert", "--config", &p("value.toml"), "--out", o],
+        &["value.toml", "policy.value.hidden", "got 0"],
+        &out,
+    );
+    std::fs::write(d.join("table.toml"), "[policy]\nvalue = 3\n").unwrap();
+    refused(
+        &["expert", "--config", &p("table.toml"), "--out", o],
+        &["table.toml", "expected a table"],
+        &out,
+    );
+    for f in ["value.toml", "table.toml"] {
+        let (_, _, err) = gairl(&["expert", "--config", &p(f), "--out", o]);
+        assert!(!err.contains("ValueConfig"), "{err}");
+    }
+
+    // A broken .npz is named once.
+    std::fs::write(d.join("broken.npz"), b"not a zip").unwrap();
+    let (ok, _, err) = gairl(&["train", "--demos", &p("broken.npz"), "--out", o]);
+    assert!(!ok && err.matches("broken.npz").count() == 1, "{err}");
+
+    // Symbols that do not compile in C or Rust.
+    let m = fixture("cartpole-v0-expert.gairl");
+    let h = d.join("m.h");
+    for name in [
+        "fn", "int", "static", "self", "_", "while", "__x", "_Bool", "9lives", "a-b", "",
+    ] {
+        refused(
+            &[
+                "export",
+                "--model",
+                m.to_str().unwrap(),
+                "--c-header",
+                h.to_str().unwrap(),
+                "--name",
+                name,
+            ],
+            &["--name"],
+            &h,
+        );
+    }
+    let (ok, _, err) = gairl(&[
+        "export",
+        "--model",
+        m.to_str().unwrap(),
+        "--c-header",
+        h.to_str().unwrap(),
+        "--name",
+        "_model_2",
+    ]);
+    assert!(ok, "{err}");
     std::fs::remove_dir_all(d).unwrap();
 }
