@@ -836,7 +836,12 @@ impl TrainArgs {
 pub fn train(a: TrainArgs) -> Result<()> {
     let c = a.config()?;
     check_run_inputs(&a.demos, &a.out, &["model.gairl"])?;
-    let demos = Demos::load(&a.demos)?;
+    let mut demos = Demos::load(&a.demos)?;
+    // Where they came from, for the record at the top of config.toml.
+    demos.source = match demos.source.as_str() {
+        "" => a.demos.display().to_string(),
+        s => format!("{} ({s})", a.demos.display()),
+    };
     let env = c.validate()?;
     if demos.env.obs_dim() != env.obs_dim() {
         bail!(

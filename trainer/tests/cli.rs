@@ -720,6 +720,14 @@ fn resume_refuses_other_demonstrations() {
         config.starts_with("# demonstrations: 2 episodes of cartpole-v0, content fnv1a-64 0x"),
         "{config}"
     );
+    assert!(
+        config
+            .lines()
+            .next()
+            .unwrap()
+            .contains(demos.to_str().unwrap()),
+        "{config}"
+    );
     // The same demonstrations as .npz are the same content: accepted.
     let npz = d.join("demos.npz");
     let (ok, _, err) = gairl(&[
