@@ -314,10 +314,7 @@ fn mountaincar_with_libm_differs_only_where_the_cosine_does() {
         .filter(|t| t.name.starts_with("mountaincar_seed"))
         .collect();
     let total = files.len();
-    assert!(
-        total >= 5,
-        "expected at least 5 MountainCar files, found {total}"
-    );
+    assert!(total >= 5, "expected at least 5 MountainCar files, found {total}");
     for traj in files {
         let reset: Vec<f64> = hex64s(&traj.reset.state_hex)
             .into_iter()
@@ -346,11 +343,7 @@ fn mountaincar_with_libm_differs_only_where_the_cosine_does() {
             exact_files += 1;
         }
     }
-    assert_eq!(
-        exact_files + parted.len(),
-        total,
-        "every MountainCar file is counted"
-    );
+    assert_eq!(exact_files + parted.len(), total, "every MountainCar file is counted");
     println!("libm MountainCar: {exact_files} files exact; parted from glibc: {parted:?}");
 }
 
