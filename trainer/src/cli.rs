@@ -7,6 +7,8 @@ use crate::eval;
 use crate::expert::{self, ExpertConfig};
 use crate::fsio;
 use crate::model;
+use crate::outputs::Files;
+use crate::run;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use gairl_core::env::EnvId;
@@ -19,9 +21,14 @@ pub fn one_line(e: &anyhow::Error) -> String {
     let mut parts: Vec<String> = Vec::new();
     for cause in e.chain() {
         let s = cause.to_string();
-        if !parts.iter().any(|p| p.contains(&s)) {
-            parts.push(s);
+        if parts.iter().any(|p| p.contains(&s)) {
+            continue;
         }
+        // A cause that repeats the context it is wrapped in (`a.npz` then `a.npz: bad`).
+        if parts.last().is_some_and(|p| s.starts_with(p.as_str())) {
+            parts.pop();
+        }
+        parts.push(s);
     }
     parts.join(": ")
 }
@@ -44,8 +51,36 @@ fn parse_config<T: DeserializeOwned>(path: &Path, text: &str) -> Result<T> {
         anyhow::anyhow!(
             "{}: {}",
             path.display(),
-            e.to_string().trim().replace('\n', " ")
+            without_rust_types(e.to_string().trim()).replace('\n', " ")
         )
+    })
+}
+
+/// serde's "expected struct ValueConfig" names a Rust type; a TOML user wants a table.
+fn without_rust_types(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(i) = rest.find("struct ") {
+        out.push_str(&rest[..i]);
+        rest = rest[i + "struct ".len()..].trim_start_matches(|c: char| c.is_alphanumeric());
+        out.push_str("a table");
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Checks `merged` (the file's settings with flags laid over them) with `check`. A problem
+/// the file's own settings already have is the file's: the message then names it.
+fn validated<T, R>(
+    merged: &T,
+    file: Option<(&Path, &T)>,
+    check: impl Fn(&T) -> Result<R>,
+) -> Result<R> {
+    check(merged).map_err(|e| match file {
+        Some((path, f)) if check(f).is_err_and(|fe| fe.to_string() == e.to_string()) => {
+            anyhow::anyhow!("{}: {e}", path.display())
+        }
+        _ => e,
     })
 }
 
@@ -130,7 +165,8 @@ pub struct ExpertArgs {
 impl ExpertArgs {
     /// The resolved configuration.
     pub fn config(&self) -> Result<ExpertConfig> {
-        let mut c = read_expert_config(self.config.as_deref(), self.env.as_deref())?;
+        let file = read_expert_config(self.config.as_deref(), self.env.as_deref())?;
+        let mut c = file.clone();
         if let Some(v) = &self.env {
             c.env = v.clone();
         }
@@ -152,7 +188,8 @@ impl ExpertArgs {
         if let Some(v) = self.entropy_coef {
             c.policy.trpo.entropy_coef = v;
         }
-        c.validate()?;
+        let file = self.config.as_deref().map(|p| (p, &file));
+        validated(&c, file, ExpertConfig::validate)?;
         Ok(c)
     }
 }
@@ -204,6 +241,13 @@ pub struct DemosArgs {
 /// Runs `gairl demos`.
 pub fn demos(a: DemosArgs) -> Result<()> {
     let env = a.env.as_deref().map(parse_env).transpose()?;
+    let mut files = Files::new().output("--out", &a.out);
+    for (flag, p) in [("--model", &a.model), ("--from", &a.from)] {
+        if let Some(p) = p {
+            files = files.input(flag, p);
+        }
+    }
+    files.check()?;
     let d = match (&a.model, &a.from) {
         (Some(m), None) => {
             if a.episodes == 0 {
@@ -237,6 +281,30 @@ pub fn demos(a: DemosArgs) -> Result<()> {
         a.out.display()
     );
     Ok(())
+}
+
+/// Files every run folder holds besides its model.
+const RUN_FILES: [&str; 6] = [
+    "config.toml",
+    "log.csv",
+    "log.jsonl",
+    "curve.svg",
+    "summary.json",
+    run::CHECKPOINT,
+];
+
+/// Refuses a `--demos` file that the run into `out` would overwrite.
+fn check_run_inputs(demos: &Path, out: &Path, models: &[&str]) -> Result<()> {
+    let outs: Vec<PathBuf> = models
+        .iter()
+        .chain(&RUN_FILES)
+        .map(|f| out.join(f))
+        .collect();
+    outs.iter()
+        .fold(Files::new().input("--demos", demos), |f, p| {
+            f.output("--out", p)
+        })
+        .check()
 }
 
 /// `gairl bc`.
@@ -273,7 +341,8 @@ pub struct BcArgs {
 
 /// Runs `gairl bc`.
 pub fn bc(a: BcArgs) -> Result<()> {
-    let mut c: BcConfig = read_config(a.config.as_deref())?;
+    let file: BcConfig = read_config(a.config.as_deref())?;
+    let mut c = file.clone();
     if let Some(v) = a.seed {
         c.seed = v;
     }
@@ -287,6 +356,12 @@ pub fn bc(a: BcArgs) -> Result<()> {
             BcLoss::CrossEntropy
         };
     }
+    validated(
+        &c,
+        a.config.as_deref().map(|p| (p, &file)),
+        BcConfig::validate,
+    )?;
+    check_run_inputs(&a.demos, &a.out, &["policy.gairl"])?;
     let mut d = Demos::load(&a.demos)?;
     let env = match &a.env {
         Some(e) => parse_env(e)?,
@@ -304,6 +379,13 @@ pub fn bc(a: BcArgs) -> Result<()> {
     if let Some(n) = a.n_demos {
         d = d.choose(n, c.seed)?.0;
     }
+    let _lock = run::lock(&a.out)?;
+    if ["config.toml", "policy.gairl"]
+        .iter()
+        .any(|f| a.out.join(f).exists())
+    {
+        return Err(run::holds_a_run(&a.out, false));
+    }
     let r = bc::train(&d, &c)?;
     let ev = eval::evaluate(
         env,
@@ -313,8 +395,6 @@ pub fn bc(a: BcArgs) -> Result<()> {
         c.seed,
         true,
     );
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("{}: cannot create folder", a.out.display()))?;
     model::save_policy(
         &a.out.join("policy.gairl"),
         env,
@@ -370,19 +450,8 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     if a.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
-    let (menv, p) = model::load_policy(&a.model, None)?;
-    let env = match &a.env {
-        Some(e) => parse_env(e)?,
-        None => menv,
-    };
-    if env.obs_dim() != menv.obs_dim() || env.n_actions() != menv.n_actions() {
-        bail!(
-            "{}: a policy for {} cannot act in {}",
-            a.model.display(),
-            menv.name(),
-            env.name()
-        );
-    }
+    let env = a.env.as_deref().map(parse_env).transpose()?;
+    let (env, p) = model::load_policy(&a.model, env)?;
     let r = eval::evaluate(env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy);
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
@@ -409,19 +478,130 @@ pub struct ExportArgs {
     pub name: String,
 }
 
+/// Words C (C23, and macros of its standard headers) or Rust (2024, strict and reserved)
+/// keeps for itself: a symbol named so does not compile in one of them.
+const KEYWORDS: &[&str] = &[
+    // C
+    "alignas",
+    "alignof",
+    "auto",
+    "bool",
+    "break",
+    "case",
+    "char",
+    "const",
+    "constexpr",
+    "continue",
+    "default",
+    "do",
+    "double",
+    "else",
+    "enum",
+    "extern",
+    "false",
+    "float",
+    "for",
+    "goto",
+    "if",
+    "inline",
+    "int",
+    "long",
+    "nullptr",
+    "register",
+    "restrict",
+    "return",
+    "short",
+    "signed",
+    "sizeof",
+    "static",
+    "static_assert",
+    "struct",
+    "switch",
+    "thread_local",
+    "true",
+    "typedef",
+    "typeof",
+    "typeof_unqual",
+    "union",
+    "unsigned",
+    "void",
+    "volatile",
+    "while",
+    "NULL",
+    "EOF",
+    "errno",
+    "assert",
+    // Rust (those C has are above)
+    "as",
+    "async",
+    "await",
+    "crate",
+    "dyn",
+    "fn",
+    "impl",
+    "in",
+    "let",
+    "loop",
+    "match",
+    "mod",
+    "move",
+    "mut",
+    "pub",
+    "ref",
+    "self",
+    "Self",
+    "super",
+    "trait",
+    "type",
+    "unsafe",
+    "use",
+    "where",
+    "abstract",
+    "become",
+    "box",
+    "final",
+    "gen",
+    "macro",
+    "override",
+    "priv",
+    "try",
+    "unsized",
+    "virtual",
+    "yield",
+    "_",
+];
+
+/// Refuses a symbol name that is not an identifier in both C and Rust, or is a keyword of
+/// either; names starting with `__` or `_` and a capital are reserved to C's implementation.
+fn check_symbol(name: &str) -> Result<()> {
+    let identifier = name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && name.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_');
+    if !identifier {
+        bail!(
+            "--name '{name}' is not a C and Rust identifier (letters, digits and '_', not starting with a digit)"
+        );
+    }
+    let reserved = name.starts_with("__")
+        || (name.starts_with('_') && name[1..].starts_with(|c: char| c.is_ascii_uppercase()));
+    if KEYWORDS.contains(&name) || reserved {
+        bail!("--name '{name}' is a keyword or reserved name in C or Rust; choose another");
+    }
+    Ok(())
+}
+
 /// Runs `gairl export`.
 pub fn export(a: ExportArgs) -> Result<()> {
     if a.c_header.is_none() && a.rust.is_none() {
         bail!("give --c-header FILE and/or --rust FILE");
     }
-    if !a
-        .name
-        .chars()
-        .all(|c| c.is_ascii_alphanumeric() || c == '_')
-        || a.name.starts_with(|c: char| c.is_ascii_digit())
-    {
-        bail!("--name '{}' is not a valid C and Rust identifier", a.name);
+    let mut files = Files::new().input("--model", &a.model);
+    for (flag, p) in [("--c-header", &a.c_header), ("--rust", &a.rust)] {
+        if let Some(p) = p {
+            files = files.output(flag, p);
+        }
     }
+    files.check()?;
+    check_symbol(&a.name)?;
     let bytes = std::fs::read(&a.model)
         .with_context(|| format!("{}: cannot read model", a.model.display()))?;
     gairl_runtime::load(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", a.model.display()))?;
@@ -593,7 +773,8 @@ impl TrainArgs {
     /// The resolved configuration.
     pub fn config(&self) -> Result<crate::irl::TrainConfig> {
         use gairl_core::reward::RewardForm;
-        let mut c: crate::irl::TrainConfig = read_config(self.config.as_deref())?;
+        let file: crate::irl::TrainConfig = read_config(self.config.as_deref())?;
+        let mut c = file.clone();
         if let Some(v) = self.algo {
             c.algo = v;
         }
@@ -645,7 +826,8 @@ impl TrainArgs {
                 _ => RewardForm::NegLogOneMinusD,
             });
         }
-        c.validate()?;
+        let file = self.config.as_deref().map(|p| (p, &file));
+        validated(&c, file, crate::irl::TrainConfig::validate)?;
         Ok(c)
     }
 }
@@ -653,7 +835,23 @@ impl TrainArgs {
 /// Runs `gairl train`.
 pub fn train(a: TrainArgs) -> Result<()> {
     let c = a.config()?;
-    let demos = Demos::load(&a.demos)?;
+    check_run_inputs(&a.demos, &a.out, &["model.gairl"])?;
+    let mut demos = Demos::load(&a.demos)?;
+    // Where they came from, for the record at the top of config.toml.
+    demos.source = match demos.source.as_str() {
+        "" => a.demos.display().to_string(),
+        s => format!("{} ({s})", a.demos.display()),
+    };
+    let env = c.validate()?;
+    if demos.env.obs_dim() != env.obs_dim() {
+        bail!(
+            "{}: demonstrations of {} ({} observations) do not fit {}",
+            a.demos.display(),
+            demos.env.name(),
+            demos.env.obs_dim(),
+            env.name()
+        );
+    }
     let s = crate::irl::run(&a.out, &c, &demos, a.resume)?;
     println!("{}", s.eval);
     println!(

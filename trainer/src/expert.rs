@@ -120,10 +120,10 @@ impl ExpertConfig {
         if self.eval_episodes == 0 {
             bail!("eval_episodes must be at least 1");
         }
-        if let Some(Shaping::Energy { scale }) = self.shaping {
-            if !scale.is_finite() {
-                bail!("shaping.scale must be finite");
-            }
+        if let Some(Shaping::Energy { scale }) = self.shaping
+            && !scale.is_finite()
+        {
+            bail!("shaping.scale must be finite");
         }
         self.policy.validate().map_err(anyhow::Error::msg)?;
         Ok(env)
@@ -201,6 +201,25 @@ pub struct ExpertState {
     pub log: Vec<ExpertLogRow>,
     /// The best iterate so far: (batch mean return, iteration, parameters).
     pub best: Option<(f64, u64, Vec<f32>)>,
+}
+
+impl ExpertState {
+    /// Checks a restored state against the configuration: a checkpoint edited or cut short
+    /// must be refused, not resumed with networks of the wrong size.
+    pub fn check(&self, env: EnvId, config: &ExpertConfig, iteration: u64) -> Result<(), String> {
+        run::check_progress(iteration, config.iterations, self.log.len())?;
+        self.learner.check(env, &config.policy)?;
+        match &self.best {
+            Some((_, it, p)) if *it >= iteration || p.len() != self.learner.params.len() => {
+                Err(format!(
+                    "the best iterate (iteration {it}, {} parameters) does not fit",
+                    p.len()
+                ))
+            }
+            None if iteration > 0 => Err("no best iterate after iteration 0".into()),
+            _ => Ok(()),
+        }
+    }
 }
 
 /// The result of a finished expert run.
@@ -293,13 +312,19 @@ pub fn run_until(
     let env = config.validate()?;
     let shaping = config.effective_shaping(env);
     let streams = Streams::new(config.seed);
-    let restored: Option<Checkpoint<ExpertConfig, ExpertState>> = run::open(out, resume, config)?;
+    let (_lock, restored): (_, Option<Checkpoint<ExpertConfig, ExpertState>>) =
+        run::open(out, resume, config)?;
     fsio::write_atomic(
         &out.join("config.toml"),
         toml::to_string(config)?.as_bytes(),
     )?;
     let (mut start, mut state, elapsed0) = match restored {
-        Some(c) => (c.iteration, c.state, c.elapsed_s),
+        Some(c) => {
+            c.state
+                .check(env, config, c.iteration)
+                .map_err(|e| run::corrupt(out, &e))?;
+            (c.iteration, c.state, c.elapsed_s)
+        }
         None => {
             let learner =
                 PolicyLearner::new(env, config.policy, &mut streams.get(Purpose::Init, 0, 0));
@@ -373,7 +398,7 @@ pub fn run_until(
         let stop = interrupt.load(std::sync::atomic::Ordering::SeqCst)
             || stop_after.is_some_and(|k| start >= k);
         if stop && start < config.iterations {
-            pb.abandon();
+            drop(pb);
             write_logs(
                 out,
                 &state.log,

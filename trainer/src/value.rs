@@ -44,9 +44,16 @@ impl Default for ValueConfig {
 impl ValueConfig {
     /// Checks every setting.
     pub fn validate(&self) -> Result<(), String> {
-        if !(1..=1024).contains(&self.hidden) || self.epochs == 0 || self.minibatch == 0 {
+        if !(1..=1024).contains(&self.hidden) {
             return Err(format!(
-                "policy.value: hidden must be in 1..=1024 and epochs, minibatch at least 1, got {self:?}"
+                "policy.value.hidden must be in 1..=1024, got {}",
+                self.hidden
+            ));
+        }
+        if self.epochs == 0 || self.minibatch == 0 {
+            return Err(format!(
+                "policy.value.epochs and policy.value.minibatch must be at least 1, got {} and {}",
+                self.epochs, self.minibatch
             ));
         }
         if !(self.adam.lr > 0.0 && self.adam.lr.is_finite()) {
@@ -149,6 +156,31 @@ impl MlpBaseline {
             fits: 0,
             seed: streams.get(Purpose::ValueFit, u64::MAX, 1).next_u64(),
         }
+    }
+
+    /// Checks restored state against the settings and observation size in force.
+    pub fn check(&self, config: &ValueConfig, obs_dim: usize) -> Result<(), String> {
+        if &self.config != config || self.obs_dim != obs_dim {
+            return Err("value network settings differ from the configuration".into());
+        }
+        let n = Self::param_count(obs_dim + 1, config.hidden);
+        if self.params.len() != n {
+            return Err(format!(
+                "value network holds {} parameters, its shape needs {n}",
+                self.params.len()
+            ));
+        }
+        let fitted = self.input_shift.len();
+        if !(fitted == 0 || fitted == obs_dim) || self.input_scale.len() != fitted {
+            return Err(format!(
+                "value network input scaling holds {} and {} values for {obs_dim} observations",
+                fitted,
+                self.input_scale.len()
+            ));
+        }
+        self.adam
+            .check(&config.adam, n)
+            .map_err(|e| format!("value network: {e}"))
     }
 
     fn param_count(n_in: usize, h: usize) -> usize {

@@ -136,7 +136,7 @@ fn bad_inputs_are_refused_cleanly() {
             "--out",
             o,
         ],
-        &["mountaincar-v0", "cartpole-v0"],
+        &["mc.json", "mountaincar-v0", "cartpole-v0"],
         &out,
     );
 
@@ -360,4 +360,625 @@ fn expert_defaults_follow_the_environment() {
     assert_eq!(entropy(&cartpole), 0.0);
     assert_eq!(cartpole["env"].as_str(), Some("cartpole-v0"));
     assert_eq!(cartpole["policy"]["trpo"]["max_kl"].as_float(), Some(0.02));
+}
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fixtures")
+        .join(name)
+}
+
+#[test]
+fn no_command_writes_over_its_input_or_one_output_over_another() {
+    let d = tmp("clobber");
+    let m = d.join("m.gairl");
+    std::fs::copy(fixture("cartpole-v0-expert.gairl"), &m).unwrap();
+    let original = std::fs::read(&m).unwrap();
+    let ms = m.to_str().unwrap();
+    let same = d.join("sub/../m.gairl");
+    let (ok, _, err) = gairl(&["export", "--model", ms, "--c-header", ms]);
+    assert!(
+        !ok && err.contains("--c-header") && err.contains("--model"),
+        "{err}"
+    );
+    std::fs::create_dir_all(d.join("sub")).unwrap();
+    let (ok, _, err) = gairl(&["demos", "--model", ms, "--out", same.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("--out") && err.contains("--model"),
+        "{err}"
+    );
+    std::fs::hard_link(&m, d.join("link.gairl")).unwrap();
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--from",
+        d.join("link.gairl").to_str().unwrap(),
+        "--out",
+        ms,
+    ]);
+    assert!(!ok && err.contains("--from"), "{err}");
+    assert_eq!(
+        std::fs::read(&m).unwrap(),
+        original,
+        "the model was damaged"
+    );
+    let h = d.join("m.h");
+    let hs = h.to_str().unwrap();
+    refused(
+        &["export", "--model", ms, "--c-header", hs, "--rust", hs],
+        &["m.h", "--rust", "--c-header"],
+        &h,
+    );
+    // The demonstrations of bc and train are not files of their run folder.
+    let out = d.join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    let demos = out.join("config.toml");
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--model",
+        ms,
+        "--episodes",
+        "1",
+        "--out",
+        d.join("demos.json").to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    std::fs::copy(d.join("demos.json"), &demos).unwrap();
+    for cmd in ["bc", "train"] {
+        let (ok, _, err) = gairl(&[
+            cmd,
+            "--demos",
+            demos.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!ok && err.contains("--demos"), "{cmd}: {err}");
+    }
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn bc_refuses_to_overwrite_a_run() {
+    let d = tmp("bc-twice");
+    let demos = d.join("demos.json");
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--model",
+        fixture("cartpole-v0-expert.gairl").to_str().unwrap(),
+        "--episodes",
+        "2",
+        "--out",
+        demos.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let out = d.join("bc");
+    let bc = |seed: &str| {
+        gairl(&[
+            "bc",
+            "--demos",
+            demos.to_str().unwrap(),
+            "--steps",
+            "5",
+            "--eval-episodes",
+            "1",
+            "--seed",
+            seed,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let (ok, _, err) = bc("1");
+    assert!(ok, "{err}");
+    let first = std::fs::read(out.join("policy.gairl")).unwrap();
+    let (ok, _, err) = bc("2");
+    assert!(!ok && err.contains("already holds a run"), "{err}");
+    assert_eq!(std::fs::read(out.join("policy.gairl")).unwrap(), first);
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn a_run_folder_in_use_is_refused_and_a_killed_run_leaves_it_usable() {
+    let d = tmp("lock");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    // Another process holding the folder: here, this test.
+    std::fs::create_dir_all(&out).unwrap();
+    let held = std::fs::File::create(out.join(".lock")).unwrap();
+    held.try_lock().unwrap();
+    let short = [
+        "--iterations",
+        "2",
+        "--batch-steps",
+        "100",
+        "--eval-episodes",
+        "1",
+    ];
+    let mut args = vec!["expert", "--seed", "2"];
+    args.extend_from_slice(&short);
+    args.extend_from_slice(&["--out", o]);
+    let (ok, _, err) = gairl(&args);
+    assert!(
+        !ok && err.contains("another gairl run") && err.contains(o),
+        "{err}"
+    );
+    assert!(
+        !out.join("config.toml").exists(),
+        "the refused run wrote into the folder"
+    );
+    drop(held);
+
+    // A run killed mid-write: its lock dies with it and its temporaries are cleaned.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gairl"))
+        .args([
+            "expert",
+            "--iterations",
+            "100000",
+            "--batch-steps",
+            "100",
+            "--out",
+            o,
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    while !out.join(CHECKPOINT).exists() {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let stale = out.join(".checkpoint.json.tmp-4000000");
+    std::fs::write(&stale, b"half a checkpoint").unwrap();
+    // Resuming with other settings is refused, but for that reason, not the dead lock;
+    // the folder was locked and cleaned first.
+    let (ok, _, err) = gairl(&["expert", "--iterations", "7", "--resume", "--out", o]);
+    assert!(!ok && err.contains("different configuration"), "{err}");
+    assert!(!stale.exists(), "stale temporary left behind");
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+const CHECKPOINT: &str = "checkpoint.json";
+
+#[test]
+fn eval_and_demos_share_one_rule_for_the_environment() {
+    // A CartPole-v0 policy may act in v1 (same dynamics, longer time limit) in both
+    // commands, and in MountainCar in neither.
+    let d = tmp("env-rule");
+    let m = fixture("cartpole-v0-expert.gairl");
+    let m = m.to_str().unwrap();
+    let out = d.join("v1.json");
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--model",
+        m,
+        "--env",
+        "cartpole-v1",
+        "--episodes",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["env"], "cartpole-v1");
+    let (ok, _, err) = gairl(&[
+        "eval",
+        "--model",
+        m,
+        "--env",
+        "cartpole-v1",
+        "--episodes",
+        "1",
+    ]);
+    assert!(ok, "{err}");
+    let mc = d.join("mc.json");
+    let refusal = [m, "cartpole-v0", "cannot act in mountaincar-v0"];
+    refused(
+        &[
+            "eval",
+            "--model",
+            m,
+            "--env",
+            "mountaincar-v0",
+            "--episodes",
+            "1",
+        ],
+        &refusal,
+        &mc,
+    );
+    refused(
+        &[
+            "demos",
+            "--model",
+            m,
+            "--env",
+            "mountaincar-v0",
+            "--out",
+            mc.to_str().unwrap(),
+        ],
+        &refusal,
+        &mc,
+    );
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+/// Starts `gairl expert` into `out` with `batch_steps` per iteration, once its Ctrl-C
+/// handler is in place (it is installed before config.toml is written).
+fn start_expert(out: &Path, batch_steps: &str) -> std::process::Child {
+    let child = Command::new(env!("CARGO_BIN_EXE_gairl"))
+        .args([
+            "--threads",
+            "1",
+            "expert",
+            "--iterations",
+            "100000",
+            "--batch-steps",
+            batch_steps,
+        ])
+        .arg("--out")
+        .arg(out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    while !out.join("config.toml").exists() {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    child
+}
+
+fn ctrl_c(child: &std::process::Child) {
+    let ok = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "kill -INT failed");
+}
+
+#[test]
+fn ctrl_c_is_acknowledged_and_a_second_one_stops_at_once() {
+    let d = tmp("ctrl-c");
+    // Once: one line says what happens, the iteration ends, the checkpoint is saved, and
+    // the error line starts a line of its own.
+    let child = start_expert(&d.join("once"), "200");
+    ctrl_c(&child);
+    let r = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 2, "{err:?}");
+    assert_eq!(
+        lines[0],
+        "stopping after this iteration; Ctrl-C again to stop now"
+    );
+    assert!(
+        lines[1].starts_with("error: interrupted after iteration"),
+        "{err:?}"
+    );
+    assert!(d.join("once").join("checkpoint.json").exists());
+
+    // Twice, in the middle of a long iteration: exit 130 at once.
+    let child = start_expert(&d.join("twice"), "1000000");
+    ctrl_c(&child);
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    ctrl_c(&child);
+    let t = std::time::Instant::now();
+    let r = child.wait_with_output().unwrap();
+    assert_eq!(r.status.code(), Some(130));
+    assert!(
+        t.elapsed().as_secs() < 5,
+        "the second Ctrl-C did not stop the run"
+    );
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+/// Records `episodes` demonstrations of the CartPole fixture expert with `seed` into `out`.
+fn record_demos(out: &Path, episodes: &str, seed: &str) {
+    let m = fixture("cartpole-v0-expert.gairl");
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--model",
+        m.to_str().unwrap(),
+        "--episodes",
+        episodes,
+        "--seed",
+        seed,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+}
+
+const SHORT_TRAIN: [&str; 8] = [
+    "--iterations",
+    "2",
+    "--batch-steps",
+    "100",
+    "--n-demos",
+    "2",
+    "--seed",
+    "3",
+];
+
+#[test]
+fn resume_refuses_other_demonstrations() {
+    let d = tmp("resume-demos");
+    let demos = d.join("demos.json");
+    record_demos(&demos, "2", "0");
+    let out = d.join("run");
+    let train = |extra: &[&str]| {
+        let mut args = vec!["train", "--demos", demos.to_str().unwrap()];
+        args.extend_from_slice(&SHORT_TRAIN);
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        gairl(&args)
+    };
+    let (ok, _, err) = train(&[]);
+    assert!(ok, "{err}");
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(
+        config.starts_with("# demonstrations: 2 episodes of cartpole-v0, content fnv1a-64 0x"),
+        "{config}"
+    );
+    assert!(
+        config
+            .lines()
+            .next()
+            .unwrap()
+            .contains(demos.to_str().unwrap()),
+        "{config}"
+    );
+    // The same demonstrations as .npz are the same content: accepted.
+    let npz = d.join("demos.npz");
+    let (ok, _, err) = gairl(&[
+        "demos",
+        "--from",
+        demos.to_str().unwrap(),
+        "--out",
+        npz.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = train(&["--resume"]);
+    assert!(ok, "{err}");
+    // Other episodes under the same name: refused.
+    record_demos(&demos, "2", "1");
+    let (ok, _, err) = train(&["--resume"]);
+    assert!(!ok && err.contains("demonstrations changed"), "{err}");
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn resume_refuses_a_damaged_checkpoint() {
+    let d = tmp("resume-damaged");
+    let demos = d.join("demos.json");
+    record_demos(&demos, "2", "0");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    let mut args = vec!["train", "--demos", demos.to_str().unwrap()];
+    args.extend_from_slice(&SHORT_TRAIN);
+    args.extend_from_slice(&["--out", o]);
+    let (ok, _, err) = gairl(&args);
+    assert!(ok, "{err}");
+    let ckpt = out.join("checkpoint.json");
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&ckpt).unwrap()).unwrap();
+    args.push("--resume");
+    let (ok, _, err) = gairl(&args);
+    assert!(ok, "the undamaged checkpoint resumes: {err}");
+    type Damage = fn(&mut serde_json::Value);
+    let damages: [(&str, Damage, &str); 6] = [
+        (
+            "policy params",
+            |c| {
+                c["state"]["policy"]["params"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(10)
+            },
+            "policy holds 10 parameters",
+        ),
+        (
+            "reward params",
+            |c| {
+                c["state"]["reward"]["params"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(10)
+            },
+            "reward model holds 10 parameters",
+        ),
+        (
+            "adam",
+            |c| {
+                c["state"]["reward"]["adam"]["v"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(3)
+            },
+            "Adam moments",
+        ),
+        (
+            "baseline",
+            |c| {
+                c["state"]["policy"]["baseline"]["coeffs"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(3)
+            },
+            "linear baseline holds 3",
+        ),
+        (
+            "log",
+            |c| c["state"]["log"].as_array_mut().unwrap().truncate(1),
+            "1 log rows after 2 iterations",
+        ),
+        (
+            "iteration",
+            |c| c["iteration"] = 9.into(),
+            "past the run's 2 iterations",
+        ),
+    ];
+    for (what, damage, needle) in damages {
+        let mut c = good.clone();
+        damage(&mut c);
+        std::fs::write(&ckpt, serde_json::to_string(&c).unwrap()).unwrap();
+        let (ok, _, err) = gairl(&args);
+        assert!(!ok, "{what}: resumed");
+        assert!(
+            err.contains("checkpoint.json") && err.contains(needle),
+            "{what}: {err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+
+    // The expert's checkpoint too, and its best iterate.
+    let e = d.join("expert");
+    let mut args = vec![
+        "expert",
+        "--iterations",
+        "2",
+        "--batch-steps",
+        "100",
+        "--eval-episodes",
+        "1",
+    ];
+    args.extend_from_slice(&["--out", e.to_str().unwrap()]);
+    let (ok, _, err) = gairl(&args);
+    assert!(ok, "{err}");
+    args.push("--resume");
+    let ckpt = e.join("checkpoint.json");
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&ckpt).unwrap()).unwrap();
+    let damages: [(&str, Damage, &str); 2] = [
+        (
+            "params",
+            |c| {
+                c["state"]["learner"]["params"]
+                    .as_array_mut()
+                    .unwrap()
+                    .truncate(10)
+            },
+            "policy holds 10 parameters",
+        ),
+        (
+            "best",
+            |c| c["state"]["best"][2].as_array_mut().unwrap().truncate(10),
+            "best iterate",
+        ),
+    ];
+    for (what, damage, needle) in damages {
+        let mut c = good.clone();
+        damage(&mut c);
+        std::fs::write(&ckpt, serde_json::to_string(&c).unwrap()).unwrap();
+        let (ok, _, err) = gairl(&args);
+        assert!(!ok && err.contains(needle), "expert {what}: {err}");
+    }
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn messages_name_the_file_and_speak_toml() {
+    let d = tmp("messages");
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    let p = |name: &str| d.join(name).to_str().unwrap().to_string();
+    let demos = d.join("demos.json");
+    record_demos(&demos, "1", "0");
+    let ds = demos.to_str().unwrap();
+
+    // A bad value from a file names the file; the same value from a flag does not.
+    std::fs::write(d.join("zero.toml"), "iterations = 0\n").unwrap();
+    std::fs::write(d.join("ok.toml"), "iterations = 3\n").unwrap();
+    refused(
+        &["expert", "--config", &p("zero.toml"), "--out", o],
+        &["zero.toml", "iterations"],
+        &out,
+    );
+    refused(
+        &[
+            "train",
+            "--config",
+            &p("zero.toml"),
+            "--demos",
+            ds,
+            "--out",
+            o,
+        ],
+        &["zero.toml", "iterations"],
+        &out,
+    );
+    std::fs::write(d.join("bc.toml"), "steps = 0\n").unwrap();
+    refused(
+        &["bc", "--config", &p("bc.toml"), "--demos", ds, "--out", o],
+        &["bc.toml", "steps"],
+        &out,
+    );
+    let (ok, _, err) = gairl(&[
+        "expert",
+        "--config",
+        &p("ok.toml"),
+        "--iterations",
+        "0",
+        "--out",
+        o,
+    ]);
+    assert!(
+        !ok && err.contains("iterations") && !err.contains("ok.toml"),
+        "{err}"
+    );
+
+    // [policy.value] problems in TOML's words, not a Rust struct dump.
+    std::fs::write(d.join("value.toml"), "[policy.value]\nhidden = 0\n").unwrap();
+    refused(
+        &["expert", "--config", &p("value.toml"), "--out", o],
+        &["value.toml", "policy.value.hidden", "got 0"],
+        &out,
+    );
+    std::fs::write(d.join("table.toml"), "[policy]\nvalue = 3\n").unwrap();
+    refused(
+        &["expert", "--config", &p("table.toml"), "--out", o],
+        &["table.toml", "expected a table"],
+        &out,
+    );
+    for f in ["value.toml", "table.toml"] {
+        let (_, _, err) = gairl(&["expert", "--config", &p(f), "--out", o]);
+        assert!(!err.contains("ValueConfig"), "{err}");
+    }
+
+    // A broken .npz is named once.
+    std::fs::write(d.join("broken.npz"), b"not a zip").unwrap();
+    let (ok, _, err) = gairl(&["train", "--demos", &p("broken.npz"), "--out", o]);
+    assert!(!ok && err.matches("broken.npz").count() == 1, "{err}");
+
+    // Symbols that do not compile in C or Rust.
+    let m = fixture("cartpole-v0-expert.gairl");
+    let h = d.join("m.h");
+    for name in [
+        "fn", "int", "static", "self", "_", "while", "__x", "_Bool", "9lives", "a-b", "",
+    ] {
+        refused(
+            &[
+                "export",
+                "--model",
+                m.to_str().unwrap(),
+                "--c-header",
+                h.to_str().unwrap(),
+                "--name",
+                name,
+            ],
+            &["--name"],
+            &h,
+        );
+    }
+    let (ok, _, err) = gairl(&[
+        "export",
+        "--model",
+        m.to_str().unwrap(),
+        "--c-header",
+        h.to_str().unwrap(),
+        "--name",
+        "_model_2",
+    ]);
+    assert!(ok, "{err}");
+    std::fs::remove_dir_all(d).unwrap();
 }
