@@ -78,6 +78,8 @@ pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
     if cfg.steps == 0 || cfg.batch_size == 0 {
         bail!("bc needs steps >= 1 and batch_size >= 1");
     }
+    // Each step holds its minibatch's indices: 10^6 is 10^4 times the default.
+    crate::limits::check_count("batch_size", cfg.batch_size, 1_000_000)?;
     let env = demos.env;
     let shape = cfg.policy.shape(env);
     let streams = Streams::new(cfg.seed);

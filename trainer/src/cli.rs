@@ -6,6 +6,7 @@ use crate::demos::{self, Demos};
 use crate::eval;
 use crate::expert::{self, ExpertConfig};
 use crate::fsio;
+use crate::limits;
 use crate::model;
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -104,10 +105,11 @@ pub struct ExpertArgs {
     /// TRPO iterations (default 60; 200 on MountainCar).
     #[arg(long)]
     pub iterations: Option<u64>,
-    /// Minimum steps per batch, whole episodes (default 4000; 10000 on MountainCar).
+    /// Minimum steps per batch, whole episodes (default 4000; 10000 on MountainCar). A
+    /// batch must fit a 4 GiB memory budget: about 870000 steps with the default network.
     #[arg(long)]
     pub batch_steps: Option<usize>,
-    /// Episodes of the final evaluation.
+    /// Episodes of the final evaluation (at most 1000000).
     #[arg(long)]
     pub eval_episodes: Option<usize>,
     /// Baseline of the advantages: auto (= linear for experts), linear or mlp.
@@ -187,7 +189,7 @@ pub struct DemosArgs {
     /// Environment (defaults to the model's).
     #[arg(long)]
     pub env: Option<String>,
-    /// Episodes to record.
+    /// Episodes to record (at most 10000: they are held in memory and written as one file).
     #[arg(long, default_value_t = 100)]
     pub episodes: usize,
     /// Seed of the recording streams.
@@ -209,6 +211,7 @@ pub fn demos(a: DemosArgs) -> Result<()> {
             if a.episodes == 0 {
                 bail!("--episodes must be at least 1");
             }
+            limits::check_count("--episodes", a.episodes, limits::MAX_DEMO_EPISODES)?;
             let (env, p) = model::load_policy(m, env)?;
             demos::record(
                 env,
@@ -260,7 +263,7 @@ pub struct BcArgs {
     /// Loss: cross-entropy or mse-one-hot (the authors').
     #[arg(long, value_parser = ["cross-entropy", "mse-one-hot"])]
     pub loss: Option<String>,
-    /// Evaluation episodes.
+    /// Evaluation episodes (at most 1000000).
     #[arg(long, default_value_t = 20)]
     pub eval_episodes: usize,
     /// TOML file with any of the settings (flags override it).
@@ -288,6 +291,11 @@ pub fn bc(a: BcArgs) -> Result<()> {
         };
     }
     let mut d = Demos::load(&a.demos)?;
+    limits::check_count(
+        "--eval-episodes",
+        a.eval_episodes,
+        limits::MAX_EVAL_EPISODES,
+    )?;
     let env = match &a.env {
         Some(e) => parse_env(e)?,
         None => d.env,
@@ -351,7 +359,7 @@ pub struct EvalArgs {
     /// Environment (defaults to the model's; must have the same sizes).
     #[arg(long)]
     pub env: Option<String>,
-    /// Episodes.
+    /// Episodes (at most 1000000).
     #[arg(long, default_value_t = 20)]
     pub episodes: usize,
     /// Seed of the evaluation streams.
@@ -371,6 +379,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         bail!("--episodes must be at least 1");
     }
     let (menv, p) = model::load_policy(&a.model, None)?;
+    limits::check_count("--episodes", a.episodes, limits::MAX_EVAL_EPISODES)?;
     let env = match &a.env {
         Some(e) => parse_env(e)?,
         None => menv,
@@ -547,7 +556,8 @@ pub struct TrainArgs {
     /// TRPO iterations.
     #[arg(long)]
     pub iterations: Option<u64>,
-    /// Minimum steps per batch (whole episodes).
+    /// Minimum steps per batch (whole episodes). The batch and the noise paths must fit a
+    /// 4 GiB memory budget: about 800000 steps with the default networks.
     #[arg(long)]
     pub batch_steps: Option<usize>,
     /// Demonstrations to use, chosen at random with the seed.

@@ -9,13 +9,14 @@
 
 use crate::eval::{self, EvalResult};
 use crate::fsio;
+use crate::limits;
 use crate::model;
 use crate::pg::{PolicyConfig, PolicyLearner};
 use crate::plot;
 use crate::rng::{Purpose, Streams};
 use crate::rollout::{self, Actor, BatchSize, Path};
 use crate::run::{self, Checkpoint};
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use gairl_core::env::{EnvId, mountaincar};
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
@@ -126,6 +127,13 @@ impl ExpertConfig {
             }
         }
         self.policy.validate().map_err(anyhow::Error::msg)?;
+        limits::check_count(
+            "eval_episodes",
+            self.eval_episodes,
+            limits::MAX_EVAL_EPISODES,
+        )?;
+        let step = limits::policy_step_bytes(&self.policy.shape(env));
+        limits::check_batch(env, self.batch_steps, 0, step).context("batch_steps")?;
         Ok(env)
     }
 

@@ -17,6 +17,7 @@ use crate::eval::{self, EvalResult};
 use crate::fsio;
 use crate::grad::reward_loss::{self, Batch, Diagnostics, LossKind, RewardLoss};
 use crate::init;
+use crate::limits;
 use crate::model;
 use crate::par;
 use crate::pg::{PolicyConfig, PolicyLearner};
@@ -183,6 +184,15 @@ impl TrainConfig {
         self.reward_shape(env)
             .validate()
             .map_err(|e| anyhow::anyhow!("reward model: {e}"))?;
+        limits::check_count(
+            "eval_episodes",
+            self.eval_episodes,
+            limits::MAX_EVAL_EPISODES,
+        )?;
+        let step = limits::policy_step_bytes(&self.policy.shape(env))
+            + limits::reward_step_bytes(&self.reward_shape(env));
+        limits::check_batch(env, self.batch_steps, self.noise_paths, step)
+            .context("batch_steps, noise_paths")?;
         Ok(env)
     }
 

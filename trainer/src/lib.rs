@@ -22,6 +22,7 @@ pub mod fsio;
 pub mod grad;
 pub mod init;
 pub mod irl;
+pub mod limits;
 pub mod linalg;
 pub mod model;
 pub mod npz;

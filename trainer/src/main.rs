@@ -3,14 +3,14 @@
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
-use gairl_trainer::{cli, par};
+use gairl_trainer::{cli, limits, par};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(name = "gairl", version, about = "Adversarial inverse RL from expert states: GAIRL, MixGan, OptionGan, TRPO experts and behavioural cloning", long_about = None)]
 struct Cli {
-    /// Worker threads (0 = one per core). Results do not depend on it.
+    /// Worker threads (0 = one per core; at most 256). Results do not depend on it.
     #[arg(long, global = true, default_value_t = 0)]
     threads: usize,
     #[command(subcommand)]
@@ -76,24 +76,27 @@ fn exit_quietly_on_broken_pipe() {
 fn main() -> ExitCode {
     exit_quietly_on_broken_pipe();
     let cli = Cli::parse();
-    let result: Result<()> = par::with_threads(cli.threads, || match cli.command {
-        Command::Quickstart(a) => cli::quickstart(a),
-        Command::Expert(a) => cli::expert(a),
-        Command::Demos(a) => cli::demos(a),
-        Command::Bc(a) => cli::bc(a),
-        Command::Eval(a) => cli::eval(a),
-        Command::Train(a) => cli::train(a),
-        Command::Export(a) => cli::export(a),
-        Command::Experiment(a) => gairl_trainer::experiment::run_cli(a),
-        Command::Inspect(a) => cli::inspect(&a.file).context("inspect"),
-        Command::Fixtures(a) => gairl_trainer::fixtures::generate(&a.out).map(|files| {
-            println!(
-                "wrote {} files to {}: {}",
-                files.len(),
-                a.out.display(),
-                files.join(", ")
-            );
-        }),
+    let threads = limits::check_count("--threads", cli.threads, limits::MAX_THREADS);
+    let result: Result<()> = threads.and_then(|()| {
+        par::with_threads(cli.threads, || match cli.command {
+            Command::Quickstart(a) => cli::quickstart(a),
+            Command::Expert(a) => cli::expert(a),
+            Command::Demos(a) => cli::demos(a),
+            Command::Bc(a) => cli::bc(a),
+            Command::Eval(a) => cli::eval(a),
+            Command::Train(a) => cli::train(a),
+            Command::Export(a) => cli::export(a),
+            Command::Experiment(a) => gairl_trainer::experiment::run_cli(a),
+            Command::Inspect(a) => cli::inspect(&a.file).context("inspect"),
+            Command::Fixtures(a) => gairl_trainer::fixtures::generate(&a.out).map(|files| {
+                println!(
+                    "wrote {} files to {}: {}",
+                    files.len(),
+                    a.out.display(),
+                    files.join(", ")
+                );
+            }),
+        })
     });
     match result {
         Ok(()) => ExitCode::SUCCESS,
