@@ -36,7 +36,7 @@ pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result
 }
 
 fn read_config_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("{}: cannot read config", path.display()))
+    fsio::read_text(path, limits::MAX_TOML_BYTES, "config")
 }
 
 /// Parses the TOML `text` of the file at `path` into `T`, naming the file in errors.
@@ -431,8 +431,7 @@ pub fn export(a: ExportArgs) -> Result<()> {
     {
         bail!("--name '{}' is not a valid C and Rust identifier", a.name);
     }
-    let bytes = std::fs::read(&a.model)
-        .with_context(|| format!("{}: cannot read model", a.model.display()))?;
+    let bytes = model::read_bytes(&a.model)?;
     gairl_runtime::load(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", a.model.display()))?;
     let hex = |per_line: usize| -> String {
         bytes
@@ -476,8 +475,7 @@ pub fn export(a: ExportArgs) -> Result<()> {
 
 /// Runs `gairl inspect`: prints what the file holds, after the runtime's full check.
 pub fn inspect(path: &Path) -> Result<()> {
-    let bytes =
-        std::fs::read(path).with_context(|| format!("{}: cannot read model", path.display()))?;
+    let bytes = model::read_bytes(path)?;
     let m = gairl_runtime::load(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let h = m.header();
     println!(

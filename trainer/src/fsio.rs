@@ -2,7 +2,7 @@
 //! file in the same folder, flushed, then renamed over the target (atomic on POSIX).
 
 use anyhow::{Context, Result};
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::Path;
 
 /// Writes `bytes` to `path` atomically.
@@ -37,10 +37,28 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     write_atomic(path, text.as_bytes())
 }
 
-/// Reads JSON from `path`, naming the file in every error.
+/// Reads the UTF-8 text of `path`, refusing a file of more than `max` bytes before reading
+/// further (so `/dev/zero` or a huge file costs at most `max`). `what` names the kind of
+/// file in errors.
+pub fn read_text(path: &Path, max: u64, what: &str) -> Result<String> {
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(max + 1).read_to_string(&mut text))
+        .with_context(|| format!("{}: cannot read {what}", path.display()))?;
+    if text.len() as u64 > max {
+        anyhow::bail!(
+            "{}: larger than the {} MiB limit of a {what} file",
+            path.display(),
+            max >> 20
+        );
+    }
+    Ok(text)
+}
+
+/// Reads JSON from `path` (at most [`crate::limits::MAX_DATA_BYTES`]), naming the file in
+/// every error.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
+    let text = read_text(path, crate::limits::MAX_DATA_BYTES, "JSON")?;
     serde_json::from_str(&text)
         .with_context(|| format!("{}: not a valid file of this kind", path.display()))
 }

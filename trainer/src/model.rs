@@ -5,6 +5,7 @@ use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
 use gairl_core::policy::PolicyShape;
 pub use gairl_runtime::{MetaSpec, ModelSpec, PolicySpec, RewardSpec};
+use std::io::Read;
 use std::path::Path;
 
 /// Version string written into every model's provenance.
@@ -47,10 +48,28 @@ pub fn save_policy(
     save(path, &spec)
 }
 
+/// Reads a model file's bytes, no more than its header justifies: the 28-byte header,
+/// then `payload_len` bytes (at most `u32::MAX`, the format's maximum) and one more, so the
+/// loader can tell a longer file. `/dev/zero` or a huge file costs at most that much.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    let read = || -> std::io::Result<Vec<u8>> {
+        let mut file = std::fs::File::open(path)?;
+        let mut bytes = Vec::new();
+        (&mut file)
+            .take(gairl_runtime::HEADER_LEN as u64)
+            .read_to_end(&mut bytes)?;
+        if let Some(len) = bytes.get(20..24) {
+            let payload = u32::from_le_bytes([len[0], len[1], len[2], len[3]]);
+            file.take(u64::from(payload) + 1).read_to_end(&mut bytes)?;
+        }
+        Ok(bytes)
+    };
+    read().with_context(|| format!("{}: cannot read model", path.display()))
+}
+
 /// Reads and fully validates a model file.
 pub fn load(path: &Path) -> Result<ModelSpec> {
-    let bytes =
-        std::fs::read(path).with_context(|| format!("{}: cannot read model", path.display()))?;
+    let bytes = read_bytes(path)?;
     let model =
         gairl_runtime::load(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     Ok(model.to_spec())

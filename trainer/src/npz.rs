@@ -179,6 +179,13 @@ pub enum NpyProblem {
     },
     /// The data has bytes after the last element.
     TrailingBytes(usize),
+    /// The array needs more bytes than the archive may still inflate to.
+    TooLarge {
+        /// Bytes the header's shape needs.
+        needed: u64,
+        /// Bytes left of the limit.
+        limit: u64,
+    },
     /// A conversion was asked for that the element type does not allow.
     WrongType {
         /// What the caller wanted.
@@ -230,6 +237,10 @@ impl fmt::Display for NpyProblem {
                 )
             }
             NpyProblem::TrailingBytes(n) => write!(f, "{n} unexpected bytes after the data"),
+            NpyProblem::TooLarge { needed, limit } => write!(
+                f,
+                "needs {needed} bytes, more than the {limit} bytes left of the limit on what a .npz may hold"
+            ),
             NpyProblem::WrongType { wanted, found } => write!(f, "wanted {wanted}, found {found}"),
         }
     }
@@ -366,8 +377,14 @@ pub fn write_npy(path: &Path, array: &NpyArray) -> Result<(), NpzError> {
 }
 
 /// Reads every array of an `.npz` archive, keyed by name (the member name without `.npy`,
-/// as `np.load` does). Members not ending in `.npy` are skipped.
+/// as `np.load` does). Members not ending in `.npy` are skipped. All arrays together may
+/// hold at most [`crate::limits::MAX_DATA_BYTES`].
 pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, NpzError> {
+    read_npz_limited(path, crate::limits::MAX_DATA_BYTES)
+}
+
+/// [`read_npz`] with at most `limit` bytes for all members.
+fn read_npz_limited(path: &Path, limit: u64) -> Result<BTreeMap<String, NpyArray>, NpzError> {
     let file = std::fs::File::open(path).map_err(|e| io_error(path, "cannot open", &e))?;
     let zip_error = |e: zip::result::ZipError| NpzError::Zip {
         path: path.to_path_buf(),
@@ -375,24 +392,107 @@ pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, NpzError> {
     };
     let mut archive = zip::ZipArchive::new(std::io::BufReader::new(file)).map_err(zip_error)?;
     let mut arrays = BTreeMap::new();
+    let mut used = 0u64;
     for i in 0..archive.len() {
         let mut member = archive.by_index(i).map_err(zip_error)?;
         let member_name = member.name().to_string();
         let Some(key) = member_name.strip_suffix(".npy") else {
             continue;
         };
-        let mut bytes = Vec::new();
-        member.read_to_end(&mut bytes).map_err(|e| NpzError::Zip {
-            path: path.to_path_buf(),
-            message: format!("member {member_name}: {e}"),
-        })?;
-        let array = parse_npy(&bytes).map_err(|problem| NpzError::Array {
+        let declared = member.size();
+        let array_error = |problem| NpzError::Array {
             member: format!("{}: {member_name}", path.display()),
             problem,
-        })?;
-        arrays.insert(key.to_string(), array);
+        };
+        let bytes = match read_member(&mut member, declared, limit - used) {
+            Ok(b) => b,
+            Err(MemberError::Io(e)) => {
+                return Err(NpzError::Zip {
+                    path: path.to_path_buf(),
+                    message: format!("member {member_name}: {e}"),
+                });
+            }
+            Err(MemberError::Array(p)) => return Err(array_error(p)),
+        };
+        used += bytes.len() as u64;
+        arrays.insert(key.to_string(), parse_npy(&bytes).map_err(array_error)?);
     }
     Ok(arrays)
+}
+
+/// Why a member could not be read.
+enum MemberError {
+    Io(std::io::Error),
+    Array(NpyProblem),
+}
+
+/// The longest `.npy` header read: 1 MiB (NumPy itself refuses headers over 10000 bytes).
+const MAX_HEADER: usize = 1 << 20;
+
+/// Reads one `.npy` member of `declared` bytes (the zip's size), no more than its header
+/// justifies: magic and header first, then the shape's bytes, if they fit in `limit` and
+/// in `declared`. A deflated member can inflate to far more than the archive's size, so
+/// nothing is read on trust. What is wrong with the bytes is left to [`parse_npy`].
+fn read_member(r: impl Read, declared: u64, limit: u64) -> Result<Vec<u8>, MemberError> {
+    let mut r = r.take(declared);
+    let mut bytes = Vec::new();
+    let mut read_to = |bytes: &mut Vec<u8>, n: usize| {
+        let more = n.saturating_sub(bytes.len()) as u64;
+        (&mut r)
+            .take(more)
+            .read_to_end(bytes)
+            .map_err(MemberError::Io)
+    };
+    // Magic, version and header length: at most 12 bytes.
+    read_to(&mut bytes, 12)?;
+    let Some(header_end) = header_end(&bytes) else {
+        return Ok(bytes);
+    };
+    if header_end > MAX_HEADER {
+        return Err(MemberError::Array(NpyProblem::BadHeader(format!(
+            "header of {header_end} bytes is longer than {MAX_HEADER}"
+        ))));
+    }
+    read_to(&mut bytes, header_end)?;
+    let Ok((header, _)) = split_header(&bytes) else {
+        return Ok(bytes);
+    };
+    let (dtype, shape) = parse_header(header).map_err(MemberError::Array)?;
+    let needed = element_count(&shape)
+        .ok()
+        .and_then(|n| n.checked_mul(dtype.size()))
+        .and_then(|n| n.checked_add(header_end))
+        .map_or(u64::MAX, |n| n as u64);
+    if needed > limit {
+        return Err(MemberError::Array(NpyProblem::TooLarge { needed, limit }));
+    }
+    if declared > needed {
+        return Err(MemberError::Array(NpyProblem::TrailingBytes(
+            (declared - needed) as usize,
+        )));
+    }
+    // Fits in `usize`: at most `limit`, which fit in memory.
+    read_to(&mut bytes, needed as usize)?;
+    Ok(bytes)
+}
+
+/// Where the header of a `.npy` file starting with `prefix` ends, once the prefix holds
+/// the magic, a known version and the header length.
+fn header_end(prefix: &[u8]) -> Option<usize> {
+    if !prefix.starts_with(MAGIC) {
+        return None;
+    }
+    let len_size = match (prefix.get(6)?, prefix.get(7)?) {
+        (1, 0) => 2,
+        (2 | 3, 0) => 4,
+        _ => return None,
+    };
+    let len = prefix
+        .get(8..8 + len_size)?
+        .iter()
+        .rev()
+        .fold(0usize, |acc, &b| (acc << 8) | usize::from(b));
+    (8 + len_size).checked_add(len)
 }
 
 /// Writes arrays to an `.npz` archive as `np.savez` does (stored, uncompressed members
@@ -1008,6 +1108,84 @@ mod tests {
             msg.contains("missing.npz") && msg.contains("cannot open"),
             "{msg}"
         );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// An endless reader that counts what was taken from it.
+    struct Endless<'a> {
+        prefix: &'a [u8],
+        taken: u64,
+    }
+
+    impl Read for Endless<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            for b in buf.iter_mut() {
+                *b = self.prefix.get(self.taken as usize).copied().unwrap_or(0);
+                self.taken += 1;
+            }
+            Ok(buf.len())
+        }
+    }
+
+    fn member(prefix: &[u8], declared: u64, limit: u64) -> (Result<Vec<u8>, MemberError>, u64) {
+        let mut r = Endless { prefix, taken: 0 };
+        let got = read_member(&mut r, declared, limit);
+        (got, r.taken)
+    }
+
+    #[test]
+    fn members_are_read_no_further_than_their_header_justifies() {
+        // A bomb of zeros: no magic, so 12 bytes are enough to refuse it.
+        let (got, taken) = member(&[], u64::MAX, 1 << 30);
+        assert!(matches!(
+            parse_npy(&got.ok().unwrap()),
+            Err(NpyProblem::BadMagic)
+        ));
+        assert!(taken <= 12, "{taken}");
+        // A header claiming 8 GB: refused after reading the header only.
+        let huge = npy_with_header(
+            "{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000,), }\n",
+            &[],
+        );
+        let (got, taken) = member(&huge, u64::MAX, 1 << 30);
+        assert!(matches!(
+            got,
+            Err(MemberError::Array(NpyProblem::TooLarge { .. }))
+        ));
+        assert!(taken <= huge.len() as u64 + 12, "{taken}");
+        // A small array in a member that claims to go on: its trailing bytes are not read.
+        let small = npy_with_header(
+            "{'descr': '<f4', 'fortran_order': False, 'shape': (2,), }\n",
+            &[0; 8],
+        );
+        let (got, taken) = member(&small, u64::MAX, 1 << 30);
+        assert!(matches!(
+            got,
+            Err(MemberError::Array(NpyProblem::TrailingBytes(_)))
+        ));
+        assert!(taken <= small.len() as u64, "{taken}");
+        // Exactly declared: read whole, and parsed as before.
+        let (got, _) = member(&small, small.len() as u64, 1 << 30);
+        assert_eq!(parse_npy(&got.ok().unwrap()).unwrap().shape, vec![2]);
+        // The zip declares less than the header needs: truncated, never read past.
+        let (got, taken) = member(&small, 20, 1 << 30);
+        assert!(matches!(
+            parse_npy(&got.ok().unwrap()),
+            Err(NpyProblem::Truncated { .. })
+        ));
+        assert!(taken <= 20);
+    }
+
+    #[test]
+    fn all_members_share_one_limit() {
+        let dir = temp_dir("limit");
+        let p = dir.join("two.npz");
+        let a = NpyArray::new(vec![100], NpyData::F64(vec![0.0; 100])).unwrap();
+        write_npz(&p, &[("a", &a), ("b", &a)]).unwrap();
+        let one = npy_bytes(&a).unwrap().len() as u64;
+        assert_eq!(read_npz_limited(&p, 2 * one).unwrap().len(), 2);
+        let err = read_npz_limited(&p, 2 * one - 1).unwrap_err().to_string();
+        assert!(err.contains("b.npy") && err.contains("limit"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -134,3 +134,54 @@ fn thousands_of_threads_are_refused() {
     );
     assert!(t.elapsed().as_secs() < 5);
 }
+
+#[test]
+fn an_npz_member_claiming_more_than_the_limit_is_refused() {
+    let d = tmp("npz-huge");
+    let out = d.join("out.json");
+    // A member whose header claims more than an archive may hold: refused before reading.
+    let huge = d.join("huge.npz");
+    let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let deflated = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    w.start_file("obs.npy", deflated).unwrap();
+    let header = "{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000, 4), }\n";
+    let mut npy = b"\x93NUMPY\x01\x00".to_vec();
+    npy.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    npy.extend_from_slice(header.as_bytes());
+    std::io::Write::write_all(&mut w, &npy).unwrap();
+    std::io::Write::write_all(&mut w, &vec![0u8; 1 << 20]).unwrap();
+    std::fs::write(&huge, w.finish().unwrap().into_inner()).unwrap();
+    refused(
+        &["demos", "--from", s(&huge), "--out", s(&out)],
+        &["huge.npz", "obs.npy", "needs", "limit"],
+        &out,
+    );
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn endless_and_oversized_files_are_refused_without_reading_them() {
+    let d = tmp("endless");
+    let out = d.join("out");
+    let r = Command::new(env!("CARGO_BIN_EXE_gairl"))
+        .args(["inspect", "/dev/zero"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(
+        err.trim().lines().count() == 1 && err.contains("/dev/zero"),
+        "{err}"
+    );
+    // A config file of more than 1 MiB (of comments) is refused by its size, before its
+    // (bad) setting is even parsed.
+    let cfg = d.join("big.toml");
+    std::fs::write(&cfg, format!("{}\niterations = 0\n", "#".repeat(1 << 20))).unwrap();
+    refused(
+        &["expert", "--config", s(&cfg), "--out", s(&out)],
+        &["big.toml", "limit"],
+        &out,
+    );
+    std::fs::remove_dir_all(d).unwrap();
+}
