@@ -122,8 +122,26 @@ impl Demos {
                     self.env.n_actions()
                 );
             }
+            let max_steps = self.env.max_episode_steps() as usize;
+            if ep.len() > max_steps {
+                bail!(
+                    "episode {k} has {} steps, more than the {max_steps} of {}'s time limit",
+                    ep.len(),
+                    self.env.name()
+                );
+            }
             if !ep.ret.is_finite() {
                 bail!("episode {k}: return is not finite");
+            }
+            // Every step pays at most the largest per-step |reward| (both tasks pay a constant).
+            let max_return = ep.len() as f64 * libm::fabs(env_step_reward(self.env));
+            if libm::fabs(ep.ret) > max_return {
+                bail!(
+                    "episode {k}: return {:e} is impossible in {} steps of {} (|return| <= {max_return})",
+                    ep.ret,
+                    ep.len(),
+                    self.env.name()
+                );
             }
         }
         Ok(())
@@ -313,16 +331,34 @@ impl Demos {
             Some(_) => bail!("{}: 'terminated' must be a bool array", path.display()),
             None => None,
         };
-        let total_steps: i64 = lens.iter().sum();
-        if lens.iter().any(|&l| l <= 0) || total_steps as usize != acts.len() {
+        let n_eps = lens.len();
+        for (name, len) in [
+            ("returns", returns.as_ref().map(Vec::len)),
+            ("terminated", terminated.as_ref().map(Vec::len)),
+        ] {
+            if let Some(len) = len.filter(|&l| l != n_eps) {
+                bail!(
+                    "{}: '{name}' has {len} entries but 'ep_lengths' has {n_eps} episodes",
+                    path.display()
+                );
+            }
+        }
+        // Checked: crafted lengths must not overflow into a sum that looks right.
+        let total_steps = lens
+            .iter()
+            .try_fold(0usize, |acc, &l| {
+                usize::try_from(l).ok().filter(|&l| l > 0)?.checked_add(acc)
+            })
+            .filter(|&t| t == acts.len());
+        let Some(total_steps) = total_steps else {
             bail!(
                 "{}: 'ep_lengths' must be positive and sum to len(acts) = {}",
                 path.display(),
                 acts.len()
             );
-        }
-        let want_rows = total_steps as usize + lens.len();
-        if obs.len() != want_rows * d {
+        };
+        let want_rows = total_steps + n_eps;
+        if Some(obs.len()) != want_rows.checked_mul(d) {
             bail!(
                 "{}: 'obs' has {} rows; expected sum(ep_lengths + 1) = {want_rows} (every step's observation plus each episode's final one)",
                 path.display(),
@@ -344,23 +380,14 @@ impl Demos {
             episodes.push(DemoEpisode {
                 obs: ep_obs,
                 actions: ep_acts,
+                // Without stored returns, the dynamics' reward per step gives them.
                 ret: returns
                     .as_ref()
-                    .and_then(|r| r.get(k).copied())
-                    .unwrap_or(f64::NAN),
-                terminated: terminated
-                    .as_ref()
-                    .and_then(|t| t.get(k).copied())
-                    .unwrap_or(false),
+                    .map_or(l as f64 * env_step_reward(env), |r| r[k]),
+                terminated: terminated.as_ref().is_some_and(|t| t[k]),
             });
             o += l + 1;
             a += l;
-        }
-        // Without stored returns, recompute them from the dynamics' reward per step.
-        for ep in &mut episodes {
-            if ep.ret.is_nan() {
-                ep.ret = ep.len() as f64 * env_step_reward(env);
-            }
         }
         Ok(Demos {
             env,
@@ -487,5 +514,35 @@ pub fn record(
         env,
         source,
         episodes,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one(env: EnvId, steps: usize, ret: f64) -> Demos {
+        Demos {
+            env,
+            source: String::new(),
+            episodes: vec![DemoEpisode {
+                obs: vec![0.0; (steps + 1) * env.obs_dim()],
+                actions: vec![0; steps],
+                ret,
+                terminated: false,
+            }],
+        }
+    }
+
+    #[test]
+    fn episodes_must_fit_the_time_limit_and_the_rewards() {
+        one(EnvId::CartPoleV0, 200, 200.0).validate().unwrap();
+        one(EnvId::CartPoleV1, 500, 500.0).validate().unwrap();
+        one(EnvId::MountainCarV0, 200, -200.0).validate().unwrap();
+        let err = one(EnvId::CartPoleV0, 201, 201.0).validate().unwrap_err();
+        assert!(err.to_string().contains("time limit"), "{err}");
+        let err = one(EnvId::CartPoleV0, 10, 10.5).validate().unwrap_err();
+        assert!(err.to_string().contains("impossible"), "{err}");
+        assert!(one(EnvId::MountainCarV0, 10, -1e308).validate().is_err());
     }
 }

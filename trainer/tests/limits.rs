@@ -2,6 +2,7 @@
 //! files, endless files and models that overflow get one clear line, exit 1, and write
 //! nothing; never a panic (101), an abort (134) or a machine out of memory.
 
+use gairl_trainer::npz::{NpyArray, NpyData, write_npz};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -37,6 +38,10 @@ const EXPERT: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../fixtures/cartpole-v0-expert.gairl"
 );
+
+fn i64s(v: Vec<i64>) -> NpyArray {
+    NpyArray::new(vec![v.len()], NpyData::I64(v)).unwrap()
+}
 
 #[test]
 fn absurd_counts_are_refused_before_any_work() {
@@ -136,6 +141,48 @@ fn thousands_of_threads_are_refused() {
 }
 
 #[test]
+fn crafted_npz_demonstrations_are_refused() {
+    let d = tmp("npz");
+    let out = d.join("out.json");
+    let obs =
+        |rows: usize| NpyArray::new(vec![rows, 4], NpyData::F32(vec![0.0; rows * 4])).unwrap();
+    let n = 3;
+    // Lengths whose i64 sum wraps around to len(acts): 2 (2^63 - 1) + (n + 2) = n mod 2^64.
+    let wrap = d.join("wrap.npz");
+    let lens = i64s(vec![i64::MAX, i64::MAX, n as i64 + 2]);
+    let acts = i64s(vec![0; n]);
+    write_npz(
+        &wrap,
+        &[("obs", &obs(n + 3)), ("acts", &acts), ("ep_lengths", &lens)],
+    )
+    .unwrap();
+    refused(
+        &["demos", "--from", s(&wrap), "--out", s(&out)],
+        &["wrap.npz", "ep_lengths"],
+        &out,
+    );
+    // Two episodes but one return: returns must not be mixed or made up.
+    let short = d.join("short-returns.npz");
+    let returns = NpyArray::new(vec![1], NpyData::F64(vec![1.0])).unwrap();
+    write_npz(
+        &short,
+        &[
+            ("obs", &obs(4)),
+            ("acts", &i64s(vec![0, 1])),
+            ("ep_lengths", &i64s(vec![1, 1])),
+            ("returns", &returns),
+        ],
+    )
+    .unwrap();
+    refused(
+        &["demos", "--from", s(&short), "--out", s(&out)],
+        &["short-returns.npz", "'returns' has 1 entries", "2 episodes"],
+        &out,
+    );
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
 fn an_npz_member_claiming_more_than_the_limit_is_refused() {
     let d = tmp("npz-huge");
     let out = d.join("out.json");
@@ -157,6 +204,42 @@ fn an_npz_member_claiming_more_than_the_limit_is_refused() {
         &["huge.npz", "obs.npy", "needs", "limit"],
         &out,
     );
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+fn episode_json(steps: usize, ret: &str) -> String {
+    let obs = vec!["0"; (steps + 1) * 4].join(",");
+    let acts = vec!["0"; steps].join(",");
+    format!(
+        r#"{{"format":"gairl-demos","version":1,"env":"cartpole-v0","obs_dim":4,"n_actions":2,"episodes":[{{"obs":[{obs}],"actions":[{acts}],"return":{ret}}}]}}"#
+    )
+}
+
+#[test]
+fn demonstrations_the_environment_cannot_produce_are_refused() {
+    let d = tmp("impossible");
+    let out = d.join("out");
+    for (name, text, needles) in [
+        (
+            "long.json",
+            episode_json(201, "201"),
+            vec!["long.json", "201 steps", "200", "time limit"],
+        ),
+        (
+            "rich.json",
+            episode_json(3, "1e308"),
+            vec!["rich.json", "return", "impossible"],
+        ),
+    ] {
+        let f = d.join(name);
+        std::fs::write(&f, text).unwrap();
+        refused(
+            &["train", "--demos", s(&f), "--out", s(&out)],
+            &needles,
+            &out,
+        );
+        refused(&["bc", "--demos", s(&f), "--out", s(&out)], &needles, &out);
+    }
     std::fs::remove_dir_all(d).unwrap();
 }
 
