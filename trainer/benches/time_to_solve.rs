@@ -30,7 +30,7 @@ fn target_dir() -> PathBuf {
 
 fn record(env: EnvId, policy: &Path, n: usize) -> Result<Demos> {
     let (_, p) = model::load_policy(policy, Some(env))?;
-    Ok(demos::record(
+    demos::record(
         env,
         &p.shape,
         &p.weights,
@@ -38,7 +38,7 @@ fn record(env: EnvId, policy: &Path, n: usize) -> Result<Demos> {
         1000,
         false,
         format!("{} (sampled actions)", policy.display()),
-    ))
+    )
 }
 
 fn v1_expert(dir: &Path) -> Result<PathBuf> {

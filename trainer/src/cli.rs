@@ -222,6 +222,7 @@ pub fn demos(a: DemosArgs) -> Result<()> {
                 a.greedy,
                 format!("gairl demos --model {} --seed {}", m.display(), a.seed),
             )
+            .with_context(|| m.display().to_string())?
         }
         (None, Some(f)) => Demos::load(f)?,
         _ => bail!("give either --model (record) or --from (convert)"),
@@ -290,6 +291,11 @@ pub fn bc(a: BcArgs) -> Result<()> {
             BcLoss::CrossEntropy
         };
     }
+    limits::check_count(
+        "--eval-episodes",
+        a.eval_episodes,
+        limits::MAX_EVAL_EPISODES,
+    )?;
     let mut d = Demos::load(&a.demos)?;
     limits::check_count(
         "--eval-episodes",
@@ -320,7 +326,7 @@ pub fn bc(a: BcArgs) -> Result<()> {
         a.eval_episodes.max(1),
         c.seed,
         true,
-    );
+    )?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create folder", a.out.display()))?;
     model::save_policy(
@@ -378,6 +384,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     if a.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
+    limits::check_count("--episodes", a.episodes, limits::MAX_EVAL_EPISODES)?;
     let (menv, p) = model::load_policy(&a.model, None)?;
     limits::check_count("--episodes", a.episodes, limits::MAX_EVAL_EPISODES)?;
     let env = match &a.env {
@@ -392,7 +399,8 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             env.name()
         );
     }
-    let r = eval::evaluate(env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy);
+    let r = eval::evaluate(env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy)
+        .with_context(|| a.model.display().to_string())?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
@@ -720,7 +728,8 @@ pub fn quickstart(a: QuickstartArgs) -> Result<()> {
         a.seed,
         false,
         "gairl quickstart".into(),
-    );
+    )
+    .with_context(|| expert_dir.join("policy.gairl").display().to_string())?;
     d.save(&demos_path)?;
     let (m, s) = d.return_stats();
     println!(

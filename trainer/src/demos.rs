@@ -478,7 +478,8 @@ fn npz_string(a: &NpyArray) -> Option<String> {
 }
 
 /// Records `episodes` episodes of a policy (sampled actions unless `greedy`) from the
-/// `(Eval, 0, k)` streams of `seed`.
+/// `(Eval, 0, k)` streams of `seed`. Fails if the policy's action probabilities are not
+/// finite (its actions would be meaningless).
 pub fn record(
     env: EnvId,
     shape: &PolicyShape,
@@ -487,7 +488,7 @@ pub fn record(
     seed: u64,
     greedy: bool,
     source: String,
-) -> Demos {
+) -> Result<Demos> {
     let actor = Actor::Policy {
         shape,
         params,
@@ -501,6 +502,7 @@ pub fn record(
         0,
         BatchSize::Episodes(episodes),
     );
+    rollout::check_finite(&paths, shape.n_actions, 0).map_err(anyhow::Error::msg)?;
     let episodes = paths
         .into_iter()
         .map(|p| DemoEpisode {
@@ -510,11 +512,11 @@ pub fn record(
             terminated: p.terminated,
         })
         .collect();
-    Demos {
+    Ok(Demos {
         env,
         source,
         episodes,
-    }
+    })
 }
 
 #[cfg(test)]

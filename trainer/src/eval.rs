@@ -1,7 +1,8 @@
 //! Evaluating a policy on the true reward.
 
+use crate::par;
 use crate::rng::{Purpose, Streams};
-use crate::rollout::{self, Actor, BatchSize};
+use crate::rollout::{self, Actor, Path};
 use gairl_core::env::EnvId;
 use gairl_core::policy::PolicyShape;
 use serde::{Deserialize, Serialize};
@@ -44,7 +45,13 @@ pub fn stats(v: &[f64]) -> (f64, f64, f64, f64) {
     (mean, libm::sqrt(var), min, max)
 }
 
-/// Runs `episodes` episodes of `env` from the `(Eval, 0, k)` streams of `seed`.
+/// Episodes run at once. Only each episode's return and length are kept, so memory does
+/// not grow with the episodes' steps; every episode has its own stream, so the waves
+/// change nothing.
+const WAVE: usize = 1024;
+
+/// Runs `episodes` episodes of `env` from the `(Eval, 0, k)` streams of `seed`. Fails if
+/// the policy's action probabilities are not finite.
 pub fn evaluate(
     env: EnvId,
     shape: &PolicyShape,
@@ -52,24 +59,30 @@ pub fn evaluate(
     episodes: usize,
     seed: u64,
     greedy: bool,
-) -> EvalResult {
+) -> anyhow::Result<EvalResult> {
     let actor = Actor::Policy {
         shape,
         params,
         greedy,
     };
-    let paths = rollout::collect(
-        env,
-        actor,
-        &Streams::new(seed),
-        Purpose::Eval,
-        0,
-        BatchSize::Episodes(episodes),
-    );
-    let returns: Vec<f64> = paths.iter().map(|p| p.true_return()).collect();
+    let streams = Streams::new(seed);
+    let (mut returns, mut lengths) = (Vec::new(), Vec::new());
+    for first in (0..episodes).step_by(WAVE) {
+        let n = WAVE.min(episodes - first);
+        let paths = par::map_indexed(n, |k| {
+            rollout::run_episode(
+                env,
+                actor,
+                &mut streams.get(Purpose::Eval, 0, (first + k) as u64),
+            )
+        });
+        rollout::check_finite(&paths, shape.n_actions, first).map_err(anyhow::Error::msg)?;
+        returns.extend(paths.iter().map(Path::true_return));
+        lengths.extend(paths.iter().map(|p| p.len() as f64));
+    }
     let (mean, std, min, max) = stats(&returns);
-    let mean_length = paths.iter().map(|p| p.len() as f64).sum::<f64>() / paths.len().max(1) as f64;
-    EvalResult {
+    let mean_length = lengths.iter().sum::<f64>() / lengths.len().max(1) as f64;
+    Ok(EvalResult {
         env: env.name().into(),
         episodes,
         greedy,
@@ -80,7 +93,7 @@ pub fn evaluate(
         max,
         mean_length,
         returns,
-    }
+    })
 }
 
 impl std::fmt::Display for EvalResult {
@@ -97,5 +110,47 @@ impl std::fmt::Display for EvalResult {
             self.max,
             self.mean_length
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::init;
+    use crate::rollout::BatchSize;
+
+    #[test]
+    fn waves_give_the_bits_of_one_batch() {
+        // An untrained policy: short episodes, so three waves stay fast.
+        let shape = PolicyShape::paper(4, 2);
+        let params = init::init_policy(&shape, &mut Streams::new(5).get(Purpose::Init, 0, 0));
+        let n = 2 * WAVE + 7;
+        let r = evaluate(EnvId::CartPoleV0, &shape, &params, n, 9, false).unwrap();
+        let actor = Actor::Policy {
+            shape: &shape,
+            params: &params,
+            greedy: false,
+        };
+        let paths = rollout::collect(
+            EnvId::CartPoleV0,
+            actor,
+            &Streams::new(9),
+            Purpose::Eval,
+            0,
+            BatchSize::Episodes(n),
+        );
+        let returns: Vec<f64> = paths.iter().map(Path::true_return).collect();
+        assert_eq!(r.returns, returns);
+        let len = paths.iter().map(|p| p.len() as f64).sum::<f64>() / n as f64;
+        assert_eq!(r.mean_length.to_bits(), len.to_bits());
+        assert_eq!(r.mean.to_bits(), stats(&returns).0.to_bits());
+    }
+
+    #[test]
+    fn overflowing_outputs_are_an_error() {
+        let shape = PolicyShape::paper(4, 2);
+        let params = vec![3e38f32; shape.param_count()];
+        let err = evaluate(EnvId::CartPoleV0, &shape, &params, 3, 0, true).unwrap_err();
+        assert!(err.to_string().contains("not finite"), "{err}");
     }
 }

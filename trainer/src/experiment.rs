@@ -559,6 +559,7 @@ fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalRes
             let r = bc::train(&chosen, &b.bc)?;
             let ev = |greedy| {
                 eval::evaluate(env, &r.shape, &r.params, b.eval_episodes, b.bc.seed, greedy)
+                    .with_context(|| format!("{}/policy.gairl", dir.display()))
             };
             model::save_policy(
                 &dir.join("policy.gairl"),
@@ -568,8 +569,8 @@ fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalRes
                 model::meta("bc", b.bc.seed, b.bc.steps as u64),
             )?;
             let s = BcSummary {
-                eval_greedy: ev(true),
-                eval_sampled: ev(false),
+                eval_greedy: ev(true)?,
+                eval_sampled: ev(false)?,
                 train_accuracy: r.train_accuracy,
                 demo_indices: idx,
                 train_time_s: t.elapsed().as_secs_f64(),
@@ -660,7 +661,8 @@ pub fn ensure_expert(root: &Path, env: EnvId, scale: &Scale) -> Result<Expert> {
                 dir.display(),
                 config.seed
             ),
-        );
+        )
+        .with_context(|| format!("{}/policy.gairl", dir.display()))?;
         d.save(&demos_path)?;
         d
     };

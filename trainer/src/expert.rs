@@ -342,6 +342,8 @@ pub fn run_until(
             it,
             BatchSize::MinSteps(config.batch_steps),
         );
+        rollout::check_finite(&paths, env.n_actions(), 0)
+            .map_err(|e| run::diverged(out, it, &e))?;
         let rewards: Vec<Vec<f64>> = paths
             .iter()
             .map(|p| training_rewards(p, env, shaping, l.config.gamma))
@@ -418,7 +420,8 @@ pub fn run_until(
         config.eval_episodes,
         config.seed,
         false,
-    );
+    )
+    .with_context(|| format!("{}/policy.gairl", out.display()))?;
     let kept_iteration = match (&config.keep, &state.best) {
         (Keep::BestBatch, Some((_, it, _))) => *it,
         _ => config.iterations,

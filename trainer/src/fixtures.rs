@@ -199,7 +199,7 @@ pub fn generate(out: &Path) -> Result<Vec<String>> {
         3,
         false,
         "fixtures expert".into(),
-    );
+    )?;
     for (stem, cfg) in irl_configs() {
         let dir = work.join(stem);
         irl::run(&dir, &cfg, &demos, false)?;

@@ -716,6 +716,8 @@ pub fn run_until(
             it,
             BatchSize::MinSteps(config.batch_steps),
         );
+        rollout::check_finite(&paths, env.n_actions(), 0)
+            .map_err(|e| run::diverged(out, it, &e))?;
         let DiscPhase {
             epochs: disc_epochs,
             loss: disc_loss,
@@ -733,6 +735,10 @@ pub fn run_until(
         )?;
         let (rewards, gate_load) = score_paths(&state.reward.shape, &state.reward.params, &paths);
         let flat: Vec<f64> = rewards.iter().flatten().copied().collect();
+        if let Some(i) = flat.iter().position(|r| !r.is_finite()) {
+            let why = format!("the reward model's output for batch step {i} is not finite");
+            return Err(run::diverged(out, it, &why));
+        }
         let dist = RewardDist::fit(&flat);
         let returns: Vec<f64> = paths.iter().map(Path::true_return).collect();
         let stats = state.policy.update(&paths, &rewards);
@@ -811,7 +817,8 @@ pub fn run_until(
         config.eval_episodes,
         config.seed,
         false,
-    );
+    )
+    .with_context(|| format!("{}/model.gairl", out.display()))?;
     let summary = TrainSummary {
         eval,
         train_time_s,

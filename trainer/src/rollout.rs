@@ -42,6 +42,28 @@ impl Path {
     pub fn true_return(&self) -> f64 {
         self.rewards.iter().sum()
     }
+
+    /// The first step whose action probabilities are NaN or infinite: a policy with huge
+    /// (finite) weights overflows, and its actions are then meaningless.
+    pub fn first_non_finite_step(&self, n_actions: usize) -> Option<usize> {
+        let i = self.probs.iter().position(|p| !p.is_finite())?;
+        Some(i / n_actions.max(1))
+    }
+}
+
+/// Refuses a batch in which the policy's action probabilities are not finite, naming the
+/// first episode and step. Checked where a batch is collected, outside the core's forward
+/// pass, so normal runs compute exactly what they did before.
+pub fn check_finite(paths: &[Path], n_actions: usize, first_episode: usize) -> Result<(), String> {
+    for (k, p) in paths.iter().enumerate() {
+        if let Some(t) = p.first_non_finite_step(n_actions) {
+            return Err(format!(
+                "the policy's action probabilities are not finite (NaN or infinite) at step {t} of episode {}",
+                first_episode + k
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Who chooses the actions.
@@ -228,6 +250,22 @@ mod tests {
             BatchSize::Episodes(3),
         );
         assert_ne!(other_iter[0], one[0]);
+    }
+
+    #[test]
+    fn non_finite_probabilities_are_found_and_named() {
+        let path = |probs: Vec<f32>| Path {
+            obs: vec![0.0; 12],
+            actions: vec![0, 1],
+            rewards: vec![1.0, 1.0],
+            probs,
+            terminated: true,
+        };
+        let good = path(vec![0.5, 0.5, 0.25, 0.75]);
+        check_finite(&[good.clone(), good.clone()], 2, 0).unwrap();
+        let bad = path(vec![0.5, 0.5, f32::NAN, 0.75]);
+        let err = check_finite(&[good, bad], 2, 10).unwrap_err();
+        assert!(err.contains("step 1 of episode 11"), "{err}");
     }
 
     #[test]

@@ -64,6 +64,16 @@ where
     Ok(Some(c))
 }
 
+/// The error of a run whose policy stopped producing finite outputs at iteration `it`
+/// (training diverged): it names the run; its checkpoint still holds the last good
+/// iteration.
+pub fn diverged(out: &Path, it: u64, why: &str) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{}: training diverged at iteration {it}: {why}",
+        out.display()
+    )
+}
+
 /// Writes a checkpoint atomically.
 pub fn save<C: Serialize, S: Serialize>(out: &Path, c: &Checkpoint<C, S>) -> Result<()> {
     fsio::write_json(&out.join(CHECKPOINT), c)

@@ -17,7 +17,8 @@ fn bc_from_20_expert_demos_reaches_200() {
         5,
         false,
         "fixture expert".into(),
-    );
+    )
+    .unwrap();
     let (expert_mean, _) = d.return_stats();
     assert_eq!(expert_mean, 200.0, "the fixture expert should be solved");
     for loss in [BcLoss::CrossEntropy, BcLoss::MseOneHot] {
@@ -29,7 +30,7 @@ fn bc_from_20_expert_demos_reaches_200() {
             },
         )
         .unwrap();
-        let ev = eval::evaluate(EnvId::CartPoleV0, &r.shape, &r.params, 20, 1, true);
+        let ev = eval::evaluate(EnvId::CartPoleV0, &r.shape, &r.params, 20, 1, true).unwrap();
         // The expert samples its actions, so even a perfect clone agrees with ~70% of them.
         assert!(
             r.train_accuracy > 0.6,

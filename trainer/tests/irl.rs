@@ -30,6 +30,7 @@ fn expert_demos() -> Demos {
         false,
         "fixture expert".into(),
     )
+    .unwrap()
 }
 
 fn small(algo: Algo) -> TrainConfig {

@@ -2,6 +2,8 @@
 //! files, endless files and models that overflow get one clear line, exit 1, and write
 //! nothing; never a panic (101), an abort (134) or a machine out of memory.
 
+use gairl_core::env::EnvId;
+use gairl_core::policy::PolicyShape;
 use gairl_trainer::npz::{NpyArray, NpyData, write_npz};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -264,6 +266,28 @@ fn endless_and_oversized_files_are_refused_without_reading_them() {
     refused(
         &["expert", "--config", s(&cfg), "--out", s(&out)],
         &["big.toml", "limit"],
+        &out,
+    );
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn a_model_whose_outputs_overflow_is_refused() {
+    let d = tmp("overflow");
+    let model = d.join("huge-weights.gairl");
+    let shape = PolicyShape::paper(4, 2);
+    let weights = vec![3e38f32; shape.param_count()];
+    let meta = gairl_trainer::model::meta("test", 0, 0);
+    gairl_trainer::model::save_policy(&model, EnvId::CartPoleV0, shape, &weights, meta).unwrap();
+    let out = d.join("demos.json");
+    refused(
+        &["eval", "--model", s(&model)],
+        &["huge-weights.gairl", "not finite"],
+        &out,
+    );
+    refused(
+        &["demos", "--model", s(&model), "--out", s(&out)],
+        &["huge-weights.gairl", "not finite"],
         &out,
     );
     std::fs::remove_dir_all(d).unwrap();
