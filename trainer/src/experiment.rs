@@ -57,7 +57,7 @@ pub struct ExperimentArgs {
     /// Output folder (each experiment writes `DIR/<name>/`, experts go to `DIR/experts/`).
     #[arg(long)]
     pub out: PathBuf,
-    /// Seeds per setting (1..=N); default 5 (2 with --quick).
+    /// Seeds per setting (1..=N, N at most 10000); default 5 (2 with --quick).
     #[arg(long)]
     pub seeds: Option<u64>,
     /// Tiny settings that finish in about a minute per experiment (for tests).
@@ -101,6 +101,8 @@ impl ExperimentArgs {
         if seeds == 0 {
             bail!("--seeds must be at least 1");
         }
+        let n = usize::try_from(seeds).unwrap_or(usize::MAX);
+        crate::limits::check_count("--seeds", n, crate::limits::MAX_SEEDS)?;
         let scale = if self.quick {
             Scale::quick(seeds, self.expert_seed)
         } else if self.paper_scale {

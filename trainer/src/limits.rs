@@ -24,6 +24,10 @@ pub const MAX_EVAL_EPISODES: usize = 1_000_000;
 /// about 1 GB while the JSON text is built.
 pub const MAX_DEMO_EPISODES: usize = 10_000;
 
+/// Most seeds per setting of an experiment: 10^4, 2,000 times the paper's 5. Its plan
+/// lists every run before any starts (10^12 seeds aborted on an 8 TB allocation).
+pub const MAX_SEEDS: usize = 10_000;
+
 /// Most worker threads: 256. Results do not depend on the count, threads beyond the cores
 /// only cost memory, and each one is an OS thread with its own stack (10^5 of them hang
 /// the machine).

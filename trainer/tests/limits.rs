@@ -117,6 +117,19 @@ fn absurd_counts_are_refused_before_any_work() {
     }
     refused(
         &[
+            "experiment",
+            "table1",
+            "--plan",
+            "--seeds",
+            "1000000000000",
+            "--out",
+            o,
+        ],
+        &["--seeds", "limit"],
+        &out,
+    );
+    refused(
+        &[
             "bc",
             "--demos",
             s(&demos),
