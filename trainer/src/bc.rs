@@ -78,8 +78,10 @@ pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
     if cfg.steps == 0 || cfg.batch_size == 0 {
         bail!("bc needs steps >= 1 and batch_size >= 1");
     }
-    // Each step holds its minibatch's indices: 10^6 is 10^4 times the default.
+    // Each step holds its minibatch's indices: 10^6 is 10^4 times the default. The curve
+    // keeps a point per 100 steps, and 10^8 steps are already days of work.
     crate::limits::check_count("batch_size", cfg.batch_size, 1_000_000)?;
+    crate::limits::check_count("steps", cfg.steps, 100_000_000)?;
     let env = demos.env;
     let shape = cfg.policy.shape(env);
     let streams = Streams::new(cfg.seed);

@@ -400,9 +400,10 @@ impl RewardLearner {
             .get(Purpose::Shuffle, self.epochs_done, 1)
             .shuffle(&mut order);
         self.epochs_done += 1;
-        let mut windows = Vec::with_capacity(minibatch * len);
-        let (mut labels, mut weights) =
-            (Vec::with_capacity(minibatch), Vec::with_capacity(minibatch));
+        // A minibatch larger than the data is the whole data: reserve no more than that.
+        let cap = minibatch.min(order.len());
+        let mut windows = Vec::with_capacity(cap * len);
+        let (mut labels, mut weights) = (Vec::with_capacity(cap), Vec::with_capacity(cap));
         let (mut total, mut count) = (0.0, 0usize);
         let mut last = None;
         for mb in order.chunks(minibatch) {

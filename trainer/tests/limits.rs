@@ -117,6 +117,19 @@ fn absurd_counts_are_refused_before_any_work() {
     }
     refused(
         &[
+            "bc",
+            "--demos",
+            s(&demos),
+            "--steps",
+            "1000000000000",
+            "--out",
+            o,
+        ],
+        &["steps", "limit"],
+        &out,
+    );
+    refused(
+        &[
             "experiment",
             "table1",
             "--plan",
@@ -303,5 +316,52 @@ fn a_model_whose_outputs_overflow_is_refused() {
         &["huge-weights.gairl", "not finite"],
         &out,
     );
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn a_minibatch_larger_than_the_data_is_the_whole_data() {
+    // It used to reserve `minibatch * window` floats up front: a panic on overflow.
+    let d = tmp("minibatch");
+    let demos = d.join("demos.json");
+    let out = d.join("run");
+    let cfg = d.join("mb.toml");
+    std::fs::write(&cfg, "minibatch = 1000000000000\neval_episodes = 1\n").unwrap();
+    let run = |args: &[&str]| {
+        let r = Command::new(env!("CARGO_BIN_EXE_gairl"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            r.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+    };
+    run(&[
+        "demos",
+        "--model",
+        EXPERT,
+        "--episodes",
+        "2",
+        "--out",
+        s(&demos),
+    ]);
+    run(&[
+        "train",
+        "--demos",
+        s(&demos),
+        "--n-demos",
+        "2",
+        "--iterations",
+        "1",
+        "--batch-steps",
+        "200",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out),
+    ]);
+    assert!(out.join("model.gairl").exists());
     std::fs::remove_dir_all(d).unwrap();
 }
