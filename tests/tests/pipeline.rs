@@ -36,6 +36,7 @@ fn expert_demos() -> Demos {
         false,
         "fixture expert".into(),
     )
+    .unwrap()
 }
 
 /// A short run of `algo` with a window of two states (so the runtime's window matters).

@@ -65,6 +65,10 @@ impl BcConfig {
         if self.steps == 0 || self.batch_size == 0 {
             bail!("bc needs steps >= 1 and batch_size >= 1");
         }
+        // Each step holds its minibatch's indices: 10^6 is 10^4 times the default. The curve
+        // keeps a point per 100 steps, and 10^8 steps are already days of work.
+        crate::limits::check_count("batch_size", self.batch_size, 1_000_000)?;
+        crate::limits::check_count("steps", self.steps, 100_000_000)?;
         if !(self.adam.lr > 0.0 && self.adam.lr.is_finite()) {
             bail!("adam.lr must be positive, got {}", self.adam.lr);
         }

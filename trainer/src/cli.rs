@@ -6,6 +6,7 @@ use crate::demos::{self, Demos};
 use crate::eval;
 use crate::expert::{self, ExpertConfig};
 use crate::fsio;
+use crate::limits;
 use crate::model;
 use crate::outputs::Files;
 use crate::run;
@@ -42,7 +43,7 @@ pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result
 }
 
 fn read_config_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("{}: cannot read config", path.display()))
+    fsio::read_text(path, limits::MAX_TOML_BYTES, "config")
 }
 
 /// Parses the TOML `text` of the file at `path` into `T`, naming the file in errors.
@@ -139,10 +140,11 @@ pub struct ExpertArgs {
     /// TRPO iterations (default 60; 200 on MountainCar).
     #[arg(long)]
     pub iterations: Option<u64>,
-    /// Minimum steps per batch, whole episodes (default 4000; 10000 on MountainCar).
+    /// Minimum steps per batch, whole episodes (default 4000; 10000 on MountainCar). A
+    /// batch must fit a 4 GiB memory budget: about 870000 steps with the default network.
     #[arg(long)]
     pub batch_steps: Option<usize>,
-    /// Episodes of the final evaluation.
+    /// Episodes of the final evaluation (at most 1000000).
     #[arg(long)]
     pub eval_episodes: Option<usize>,
     /// Baseline of the advantages: auto (= linear for experts), linear or mlp.
@@ -224,7 +226,7 @@ pub struct DemosArgs {
     /// Environment (defaults to the model's).
     #[arg(long)]
     pub env: Option<String>,
-    /// Episodes to record.
+    /// Episodes to record (at most 10000: they are held in memory and written as one file).
     #[arg(long, default_value_t = 100)]
     pub episodes: usize,
     /// Seed of the recording streams.
@@ -253,6 +255,7 @@ pub fn demos(a: DemosArgs) -> Result<()> {
             if a.episodes == 0 {
                 bail!("--episodes must be at least 1");
             }
+            limits::check_count("--episodes", a.episodes, limits::MAX_DEMO_EPISODES)?;
             let (env, p) = model::load_policy(m, env)?;
             demos::record(
                 env,
@@ -263,6 +266,7 @@ pub fn demos(a: DemosArgs) -> Result<()> {
                 a.greedy,
                 format!("gairl demos --model {} --seed {}", m.display(), a.seed),
             )
+            .with_context(|| m.display().to_string())?
         }
         (None, Some(f)) => Demos::load(f)?,
         _ => bail!("give either --model (record) or --from (convert)"),
@@ -328,7 +332,7 @@ pub struct BcArgs {
     /// Loss: cross-entropy or mse-one-hot (the authors').
     #[arg(long, value_parser = ["cross-entropy", "mse-one-hot"])]
     pub loss: Option<String>,
-    /// Evaluation episodes.
+    /// Evaluation episodes (at most 1000000).
     #[arg(long, default_value_t = 20)]
     pub eval_episodes: usize,
     /// TOML file with any of the settings (flags override it).
@@ -360,6 +364,11 @@ pub fn bc(a: BcArgs) -> Result<()> {
         &c,
         a.config.as_deref().map(|p| (p, &file)),
         BcConfig::validate,
+    )?;
+    limits::check_count(
+        "--eval-episodes",
+        a.eval_episodes,
+        limits::MAX_EVAL_EPISODES,
     )?;
     check_run_inputs(&a.demos, &a.out, &["policy.gairl"])?;
     let mut d = Demos::load(&a.demos)?;
@@ -394,7 +403,7 @@ pub fn bc(a: BcArgs) -> Result<()> {
         a.eval_episodes.max(1),
         c.seed,
         true,
-    );
+    )?;
     model::save_policy(
         &a.out.join("policy.gairl"),
         env,
@@ -431,7 +440,7 @@ pub struct EvalArgs {
     /// Environment (defaults to the model's; must have the same sizes).
     #[arg(long)]
     pub env: Option<String>,
-    /// Episodes.
+    /// Episodes (at most 1000000).
     #[arg(long, default_value_t = 20)]
     pub episodes: usize,
     /// Seed of the evaluation streams.
@@ -450,9 +459,11 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     if a.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
+    limits::check_count("--episodes", a.episodes, limits::MAX_EVAL_EPISODES)?;
     let env = a.env.as_deref().map(parse_env).transpose()?;
     let (env, p) = model::load_policy(&a.model, env)?;
-    let r = eval::evaluate(env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy);
+    let r = eval::evaluate(env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy)
+        .with_context(|| a.model.display().to_string())?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
@@ -602,8 +613,7 @@ pub fn export(a: ExportArgs) -> Result<()> {
     }
     files.check()?;
     check_symbol(&a.name)?;
-    let bytes = std::fs::read(&a.model)
-        .with_context(|| format!("{}: cannot read model", a.model.display()))?;
+    let bytes = model::read_bytes(&a.model)?;
     gairl_runtime::load(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", a.model.display()))?;
     let hex = |per_line: usize| -> String {
         bytes
@@ -647,8 +657,7 @@ pub fn export(a: ExportArgs) -> Result<()> {
 
 /// Runs `gairl inspect`: prints what the file holds, after the runtime's full check.
 pub fn inspect(path: &Path) -> Result<()> {
-    let bytes =
-        std::fs::read(path).with_context(|| format!("{}: cannot read model", path.display()))?;
+    let bytes = model::read_bytes(path)?;
     let m = gairl_runtime::load(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let h = m.header();
     println!(
@@ -727,7 +736,8 @@ pub struct TrainArgs {
     /// TRPO iterations.
     #[arg(long)]
     pub iterations: Option<u64>,
-    /// Minimum steps per batch (whole episodes).
+    /// Minimum steps per batch (whole episodes). The batch and the noise paths must fit a
+    /// 4 GiB memory budget: about 800000 steps with the default networks.
     #[arg(long)]
     pub batch_steps: Option<usize>,
     /// Demonstrations to use, chosen at random with the seed.
@@ -910,7 +920,8 @@ pub fn quickstart(a: QuickstartArgs) -> Result<()> {
         a.seed,
         false,
         "gairl quickstart".into(),
-    );
+    )
+    .with_context(|| expert_dir.join("policy.gairl").display().to_string())?;
     d.save(&demos_path)?;
     let (m, s) = d.return_stats();
     println!(

@@ -57,7 +57,7 @@ pub struct ExperimentArgs {
     /// Output folder (each experiment writes `DIR/<name>/`, experts go to `DIR/experts/`).
     #[arg(long)]
     pub out: PathBuf,
-    /// Seeds per setting (1..=N); default 5 (2 with --quick).
+    /// Seeds per setting (1..=N, N at most 10000); default 5 (2 with --quick).
     #[arg(long)]
     pub seeds: Option<u64>,
     /// Tiny settings that finish in about a minute per experiment (for tests).
@@ -101,6 +101,8 @@ impl ExperimentArgs {
         if seeds == 0 {
             bail!("--seeds must be at least 1");
         }
+        let n = usize::try_from(seeds).unwrap_or(usize::MAX);
+        crate::limits::check_count("--seeds", n, crate::limits::MAX_SEEDS)?;
         let scale = if self.quick {
             Scale::quick(seeds, self.expert_seed)
         } else if self.paper_scale {
@@ -567,6 +569,7 @@ fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalRes
             let r = bc::train(&chosen, &b.bc)?;
             let ev = |greedy| {
                 eval::evaluate(env, &r.shape, &r.params, b.eval_episodes, b.bc.seed, greedy)
+                    .with_context(|| format!("{}/policy.gairl", dir.display()))
             };
             model::save_policy(
                 &dir.join("policy.gairl"),
@@ -576,8 +579,8 @@ fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalRes
                 model::meta("bc", b.bc.seed, b.bc.steps as u64),
             )?;
             let s = BcSummary {
-                eval_greedy: ev(true),
-                eval_sampled: ev(false),
+                eval_greedy: ev(true)?,
+                eval_sampled: ev(false)?,
                 train_accuracy: r.train_accuracy,
                 demo_indices: idx,
                 train_time_s: t.elapsed().as_secs_f64(),
@@ -668,7 +671,8 @@ pub fn ensure_expert(root: &Path, env: EnvId, scale: &Scale) -> Result<Expert> {
                 dir.display(),
                 config.seed
             ),
-        );
+        )
+        .with_context(|| format!("{}/policy.gairl", dir.display()))?;
         d.save(&demos_path)?;
         d
     };

@@ -9,13 +9,14 @@
 
 use crate::eval::{self, EvalResult};
 use crate::fsio;
+use crate::limits;
 use crate::model;
 use crate::pg::{PolicyConfig, PolicyLearner};
 use crate::plot;
 use crate::rng::{Purpose, Streams};
 use crate::rollout::{self, Actor, BatchSize, Path};
 use crate::run::{self, Checkpoint};
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use gairl_core::env::{EnvId, mountaincar};
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
@@ -126,6 +127,13 @@ impl ExpertConfig {
             bail!("shaping.scale must be finite");
         }
         self.policy.validate().map_err(anyhow::Error::msg)?;
+        limits::check_count(
+            "eval_episodes",
+            self.eval_episodes,
+            limits::MAX_EVAL_EPISODES,
+        )?;
+        let step = limits::policy_step_bytes(&self.policy.shape(env));
+        limits::check_batch(env, self.batch_steps, 0, step).context("batch_steps")?;
         Ok(env)
     }
 
@@ -359,6 +367,8 @@ pub fn run_until(
             it,
             BatchSize::MinSteps(config.batch_steps),
         );
+        rollout::check_finite(&paths, env.n_actions(), 0)
+            .map_err(|e| run::diverged(out, it, &e))?;
         let rewards: Vec<Vec<f64>> = paths
             .iter()
             .map(|p| training_rewards(p, env, shaping, l.config.gamma))
@@ -435,7 +445,8 @@ pub fn run_until(
         config.eval_episodes,
         config.seed,
         false,
-    );
+    )
+    .with_context(|| format!("{}/policy.gairl", out.display()))?;
     let kept_iteration = match (&config.keep, &state.best) {
         (Keep::BestBatch, Some((_, it, _))) => *it,
         _ => config.iterations,

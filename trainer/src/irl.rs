@@ -17,6 +17,7 @@ use crate::eval::{self, EvalResult};
 use crate::fsio;
 use crate::grad::reward_loss::{self, Batch, Diagnostics, LossKind, RewardLoss};
 use crate::init;
+use crate::limits;
 use crate::model;
 use crate::par;
 use crate::pg::{PolicyConfig, PolicyLearner};
@@ -192,6 +193,15 @@ impl TrainConfig {
         self.reward_shape(env)
             .validate()
             .map_err(|e| anyhow::anyhow!("reward model: {e}"))?;
+        limits::check_count(
+            "eval_episodes",
+            self.eval_episodes,
+            limits::MAX_EVAL_EPISODES,
+        )?;
+        let step = limits::policy_step_bytes(&self.policy.shape(env))
+            + limits::reward_step_bytes(&self.reward_shape(env));
+        limits::check_batch(env, self.batch_steps, self.noise_paths, step)
+            .context("batch_steps, noise_paths")?;
         Ok(env)
     }
 
@@ -399,9 +409,10 @@ impl RewardLearner {
             .get(Purpose::Shuffle, self.epochs_done, 1)
             .shuffle(&mut order);
         self.epochs_done += 1;
-        let mut windows = Vec::with_capacity(minibatch * len);
-        let (mut labels, mut weights) =
-            (Vec::with_capacity(minibatch), Vec::with_capacity(minibatch));
+        // A minibatch larger than the data is the whole data: reserve no more than that.
+        let cap = minibatch.min(order.len());
+        let mut windows = Vec::with_capacity(cap * len);
+        let (mut labels, mut weights) = (Vec::with_capacity(cap), Vec::with_capacity(cap));
         let (mut total, mut count) = (0.0, 0usize);
         let mut last = None;
         for mb in order.chunks(minibatch) {
@@ -779,6 +790,8 @@ pub fn run_until(
             it,
             BatchSize::MinSteps(config.batch_steps),
         );
+        rollout::check_finite(&paths, env.n_actions(), 0)
+            .map_err(|e| run::diverged(out, it, &e))?;
         let DiscPhase {
             epochs: disc_epochs,
             loss: disc_loss,
@@ -796,6 +809,10 @@ pub fn run_until(
         )?;
         let (rewards, gate_load) = score_paths(&state.reward.shape, &state.reward.params, &paths);
         let flat: Vec<f64> = rewards.iter().flatten().copied().collect();
+        if let Some(i) = flat.iter().position(|r| !r.is_finite()) {
+            let why = format!("the reward model's output for batch step {i} is not finite");
+            return Err(run::diverged(out, it, &why));
+        }
         let dist = RewardDist::fit(&flat);
         let returns: Vec<f64> = paths.iter().map(Path::true_return).collect();
         let stats = state.policy.update(&paths, &rewards);
@@ -874,7 +891,8 @@ pub fn run_until(
         config.eval_episodes,
         config.seed,
         false,
-    );
+    )
+    .with_context(|| format!("{}/model.gairl", out.display()))?;
     let summary = TrainSummary {
         eval,
         train_time_s,

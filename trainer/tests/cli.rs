@@ -620,7 +620,14 @@ fn start_expert(out: &Path, batch_steps: &str) -> std::process::Child {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
+    let mut child = child;
     while !out.join("config.toml").exists() {
+        // A run refused at the start would leave this loop waiting for ever.
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            let _ = std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err);
+            panic!("gairl expert exited ({status}) before starting: {err}");
+        }
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
     child
@@ -658,7 +665,8 @@ fn ctrl_c_is_acknowledged_and_a_second_one_stops_at_once() {
     assert!(d.join("once").join("checkpoint.json").exists());
 
     // Twice, in the middle of a long iteration: exit 130 at once.
-    let child = start_expert(&d.join("twice"), "1000000");
+    // (500,000 steps: a long iteration, within the batch memory budget.)
+    let child = start_expert(&d.join("twice"), "500000");
     ctrl_c(&child);
     std::thread::sleep(std::time::Duration::from_millis(200));
     ctrl_c(&child);
