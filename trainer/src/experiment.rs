@@ -27,6 +27,7 @@
 pub mod mesh;
 pub mod plan;
 pub mod report;
+pub mod slurm;
 
 use crate::bc::{self, BcConfig};
 use crate::demos::{self, Demos};
@@ -77,6 +78,41 @@ pub struct ExperimentArgs {
     /// List the runs and their state, run nothing.
     #[arg(long)]
     pub plan: bool,
+    /// Only train (or check) the experts the experiment needs and record their
+    /// demonstrations, write runs.json, then exit.
+    #[arg(long, conflicts_with_all = ["plan", "run", "report"])]
+    pub experts_only: bool,
+    /// Train exactly one planned run, by its index in runs.json (from 0) or its name, then
+    /// exit (a finished run is left alone; an interrupted one resumes). Needs the experts
+    /// (--experts-only).
+    #[arg(long, value_name = "INDEX|NAME", conflicts_with_all = ["plan", "report"])]
+    pub run: Option<String>,
+    /// Rebuild tables and plots from the finished runs, train nothing. If runs are
+    /// missing: lists them, writes no tables and exits 1.
+    #[arg(long, conflicts_with = "plan")]
+    pub report: bool,
+    #[command(flatten)]
+    pub slurm: slurm::SlurmArgs,
+}
+
+/// Which part of the experiment an invocation does.
+#[derive(Debug, Clone)]
+pub enum Unit {
+    /// Everything, runs from the in-process queue.
+    Queue,
+    /// The experts and the manifest.
+    ExpertsOnly,
+    /// One planned run, by index or name.
+    Run(String),
+    /// Tables and plots from finished runs.
+    Report,
+    /// Write (and with `submit`, submit) the Slurm scripts.
+    Slurm {
+        /// Resources of the jobs.
+        resources: Box<slurm::Resources>,
+        /// Submit them with sbatch.
+        submit: bool,
+    },
 }
 
 /// What to run: the resolved options of [`ExperimentArgs`].
@@ -92,6 +128,8 @@ pub struct Options {
     pub plan_only: bool,
     /// The command line, recorded in `meta.json`.
     pub command: String,
+    /// What this invocation does.
+    pub unit: Unit,
 }
 
 impl ExperimentArgs {
@@ -108,12 +146,42 @@ impl ExperimentArgs {
         } else {
             Scale::default_scale(seeds, self.expert_seed)
         };
+        let unit = self.unit(&scale)?;
         Ok(Options {
             out: self.out.clone(),
             scale,
             jobs: self.jobs,
             plan_only: self.plan,
             command: std::env::args().collect::<Vec<_>>().join(" "),
+            unit,
+        })
+    }
+
+    fn unit(&self, scale: &Scale) -> Result<Unit> {
+        let units = [self.experts_only, self.run.is_some(), self.report];
+        if self.slurm.slurm {
+            if self.plan || units.contains(&true) {
+                bail!(
+                    "--slurm writes the scripts that run --experts-only, --run and --report; give it alone"
+                );
+            }
+            if self.name == Name::All {
+                bail!("--slurm: one experiment at a time, not 'all'");
+            }
+            let resources = Box::new(self.slurm.resources(self.name, scale)?);
+            return Ok(Unit::Slurm {
+                resources,
+                submit: self.slurm.submit,
+            });
+        }
+        Ok(match &self.run {
+            Some(_) if self.name == Name::All => {
+                bail!("--run: one experiment at a time, not 'all'")
+            }
+            Some(r) => Unit::Run(r.clone()),
+            None if self.experts_only => Unit::ExpertsOnly,
+            None if self.report => Unit::Report,
+            None => Unit::Queue,
         })
     }
 }
@@ -271,7 +339,7 @@ pub fn run_cli(a: ExperimentArgs) -> Result<()> {
     let opts = a.options()?;
     let reports = run(a.name, &opts)?;
     for r in &reports {
-        if opts.plan_only {
+        if opts.plan_only || !matches!(opts.unit, Unit::Queue | Unit::Report) {
             continue;
         }
         println!(
@@ -316,69 +384,304 @@ fn jobs_for(opts: &Options, planned: usize) -> usize {
 }
 
 fn run_one(name: Name, opts: &Options) -> Result<ExperimentReport> {
+    match &opts.unit {
+        Unit::Queue => queue(name, opts),
+        Unit::ExpertsOnly => experts_only(name, opts),
+        Unit::Run(which) => run_single(name, opts, which),
+        Unit::Report => report_only(name, opts),
+        Unit::Slurm { resources, submit } => write_slurm(name, opts, resources, *submit),
+    }
+}
+
+fn empty_report(name: Name, total: usize) -> ExperimentReport {
+    ExperimentReport {
+        name: name.as_str().into(),
+        total,
+        ran: 0,
+        skipped: 0,
+        reused: 0,
+        files: Vec::new(),
+        wall_time_s: 0.0,
+        run_time_total_s: 0.0,
+    }
+}
+
+fn statuses(root: &Path, name: Name, jobs: &[Job]) -> Result<Vec<Status>> {
+    jobs.iter().map(|j| status(root, name, j)).collect()
+}
+
+/// A scheduler's unit must plan what the folder was planned with: the scale recorded in
+/// `runs.json` (if there is one) must be this invocation's.
+fn check_plan(exp_dir: &Path, scale: &Scale) -> Result<()> {
+    let path = exp_dir.join("runs.json");
+    if !path.exists() {
+        return Ok(());
+    }
+    let saved: serde_json::Value = fsio::read_json(&path)?;
+    let saved = saved.get("scale").cloned().unwrap_or_default();
+    if saved != serde_json::to_value(scale)? {
+        bail!(
+            "{}: planned with other settings ({} scale, seeds {}; now {} scale, seeds {:?}); give the flags it was planned with, or another --out",
+            path.display(),
+            saved["mode"].as_str().unwrap_or("?"),
+            saved["seeds"],
+            scale.mode,
+            scale.seeds
+        );
+    }
+    Ok(())
+}
+
+/// Trains (or reuses) the experts of `name`, several at a time.
+fn train_experts(name: Name, opts: &Options) -> Result<Vec<Expert>> {
+    let envs = name.envs();
+    let n = envs.len();
+    let next = AtomicUsize::new(0);
+    let slots: Mutex<Vec<Option<Result<Expert>>>> = Mutex::new((0..n).map(|_| None).collect());
+    par::map_indexed(jobs_for(opts, n), |_| {
+        loop {
+            let k = next.fetch_add(1, Ordering::SeqCst);
+            if k >= n {
+                break;
+            }
+            let r = ensure_expert(&opts.out, envs[k], &opts.scale);
+            if let Ok(mut s) = slots.lock() {
+                s[k] = Some(r);
+            }
+        }
+    });
+    let slots = slots
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("expert worker panicked"))?;
+    slots
+        .into_iter()
+        .map(|s| s.unwrap_or_else(|| bail!("expert not trained")))
+        .collect()
+}
+
+/// The experts of `name`, which must be finished already (tasks never train them: two
+/// tasks would write the same expert).
+fn finished_experts(name: Name, opts: &Options) -> Result<Vec<Expert>> {
+    name.envs()
+        .into_iter()
+        .map(|env| {
+            let dir = opts.out.join("experts").join(opts.scale.expert_dir(env));
+            if !dir.join("summary.json").exists() || !dir.join("demos.json").exists() {
+                bail!(
+                    "{}: the expert is not trained yet; run `gairl experiment {} --experts-only` first (the Slurm experts job does)",
+                    dir.display(),
+                    name.as_str()
+                );
+            }
+            ensure_expert(&opts.out, env, &opts.scale)
+        })
+        .collect()
+}
+
+fn plan_listing(name: Name, opts: &Options) -> Result<ExperimentReport> {
+    let jobs = plan::jobs(name, &opts.scale);
+    println!(
+        "{}: {} runs ({} scale), experts for {}",
+        name.as_str(),
+        jobs.len(),
+        opts.scale.mode,
+        name.envs()
+            .iter()
+            .map(|e| e.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    for (j, st) in jobs.iter().zip(statuses(&opts.out, name, &jobs)?) {
+        println!("  {:<28} seed {:<3} {:?}", j.name, j.seed, st);
+    }
+    Ok(empty_report(name, jobs.len()))
+}
+
+/// `--experts-only`: the experts, their demonstrations and `runs.json`.
+fn experts_only(name: Name, opts: &Options) -> Result<ExperimentReport> {
+    let exp_dir = opts.out.join(name.as_str());
+    check_plan(&exp_dir, &opts.scale)?;
+    let experts = train_experts(name, opts)?;
+    let jobs = plan::jobs(name, &opts.scale);
+    let st = statuses(&opts.out, name, &jobs)?;
+    std::fs::create_dir_all(&exp_dir)
+        .with_context(|| format!("{}: cannot create folder", exp_dir.display()))?;
+    write_manifest(&exp_dir, name, &opts.scale, &experts, &jobs, &st, &opts.out)?;
+    for e in &experts {
+        println!(
+            "{}: expert {} ready (return {:.1}), {} demonstrations",
+            name.as_str(),
+            e.dir.display(),
+            e.summary.eval.mean,
+            e.demos.episodes.len()
+        );
+    }
+    println!(
+        "{}: {} runs planned in {}",
+        name.as_str(),
+        jobs.len(),
+        exp_dir.join("runs.json").display()
+    );
+    Ok(empty_report(name, jobs.len()))
+}
+
+/// The planned run `which` names: an index into `jobs` or a run's name.
+fn select(name: Name, jobs: &[Job], which: &str) -> Result<usize> {
+    let found = match which.parse::<usize>() {
+        Ok(k) => (k < jobs.len()).then_some(k),
+        Err(_) => jobs.iter().position(|j| j.name == which),
+    };
+    found.ok_or_else(|| {
+        anyhow::anyhow!(
+            "--run {which}: no such run; {} plans {} runs: an index 0..={} or a name ({} ... {}; see --plan)",
+            name.as_str(),
+            jobs.len(),
+            jobs.len().saturating_sub(1),
+            jobs.first().map_or("", |j| &j.name),
+            jobs.last().map_or("", |j| &j.name)
+        )
+    })
+}
+
+/// `--run INDEX|NAME`: trains one planned run (resuming it), or finds it done.
+fn run_single(name: Name, opts: &Options, which: &str) -> Result<ExperimentReport> {
+    let t0 = Instant::now();
+    let jobs = plan::jobs(name, &opts.scale);
+    let idx = select(name, &jobs, which)?;
+    let exp_dir = opts.out.join(name.as_str());
+    check_plan(&exp_dir, &opts.scale)?;
+    let job = &jobs[idx];
+    let mut rep = empty_report(name, 1);
+    match status(&opts.out, name, job)? {
+        Status::Done | Status::Reused(_) => {
+            println!("{}/{} (run {idx}): already done", name.as_str(), job.name);
+            rep.skipped = 1;
+            return Ok(rep);
+        }
+        st => {
+            let experts = finished_experts(name, opts)?;
+            let expert = experts
+                .iter()
+                .find(|e| e.env == job.env())
+                .ok_or_else(|| anyhow::anyhow!("no expert for {}", job.env().name()))?;
+            let ev = execute(
+                &exp_dir.join(&job.name),
+                job,
+                &expert.demos,
+                st == Status::Partial,
+            )
+            .with_context(|| job.name.clone())?;
+            println!(
+                "{}/{} (run {idx}): return {:.1} +/- {:.1} ({:.0} s)",
+                name.as_str(),
+                job.name,
+                ev.mean,
+                ev.std,
+                t0.elapsed().as_secs_f64()
+            );
+            rep.ran = 1;
+        }
+    }
+    rep.wall_time_s = t0.elapsed().as_secs_f64();
+    Ok(rep)
+}
+
+/// `--report`: tables and plots once every planned run is finished.
+fn report_only(name: Name, opts: &Options) -> Result<ExperimentReport> {
+    let t0 = Instant::now();
+    let exp_dir = opts.out.join(name.as_str());
+    check_plan(&exp_dir, &opts.scale)?;
+    let experts = finished_experts(name, opts)?;
+    let jobs = plan::jobs(name, &opts.scale);
+    let st = statuses(&opts.out, name, &jobs)?;
+    write_manifest(&exp_dir, name, &opts.scale, &experts, &jobs, &st, &opts.out)?;
+    let missing: Vec<&str> = jobs
+        .iter()
+        .zip(&st)
+        .filter(|(_, s)| matches!(s, Status::Partial | Status::New))
+        .map(|(j, _)| j.name.as_str())
+        .collect();
+    if !missing.is_empty() {
+        bail!(
+            "{} of {} runs not finished, no tables written: {} (train them with --run NAME)",
+            missing.len(),
+            jobs.len(),
+            missing.join(", ")
+        );
+    }
+    let skipped = st.iter().filter(|s| **s == Status::Done).count();
+    aggregate(
+        name,
+        opts,
+        &experts,
+        &jobs,
+        t0,
+        [0, skipped, jobs.len() - skipped],
+    )
+}
+
+/// `--slurm`: writes the scripts (nothing at all on bad input), and submits them.
+fn write_slurm(
+    name: Name,
+    opts: &Options,
+    r: &slurm::Resources,
+    submit: bool,
+) -> Result<ExperimentReport> {
+    let exp_dir = opts.out.join(name.as_str());
+    check_plan(&exp_dir, &opts.scale)?;
+    let sbatch = if submit {
+        Some(slurm::find_sbatch()?)
+    } else {
+        None
+    };
+    let jobs = plan::jobs(name, &opts.scale);
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("{}: cannot create folder", opts.out.display()))?;
+    let root = std::fs::canonicalize(&opts.out)
+        .with_context(|| format!("{}: cannot resolve", opts.out.display()))?;
+    let files = slurm::scripts(name, &root, &opts.scale, jobs.len(), r);
+    let dir = root.join(name.as_str()).join("slurm");
+    slurm::write(&files, &dir)?;
+    println!(
+        "{}: wrote {} ({} runs in one array)",
+        name.as_str(),
+        files
+            .iter()
+            .map(|(f, _)| dir.join(f).display().to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+        jobs.len()
+    );
+    if let Some(sbatch) = sbatch {
+        let [e, a, rep] = slurm::submit(&sbatch, &dir)?;
+        println!(
+            "submitted: experts {e}, runs {a} (array 0-{}), report {rep}",
+            jobs.len() - 1
+        );
+        println!("follow: squeue -j {e},{a},{rep}    afterwards: sacct -j {e},{a},{rep}");
+    } else {
+        println!("submit with: bash {}", dir.join("submit.sh").display());
+    }
+    let mut rep = empty_report(name, jobs.len());
+    rep.files = files.iter().map(|(f, _)| format!("slurm/{f}")).collect();
+    Ok(rep)
+}
+
+fn queue(name: Name, opts: &Options) -> Result<ExperimentReport> {
     let t0 = Instant::now();
     let root = &opts.out;
     let exp_dir = root.join(name.as_str());
     std::fs::create_dir_all(&exp_dir)
         .with_context(|| format!("{}: cannot create folder", exp_dir.display()))?;
     let scale = &opts.scale;
-    let envs = name.envs();
     if opts.plan_only {
-        let jobs = plan::jobs(name, scale);
-        println!(
-            "{}: {} runs ({} scale), experts for {}",
-            name.as_str(),
-            jobs.len(),
-            scale.mode,
-            envs.iter().map(|e| e.name()).collect::<Vec<_>>().join(", ")
-        );
-        for j in &jobs {
-            let st = status(root, name, j)?;
-            println!("  {:<28} seed {:<3} {:?}", j.name, j.seed, st);
-        }
-        return Ok(ExperimentReport {
-            name: name.as_str().into(),
-            total: jobs.len(),
-            ran: 0,
-            skipped: 0,
-            reused: 0,
-            files: Vec::new(),
-            wall_time_s: 0.0,
-            run_time_total_s: 0.0,
-        });
+        return plan_listing(name, opts);
     }
     // 1. Experts and demonstrations.
-    let experts = {
-        let n = envs.len();
-        let jobs = jobs_for(opts, n);
-        let next = AtomicUsize::new(0);
-        let slots: Mutex<Vec<Option<Result<Expert>>>> = Mutex::new((0..n).map(|_| None).collect());
-        par::map_indexed(jobs, |_| {
-            loop {
-                let k = next.fetch_add(1, Ordering::SeqCst);
-                if k >= n {
-                    break;
-                }
-                let r = ensure_expert(root, envs[k], scale);
-                if let Ok(mut s) = slots.lock() {
-                    s[k] = Some(r);
-                }
-            }
-        });
-        let slots = slots
-            .into_inner()
-            .map_err(|_| anyhow::anyhow!("expert worker panicked"))?;
-        slots
-            .into_iter()
-            .map(|s| s.unwrap_or_else(|| bail!("expert not trained")))
-            .collect::<Result<Vec<Expert>>>()?
-    };
+    let experts = train_experts(name, opts)?;
     // 2. Plan and manifest.
     let jobs = plan::jobs(name, scale);
-    let statuses: Vec<Status> = jobs
-        .iter()
-        .map(|j| status(root, name, j))
-        .collect::<Result<_>>()?;
+    let statuses = statuses(root, name, &jobs)?;
     write_manifest(&exp_dir, name, scale, &experts, &jobs, &statuses, root)?;
     // 3. Run what is missing.
     let todo: Vec<usize> = (0..jobs.len())
@@ -456,11 +759,32 @@ fn run_one(name: Name, opts: &Options) -> Result<ExperimentReport> {
         bail!("interrupted; run the same command again to continue");
     }
     // 4. Aggregate.
-    let statuses: Vec<Status> = jobs
-        .iter()
-        .map(|j| status(root, name, j))
-        .collect::<Result<_>>()?;
-    write_manifest(&exp_dir, name, scale, &experts, &jobs, &statuses, root)?;
+    aggregate(
+        name,
+        opts,
+        &experts,
+        &jobs,
+        t0,
+        [todo.len(), skipped, reused],
+    )
+}
+
+/// Tables, plots, `runs.json` and `meta.json` from the finished runs; `counts` are the
+/// runs trained now, already done and reused.
+fn aggregate(
+    name: Name,
+    opts: &Options,
+    experts: &[Expert],
+    jobs: &[Job],
+    t0: Instant,
+    counts: [usize; 3],
+) -> Result<ExperimentReport> {
+    let [ran, skipped, reused] = counts;
+    let root = &opts.out;
+    let scale = &opts.scale;
+    let exp_dir = root.join(name.as_str());
+    let statuses = statuses(root, name, jobs)?;
+    write_manifest(&exp_dir, name, scale, experts, jobs, &statuses, root)?;
     let results: Vec<RunResult> = jobs
         .iter()
         .zip(&statuses)
@@ -473,14 +797,14 @@ fn run_one(name: Name, opts: &Options) -> Result<ExperimentReport> {
             load_result(j, &dir)
         })
         .collect::<Result<_>>()?;
-    let files = report::write(name, &exp_dir, scale, &experts, &results)?;
+    let files = report::write(name, &exp_dir, scale, experts, &results)?;
     let wall = t0.elapsed().as_secs_f64();
     let run_time_total_s: f64 = results.iter().map(|r| r.train_time_s).sum::<f64>()
         + experts.iter().map(|e| e.summary.train_time_s).sum::<f64>();
     let rep = ExperimentReport {
         name: name.as_str().into(),
         total: jobs.len(),
-        ran: todo.len(),
+        ran,
         skipped,
         reused,
         files,
@@ -496,7 +820,7 @@ fn run_one(name: Name, opts: &Options) -> Result<ExperimentReport> {
             "trainer_version": model::TRAINER_VERSION,
             "commit": commit(),
             "threads": rayon::current_num_threads(),
-            "jobs": jobs_for(opts, todo.len()),
+            "jobs": jobs_for(opts, ran),
             "report": rep,
         }),
     )?;

@@ -22,6 +22,7 @@ fn quick(out: &Path) -> Options {
         jobs: 0,
         plan_only: false,
         command: "test".into(),
+        unit: experiment::Unit::Queue,
     }
 }
 
