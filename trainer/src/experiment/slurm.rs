@@ -35,8 +35,8 @@ pub struct SlurmArgs {
     /// Memory per task (sbatch --mem) [default: 1G with --quick, 2G, 4G with --paper-scale].
     #[arg(long, requires = "slurm")]
     pub mem: Option<String>,
-    /// Time limit of one run's task [default: 0:15:00 with --quick; 1:00:00 for CartPole
-    /// experiments; 2:00:00 with MountainCar, 6:00:00 with MountainCar at --paper-scale].
+    /// Time limit of one run's task [default: 0:15:00 with --quick, 4:00:00 for table1 and
+    /// mountaincar at --paper-scale, else 1:00:00].
     #[arg(long, requires = "slurm")]
     pub time: Option<String>,
     /// Slurm partition [default: the cluster's].
@@ -147,11 +147,11 @@ fn defaults(name: Name, scale: &Scale) -> Resources {
     let quick = scale.mode == "quick";
     let paper = scale.mode == "paper-scale";
     let mountaincar = matches!(name, Name::Table1 | Name::Mountaincar);
-    let time = match (quick, mountaincar, paper) {
-        (true, _, _) => "0:15:00",
-        (false, true, true) => "6:00:00",
-        (false, true, false) => "2:00:00",
-        (false, false, _) => "1:00:00",
+    // A paper-scale MountainCar run: about 35 minutes on one core here (RESULTS.md).
+    let time = match (quick, mountaincar && paper) {
+        (true, _) => "0:15:00",
+        (false, true) => "4:00:00",
+        (false, false) => "1:00:00",
     };
     Resources {
         cpus: if quick { 1 } else { 2 },
