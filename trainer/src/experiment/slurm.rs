@@ -381,6 +381,41 @@ mod tests {
     }
 
     #[test]
+    fn flags_override_the_config_file_which_overrides_the_defaults() {
+        let dir = std::env::temp_dir().join(format!("gairl-slurm-cfg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let cfg = dir.join("slurm.toml");
+        std::fs::write(
+            &cfg,
+            "mem = \"8G\"\ntime = \"3:00:00\"\nextra = [\"--qos=a\"]\ngairl = \"/g\"\n",
+        )
+        .unwrap();
+        let args = SlurmArgs {
+            slurm: true,
+            slurm_config: Some(cfg.clone()),
+            time: Some("5:00:00".into()),
+            extra: vec!["--qos=b".into()],
+            ..SlurmArgs::default()
+        };
+        let r = args.resources(Name::Table1, &Scale::paper(5, 1)).unwrap();
+        assert_eq!(r.mem, "8G");
+        assert_eq!(r.time, "5:00:00");
+        assert_eq!(r.cpus, 2);
+        assert_eq!(r.extra, ["--qos=a", "--qos=b"]);
+        assert_eq!(r.gairl, PathBuf::from("/g"));
+        std::fs::write(&cfg, "memory = \"8G\"\n").unwrap();
+        let err = args
+            .resources(Name::Table1, &Scale::paper(5, 1))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("slurm.toml") && err.contains("memory"),
+            "{err}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn the_array_covers_every_run_with_its_limit() {
         let scale = Scale::quick(2, 1);
         let mut r = defaults(Name::Table1, &scale);
