@@ -29,13 +29,20 @@ pub fn one_line(e: &anyhow::Error) -> String {
 /// Reads a TOML config file into `T` (unknown keys are errors), or `T::default()`.
 pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result<T> {
     match path {
-        Some(path) => parse_config(path, &read_config_text(path)?),
+        Some(path) => config_from_bytes(&read_config_bytes(path)?, path),
         None => Ok(T::default()),
     }
 }
 
-fn read_config_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("{}: cannot read config", path.display()))
+fn read_config_bytes(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).with_context(|| format!("{}: cannot read config", path.display()))
+}
+
+/// Parses the TOML file held in `bytes` into `T`; `path` names it in errors.
+pub fn config_from_bytes<T: DeserializeOwned>(bytes: &[u8], path: &Path) -> Result<T> {
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| anyhow::anyhow!("{}: not UTF-8 text: {e}", path.display()))?;
+    parse_config(path, text)
 }
 
 /// Parses the TOML `text` of the file at `path` into `T`, naming the file in errors.
@@ -58,13 +65,21 @@ fn read_expert_config(path: Option<&Path>, env_flag: Option<&str>) -> Result<Exp
         // An unknown environment is named by `validate` once the flag is applied.
         return Ok(env.map_or_else(ExpertConfig::default, ExpertConfig::for_env));
     };
-    let text = read_config_text(path)?;
+    expert_config_from_bytes(&read_config_bytes(path)?, path, env_flag)
+}
+
+/// [`read_expert_config`] of a file held in `bytes`; `path` names it in errors.
+pub fn expert_config_from_bytes(
+    bytes: &[u8],
+    path: &Path,
+    env_flag: Option<&str>,
+) -> Result<ExpertConfig> {
     // Parsing into the type first keeps its error messages (line, unknown key) for bad files.
-    let file: ExpertConfig = parse_config(path, &text)?;
+    let file: ExpertConfig = config_from_bytes(bytes, path)?;
     let Some(env) = EnvId::parse(env_flag.unwrap_or(&file.env)) else {
         return Ok(file);
     };
-    let user: toml::Table = parse_config(path, &text)?;
+    let user: toml::Table = config_from_bytes(bytes, path)?;
     let mut merged = toml::Table::try_from(ExpertConfig::for_env(env))?;
     overlay(&mut merged, user);
     Ok(merged.try_into()?)

@@ -205,43 +205,50 @@ impl Demos {
     /// Reads demonstrations (JSON, or `.npz` by extension) and validates them, naming the
     /// file in every error.
     pub fn load(path: &FsPath) -> Result<Demos> {
-        let demos = if path.extension().is_some_and(|e| e == "npz") {
-            Self::load_npz(path)?
+        let bytes =
+            std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+        if path.extension().is_some_and(|e| e == "npz") {
+            Self::from_npz_bytes(&bytes, path)
         } else {
-            let f: DemoFile = fsio::read_json(path)?;
-            if f.format != FORMAT {
-                bail!(
-                    "{}: not a gairl demonstrations file (format '{}')",
-                    path.display(),
-                    f.format
-                );
-            }
-            if f.version > VERSION {
-                bail!(
-                    "{}: format version {} is newer than this gairl reads ({VERSION})",
-                    path.display(),
-                    f.version
-                );
-            }
-            let Some(env) = EnvId::parse(&f.env) else {
-                bail!("{}: unknown environment '{}'", path.display(), f.env);
-            };
-            if f.obs_dim != env.obs_dim() || f.n_actions != env.n_actions() {
-                bail!(
-                    "{}: obs_dim {} / n_actions {} do not fit {} ({} / {})",
-                    path.display(),
-                    f.obs_dim,
-                    f.n_actions,
-                    env.name(),
-                    env.obs_dim(),
-                    env.n_actions()
-                );
-            }
-            Demos {
-                env,
-                source: f.source,
-                episodes: f.episodes,
-            }
+            Self::from_json_bytes(&bytes, path)
+        }
+    }
+
+    /// Parses and validates the JSON format held in memory; `path` names it in errors.
+    pub fn from_json_bytes(bytes: &[u8], path: &FsPath) -> Result<Demos> {
+        let f: DemoFile = fsio::parse_json(bytes, path)?;
+        if f.format != FORMAT {
+            bail!(
+                "{}: not a gairl demonstrations file (format '{}')",
+                path.display(),
+                f.format
+            );
+        }
+        if f.version > VERSION {
+            bail!(
+                "{}: format version {} is newer than this gairl reads ({VERSION})",
+                path.display(),
+                f.version
+            );
+        }
+        let Some(env) = EnvId::parse(&f.env) else {
+            bail!("{}: unknown environment '{}'", path.display(), f.env);
+        };
+        if f.obs_dim != env.obs_dim() || f.n_actions != env.n_actions() {
+            bail!(
+                "{}: obs_dim {} / n_actions {} do not fit {} ({} / {})",
+                path.display(),
+                f.obs_dim,
+                f.n_actions,
+                env.name(),
+                env.obs_dim(),
+                env.n_actions()
+            );
+        }
+        let demos = Demos {
+            env,
+            source: f.source,
+            episodes: f.episodes,
         };
         demos
             .validate()
@@ -249,8 +256,17 @@ impl Demos {
         Ok(demos)
     }
 
-    fn load_npz(path: &FsPath) -> Result<Demos> {
-        let arrays = npz::read_npz(path).with_context(|| path.display().to_string())?;
+    /// Parses and validates the `.npz` layout held in memory; `path` names it in errors.
+    pub fn from_npz_bytes(bytes: &[u8], path: &FsPath) -> Result<Demos> {
+        let demos = Self::npz_episodes(bytes, path)?;
+        demos
+            .validate()
+            .with_context(|| path.display().to_string())?;
+        Ok(demos)
+    }
+
+    fn npz_episodes(bytes: &[u8], path: &FsPath) -> Result<Demos> {
+        let arrays = npz::parse_npz(bytes, path).with_context(|| path.display().to_string())?;
         let get = |name: &str| {
             arrays
                 .get(name)

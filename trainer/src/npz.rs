@@ -368,12 +368,17 @@ pub fn write_npy(path: &Path, array: &NpyArray) -> Result<(), NpzError> {
 /// Reads every array of an `.npz` archive, keyed by name (the member name without `.npy`,
 /// as `np.load` does). Members not ending in `.npy` are skipped.
 pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, NpzError> {
-    let file = std::fs::File::open(path).map_err(|e| io_error(path, "cannot open", &e))?;
+    let bytes = std::fs::read(path).map_err(|e| io_error(path, "cannot open", &e))?;
+    parse_npz(&bytes, path)
+}
+
+/// [`read_npz`] of an archive held in memory; `path` only names it in errors.
+pub fn parse_npz(bytes: &[u8], path: &Path) -> Result<BTreeMap<String, NpyArray>, NpzError> {
     let zip_error = |e: zip::result::ZipError| NpzError::Zip {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    let mut archive = zip::ZipArchive::new(std::io::BufReader::new(file)).map_err(zip_error)?;
+    let mut archive = zip::ZipArchive::new(Cursor::new(bytes)).map_err(zip_error)?;
     let mut arrays = BTreeMap::new();
     for i in 0..archive.len() {
         let mut member = archive.by_index(i).map_err(zip_error)?;
