@@ -14,7 +14,9 @@ use serde::de::DeserializeOwned;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// An error and its causes on one line: `outer: inner: root`.
+/// An error and its causes on one line: `outer: inner: root`. Control characters are
+/// escaped: messages quote names from the input (JSON keys, zip members, environments),
+/// and a newline or a terminal escape among them must not break the line.
 pub fn one_line(e: &anyhow::Error) -> String {
     let mut parts: Vec<String> = Vec::new();
     for cause in e.chain() {
@@ -23,7 +25,14 @@ pub fn one_line(e: &anyhow::Error) -> String {
             parts.push(s);
         }
     }
-    parts.join(": ")
+    parts
+        .join(": ")
+        .chars()
+        .map(|c| match c {
+            c if c.is_control() => c.escape_default().to_string(),
+            c => c.to_string(),
+        })
+        .collect()
 }
 
 /// Reads a TOML config file into `T` (unknown keys are errors), or `T::default()`.

@@ -114,7 +114,17 @@ fn bad_inputs_are_refused_cleanly() {
     .unwrap();
     std::fs::write(d.join("empty.json"), r#"{"format":"gairl-demos","version":1,"env":"cartpole-v0","obs_dim":4,"n_actions":2,"episodes":[]}"#).unwrap();
     std::fs::write(d.join("mc.json"), r#"{"format":"gairl-demos","version":1,"env":"mountaincar-v0","obs_dim":2,"n_actions":3,"episodes":[{"obs":[0,0,0,0],"actions":[0],"return":-1.0}]}"#).unwrap();
+    // Names quoted from the file may hold a line break: the error stays on one line.
+    std::fs::write(
+        d.join("newline-key.json"),
+        r#"{"format":"gairl-demos","x\ny":1}"#,
+    )
+    .unwrap();
     for (f, needles) in [
+        (
+            "newline-key.json",
+            vec!["newline-key.json", "unknown field `x\\ny`"],
+        ),
         ("nan.json", vec!["nan.json"]),
         ("inf.json", vec!["inf.json", "out of range"]),
         ("nan.npz", vec!["nan.npz", "not finite"]),
