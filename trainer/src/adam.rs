@@ -51,6 +51,18 @@ impl Adam {
         }
     }
 
+    /// Checks a restored state: moments for exactly `n` parameters.
+    pub fn check(&self, n: usize) -> anyhow::Result<()> {
+        if self.m.len() != n || self.v.len() != n {
+            anyhow::bail!(
+                "Adam moments of {} and {} values for {n} parameters",
+                self.m.len(),
+                self.v.len()
+            );
+        }
+        Ok(())
+    }
+
     /// One step downhill along `grad` (of a loss to minimise). Non-finite gradients are
     /// refused (returns `false`, nothing changes), so one bad batch cannot poison the state.
     pub fn step(&mut self, params: &mut [f32], grad: &[f64]) -> bool {

@@ -26,6 +26,18 @@ fn features(obs: &[f32], t: usize, out: &mut Vec<f64>) {
 }
 
 impl LinearBaseline {
+    /// Checks a restored baseline: no coefficients yet, or one per feature.
+    pub fn check(&self, obs_dim: usize) -> anyhow::Result<()> {
+        match &self.coeffs {
+            Some(c) if c.len() != 2 * obs_dim + 4 => anyhow::bail!(
+                "linear baseline has {} coefficients, expected {}",
+                c.len(),
+                2 * obs_dim + 4
+            ),
+            _ => Ok(()),
+        }
+    }
+
     /// Value predictions for each step `0..=T` of `path` (the last one at the final
     /// observation `s_T`, used to bootstrap paths cut by the time limit).
     pub fn predict(&self, path: &Path, obs_dim: usize) -> Vec<f64> {

@@ -203,6 +203,23 @@ pub struct ExpertState {
     pub best: Option<(f64, u64, Vec<f32>)>,
 }
 
+impl run::Resumable<ExpertConfig> for ExpertState {
+    fn check(&self, config: &ExpertConfig, iteration: u64) -> Result<()> {
+        let env = config.validate()?;
+        self.learner.check(&config.policy, env)?;
+        if let Some((_, _, best)) = &self.best {
+            if best.len() != self.learner.params.len() {
+                bail!(
+                    "the best iterate has {} parameters, the policy {}",
+                    best.len(),
+                    self.learner.params.len()
+                );
+            }
+        }
+        run::check_log_len(self.log.len(), iteration)
+    }
+}
+
 /// The result of a finished expert run.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ExpertSummary {

@@ -363,6 +363,21 @@ impl DiscData {
 }
 
 impl RewardLearner {
+    /// Checks a restored reward learner against the run's reward shape.
+    pub fn check(&self, shape: &RewardShape) -> Result<()> {
+        if self.shape != *shape {
+            bail!("the reward model's shape differs from the run's");
+        }
+        if self.params.len() != shape.param_count() {
+            bail!(
+                "the reward model has {} parameters, its shape {}",
+                self.params.len(),
+                shape.param_count()
+            );
+        }
+        self.adam.check(self.params.len())
+    }
+
     /// A freshly initialised reward model.
     pub fn new(shape: RewardShape, adam: AdamConfig, streams: &Streams) -> Self {
         let params = init::init_reward(&shape, &mut streams.get(Purpose::Init, 1, 0));
@@ -500,6 +515,33 @@ pub struct TrainState {
     pub demo_indices: Vec<usize>,
     /// Log so far.
     pub log: Vec<TrainLogRow>,
+}
+
+impl run::Resumable<TrainConfig> for TrainState {
+    fn check(&self, config: &TrainConfig, iteration: u64) -> Result<()> {
+        let env = config.validate()?;
+        let policy = PolicyConfig {
+            baseline: config.policy.baseline.for_adversarial(env),
+            ..config.policy
+        };
+        self.policy.check(&policy, env)?;
+        let shape = config.reward_shape(env);
+        self.reward.check(&shape)?;
+        if self.demo_indices.len() != config.n_demos {
+            bail!(
+                "{} demonstration indices for n_demos = {}",
+                self.demo_indices.len(),
+                config.n_demos
+            );
+        }
+        run::check_log_len(self.log.len(), iteration)?;
+        // The plots index every row's gate load by the first row's length.
+        let gates = self.log.first().map_or(0, |r| r.gate_load.len());
+        if self.log.iter().any(|r| r.gate_load.len() != gates) {
+            bail!("the log's gate loads differ in length");
+        }
+        Ok(())
+    }
 }
 
 /// The result of a finished run.

@@ -162,6 +162,30 @@ impl PolicyLearner {
         }
     }
 
+    /// Checks a restored learner against the settings the run gives it: a damaged
+    /// checkpoint must be refused, not trained on.
+    pub fn check(&self, expected: &PolicyConfig, env: EnvId) -> anyhow::Result<()> {
+        if self.config != *expected || self.shape != expected.shape(env) {
+            anyhow::bail!("the policy's settings or shape differ from the run's");
+        }
+        self.shape
+            .validate()
+            .map_err(|e| anyhow::anyhow!("policy: {e}"))?;
+        if self.params.len() != self.shape.param_count() {
+            anyhow::bail!(
+                "the policy has {} parameters, its shape {}",
+                self.params.len(),
+                self.shape.param_count()
+            );
+        }
+        self.baseline.check(env.obs_dim())?;
+        match (&self.value_net, self.config.baseline == BaselineKind::Mlp) {
+            (Some(v), true) if v.config == self.config.value => v.check(env.obs_dim()),
+            (None, false) => Ok(()),
+            _ => anyhow::bail!("the value net does not match policy.baseline"),
+        }
+    }
+
     /// One policy update from `paths` with per-step rewards `rewards[p][t]`.
     pub fn update(&mut self, paths: &[Path], rewards: &[Vec<f64>]) -> TrpoStats {
         let d = self.shape.obs_dim;

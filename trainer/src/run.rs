@@ -36,7 +36,7 @@ pub struct Checkpoint<C, S> {
 pub fn open<C, S>(out: &Path, resume: bool, config: &C) -> Result<Option<Checkpoint<C, S>>>
 where
     C: Serialize + DeserializeOwned + PartialEq + std::fmt::Debug,
-    S: DeserializeOwned,
+    S: DeserializeOwned + Resumable<C>,
 {
     let ckpt = out.join(CHECKPOINT);
     if !ckpt.exists() {
@@ -53,7 +53,8 @@ where
             out.display()
         );
     }
-    let c: Checkpoint<C, S> = fsio::read_json(&ckpt)?;
+    let bytes = std::fs::read(&ckpt).with_context(|| format!("{}: cannot read", ckpt.display()))?;
+    let c: Checkpoint<C, S> = parse_checkpoint(&bytes, &ckpt)?;
     if &c.config != config {
         bail!(
             "{}: the run was started with a different configuration; resume with the same settings (saved in {}/config.toml)",
@@ -62,6 +63,35 @@ where
         );
     }
     Ok(Some(c))
+}
+
+/// A learner state that checks itself against its run's configuration before a resume
+/// trusts it.
+pub trait Resumable<C> {
+    /// Whether the state fits `config` after `iteration` iterations.
+    fn check(&self, config: &C, iteration: u64) -> Result<()>;
+}
+
+/// Parses a checkpoint held in `bytes` and checks its state against its own
+/// configuration; `path` names the file in errors.
+pub fn parse_checkpoint<C, S>(bytes: &[u8], path: &Path) -> Result<Checkpoint<C, S>>
+where
+    C: DeserializeOwned,
+    S: DeserializeOwned + Resumable<C>,
+{
+    let c: Checkpoint<C, S> = fsio::parse_json(bytes, path)?;
+    c.state
+        .check(&c.config, c.iteration)
+        .with_context(|| format!("{}: damaged checkpoint", path.display()))?;
+    Ok(c)
+}
+
+/// A run logs one row per iteration.
+pub fn check_log_len(rows: usize, iteration: u64) -> Result<()> {
+    if rows as u64 != iteration {
+        bail!("{rows} log rows after {iteration} iterations");
+    }
+    Ok(())
 }
 
 /// Writes a checkpoint atomically.

@@ -151,6 +151,24 @@ impl MlpBaseline {
         }
     }
 
+    /// Checks a restored value net against the policy's observation size.
+    pub fn check(&self, obs_dim: usize) -> anyhow::Result<()> {
+        self.config.validate().map_err(anyhow::Error::msg)?;
+        let n = Self::param_count(obs_dim + 1, self.config.hidden);
+        if self.obs_dim != obs_dim || self.params.len() != n {
+            anyhow::bail!(
+                "value net of {} parameters for {} observations, expected {n} for {obs_dim}",
+                self.params.len(),
+                self.obs_dim
+            );
+        }
+        let scales = [self.input_shift.len(), self.input_scale.len()];
+        if scales != [0, 0] && scales != [obs_dim, obs_dim] {
+            anyhow::bail!("value net input scaling has {scales:?} values for {obs_dim}");
+        }
+        self.adam.check(n)
+    }
+
     fn param_count(n_in: usize, h: usize) -> usize {
         n_in * h + h + h * h + h + h + 1
     }

@@ -371,3 +371,44 @@ fn expert_defaults_follow_the_environment() {
     assert_eq!(cartpole["env"].as_str(), Some("cartpole-v0"));
     assert_eq!(cartpole["policy"]["trpo"]["max_kl"].as_float(), Some(0.02));
 }
+
+#[test]
+fn a_damaged_checkpoint_is_refused_on_resume() {
+    // A checkpoint whose policy lost a parameter (as a hand edit or a bad disk might leave
+    // it) used to be trusted: the resumed run trained on it, and wrote a model or failed
+    // only at the end.
+    let d = tmp("damaged-checkpoint");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    let expert = |resume: bool| {
+        let mut args = vec!["--threads", "1", "expert", "--iterations", "2"];
+        args.extend_from_slice(&["--batch-steps", "50", "--eval-episodes", "1", "--out", o]);
+        if resume {
+            args.push("--resume");
+        }
+        gairl(&args)
+    };
+    let (ok, _, err) = expert(false);
+    assert!(ok, "{err}");
+    // Back to after iteration 1, one parameter short.
+    let ckpt = out.join("checkpoint.json");
+    let mut c: serde_json::Value = serde_json::from_slice(&std::fs::read(&ckpt).unwrap()).unwrap();
+    c["iteration"] = 1.into();
+    c["state"]["log"].as_array_mut().unwrap().pop();
+    let params = &mut c["state"]["learner"]["params"];
+    params.as_array_mut().unwrap().pop();
+    let damaged = serde_json::to_vec_pretty(&c).unwrap();
+    std::fs::write(&ckpt, &damaged).unwrap();
+    let policy = std::fs::read(out.join("policy.gairl")).unwrap();
+
+    let (ok, _, err) = expert(true);
+    assert!(!ok);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    for needle in ["checkpoint.json", "damaged checkpoint", "parameters"] {
+        assert!(lines[0].contains(needle), "{needle}: {err}");
+    }
+    assert_eq!(std::fs::read(&ckpt).unwrap(), damaged);
+    assert_eq!(std::fs::read(out.join("policy.gairl")).unwrap(), policy);
+    std::fs::remove_dir_all(d).unwrap();
+}
