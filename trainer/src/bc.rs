@@ -59,6 +59,17 @@ impl Default for BcConfig {
     }
 }
 
+impl BcConfig {
+    /// Checks every setting that cloning uses.
+    pub fn validate(&self) -> Result<()> {
+        if self.steps == 0 || self.batch_size == 0 {
+            bail!("bc needs steps >= 1 and batch_size >= 1");
+        }
+        // A zero or huge hidden layer used to panic or abort in the allocator.
+        self.policy.validate_hidden().map_err(anyhow::Error::msg)
+    }
+}
+
 /// The trained policy and its training curve.
 #[derive(Debug, Clone)]
 pub struct BcResult {
@@ -75,9 +86,7 @@ pub struct BcResult {
 /// Trains a policy on `demos`.
 pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
     demos.validate()?;
-    if cfg.steps == 0 || cfg.batch_size == 0 {
-        bail!("bc needs steps >= 1 and batch_size >= 1");
-    }
+    cfg.validate()?;
     let env = demos.env;
     let shape = cfg.policy.shape(env);
     let streams = Streams::new(cfg.seed);

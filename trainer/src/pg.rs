@@ -92,12 +92,7 @@ impl Default for PolicyConfig {
 impl PolicyConfig {
     /// Checks every setting.
     pub fn validate(&self) -> Result<(), String> {
-        if self.hidden.iter().any(|&h| h == 0 || h > 4096) {
-            return Err(format!(
-                "policy.hidden sizes must be in 1..=4096, got {:?}",
-                self.hidden
-            ));
-        }
+        self.validate_hidden()?;
         if !(self.gamma > 0.0 && self.gamma <= 1.0) {
             return Err(format!(
                 "policy.gamma must be in (0, 1], got {}",
@@ -112,6 +107,17 @@ impl PolicyConfig {
         }
         self.value.validate()?;
         self.trpo.validate()
+    }
+
+    /// Checks the network's size (all that behavioural cloning uses).
+    pub fn validate_hidden(&self) -> Result<(), String> {
+        if self.hidden.iter().any(|&h| h == 0 || h > 4096) {
+            return Err(format!(
+                "policy.hidden sizes must be in 1..=4096, got {:?}",
+                self.hidden
+            ));
+        }
+        Ok(())
     }
 
     /// The policy network for an environment.

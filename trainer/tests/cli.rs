@@ -197,6 +197,25 @@ fn bad_inputs_are_refused_cleanly() {
         &["no checkpoint"],
         &out,
     );
+    // Network sizes of `gairl bc` (a zero-unit layer panicked, a huge one aborted).
+    let ok_demos = demo_json("cartpole-v0", "[0,0,0,0,0,0,0,0]");
+    std::fs::write(d.join("ok.json"), ok_demos).unwrap();
+    for hidden in ["[0, 3]", "[100000, 100000]"] {
+        std::fs::write(d.join("bc.toml"), format!("[policy]\nhidden = {hidden}\n")).unwrap();
+        refused(
+            &[
+                "bc",
+                "--demos",
+                &p("ok.json"),
+                "--config",
+                &p("bc.toml"),
+                "--out",
+                o,
+            ],
+            &["policy.hidden"],
+            &out,
+        );
+    }
     std::fs::remove_dir_all(d).unwrap();
 }
 
