@@ -19,6 +19,8 @@ pub mod experiment;
 pub mod expert;
 pub mod fixtures;
 pub mod fsio;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod grad;
 pub mod init;
 pub mod irl;
