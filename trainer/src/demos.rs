@@ -329,15 +329,16 @@ impl Demos {
             Some(_) => bail!("{}: 'terminated' must be a bool array", path.display()),
             None => None,
         };
-        let total_steps: i64 = lens.iter().sum();
-        if lens.iter().any(|&l| l <= 0) || total_steps as usize != acts.len() {
+        // Checked: lengths from the file may sum past i64::MAX.
+        let total_steps = lens.iter().try_fold(0i64, |sum, &l| sum.checked_add(l));
+        if lens.iter().any(|&l| l <= 0) || total_steps != i64::try_from(acts.len()).ok() {
             bail!(
                 "{}: 'ep_lengths' must be positive and sum to len(acts) = {}",
                 path.display(),
                 acts.len()
             );
         }
-        let want_rows = total_steps as usize + lens.len();
+        let want_rows = acts.len() + lens.len();
         if obs.len() != want_rows * d {
             bail!(
                 "{}: 'obs' has {} rows; expected sum(ep_lengths + 1) = {want_rows} (every step's observation plus each episode's final one)",

@@ -17,6 +17,7 @@ use gairl_trainer::demos::{DemoEpisode, Demos};
 use gairl_trainer::expert::{ExpertConfig, ExpertState};
 use gairl_trainer::fuzzing;
 use gairl_trainer::irl::{Algo, RewardLearner, TrainConfig, TrainState};
+use gairl_trainer::npz::{self, NpyArray, NpyData};
 use gairl_trainer::pg::{BaselineKind, PolicyConfig, PolicyLearner};
 use gairl_trainer::rng::{Purpose, Streams};
 use gairl_trainer::run::Checkpoint;
@@ -95,7 +96,26 @@ fn npz_seeds() -> Vec<(&'static str, Vec<u8>)> {
         ("broken-nan-observation", nan_file),
         // Deflated members, but no `ep_lengths`: reaches the inflate code.
         ("broken-numpy-compressed", std::fs::read(numpy).unwrap()),
+        ("broken-ep-lengths-overflow", overflowing_lengths()),
     ]
+}
+
+/// Episode lengths whose sum overflows an i64 (it used to panic).
+fn overflowing_lengths() -> Vec<u8> {
+    let array = |shape: Vec<usize>, data| NpyArray::new(shape, data).unwrap();
+    let obs = array(vec![3, 4], NpyData::F32(vec![0.0; 12]));
+    let acts = array(vec![1], NpyData::I64(vec![0]));
+    let lens = array(vec![2], NpyData::I64(vec![i64::MAX, 2]));
+    let dir = scratch("overflow");
+    let path = dir.join("d.npz");
+    npz::write_npz(
+        &path,
+        &[("obs", &obs), ("acts", &acts), ("ep_lengths", &lens)],
+    )
+    .unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    bytes
 }
 
 /// Where `needle` first occurs in `hay`.
