@@ -17,7 +17,9 @@ use serde::de::DeserializeOwned;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// An error and its causes on one line: `outer: inner: root`.
+/// An error and its causes on one line: `outer: inner: root`. Control characters are
+/// escaped: messages quote names from the input (JSON keys, zip members, environments),
+/// and a newline or a terminal escape among them must not break the line.
 pub fn one_line(e: &anyhow::Error) -> String {
     let mut parts: Vec<String> = Vec::new();
     for cause in e.chain() {
@@ -31,19 +33,48 @@ pub fn one_line(e: &anyhow::Error) -> String {
         }
         parts.push(s);
     }
-    parts.join(": ")
+    parts
+        .join(": ")
+        .chars()
+        .map(|c| match c {
+            c if c.is_control() => c.escape_default().to_string(),
+            c => c.to_string(),
+        })
+        .collect()
 }
 
 /// Reads a TOML config file into `T` (unknown keys are errors), or `T::default()`.
 pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result<T> {
     match path {
-        Some(path) => parse_config(path, &read_config_text(path)?),
+        Some(path) => config_from_bytes(&read_config_bytes(path)?, path),
         None => Ok(T::default()),
     }
 }
 
-fn read_config_text(path: &Path) -> Result<String> {
-    fsio::read_text(path, limits::MAX_TOML_BYTES, "config")
+/// The bytes of the config file at `path`, at most [`limits::MAX_TOML_BYTES`] of them.
+fn read_config_bytes(path: &Path) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| {
+            let mut f = std::io::Read::take(f, limits::MAX_TOML_BYTES + 1);
+            std::io::Read::read_to_end(&mut f, &mut bytes)
+        })
+        .with_context(|| format!("{}: cannot read config", path.display()))?;
+    if bytes.len() as u64 > limits::MAX_TOML_BYTES {
+        bail!(
+            "{}: larger than the {} MiB limit of a config file",
+            path.display(),
+            limits::MAX_TOML_BYTES >> 20
+        );
+    }
+    Ok(bytes)
+}
+
+/// Parses the TOML file held in `bytes` into `T`; `path` names it in errors.
+pub fn config_from_bytes<T: DeserializeOwned>(bytes: &[u8], path: &Path) -> Result<T> {
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| anyhow::anyhow!("{}: not UTF-8 text: {e}", path.display()))?;
+    parse_config(path, text)
 }
 
 /// Parses the TOML `text` of the file at `path` into `T`, naming the file in errors.
@@ -94,13 +125,21 @@ fn read_expert_config(path: Option<&Path>, env_flag: Option<&str>) -> Result<Exp
         // An unknown environment is named by `validate` once the flag is applied.
         return Ok(env.map_or_else(ExpertConfig::default, ExpertConfig::for_env));
     };
-    let text = read_config_text(path)?;
+    expert_config_from_bytes(&read_config_bytes(path)?, path, env_flag)
+}
+
+/// [`read_expert_config`] of a file held in `bytes`; `path` names it in errors.
+pub fn expert_config_from_bytes(
+    bytes: &[u8],
+    path: &Path,
+    env_flag: Option<&str>,
+) -> Result<ExpertConfig> {
     // Parsing into the type first keeps its error messages (line, unknown key) for bad files.
-    let file: ExpertConfig = parse_config(path, &text)?;
+    let file: ExpertConfig = config_from_bytes(bytes, path)?;
     let Some(env) = EnvId::parse(env_flag.unwrap_or(&file.env)) else {
         return Ok(file);
     };
-    let user: toml::Table = parse_config(path, &text)?;
+    let user: toml::Table = config_from_bytes(bytes, path)?;
     let mut merged = toml::Table::try_from(ExpertConfig::for_env(env))?;
     overlay(&mut merged, user);
     Ok(merged.try_into()?)

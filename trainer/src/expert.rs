@@ -230,6 +230,14 @@ impl ExpertState {
     }
 }
 
+/// What `--resume` and the checkpoint fuzz target check: [`ExpertState::check`].
+impl run::Resumable<ExpertConfig> for ExpertState {
+    fn check(&self, config: &ExpertConfig, iteration: u64) -> Result<()> {
+        let env = config.validate()?;
+        ExpertState::check(self, env, config, iteration).map_err(anyhow::Error::msg)
+    }
+}
+
 /// The result of a finished expert run.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ExpertSummary {
@@ -327,12 +335,8 @@ pub fn run_until(
         toml::to_string(config)?.as_bytes(),
     )?;
     let (mut start, mut state, elapsed0) = match restored {
-        Some(c) => {
-            c.state
-                .check(env, config, c.iteration)
-                .map_err(|e| run::corrupt(out, &e))?;
-            (c.iteration, c.state, c.elapsed_s)
-        }
+        // `run::open` has checked the state against the configuration (`Resumable`).
+        Some(c) => (c.iteration, c.state, c.elapsed_s),
         None => {
             let learner =
                 PolicyLearner::new(env, config.policy, &mut streams.get(Purpose::Init, 0, 0));

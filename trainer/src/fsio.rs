@@ -85,7 +85,12 @@ pub fn read_text(path: &Path, max: u64, what: &str) -> Result<String> {
 /// every error.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = read_text(path, crate::limits::MAX_DATA_BYTES, "JSON")?;
-    serde_json::from_str(&text)
+    parse_json(text.as_bytes(), path)
+}
+
+/// Parses JSON held in memory; `path` only names it in errors.
+pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8], path: &Path) -> Result<T> {
+    serde_json::from_slice(bytes)
         .with_context(|| format!("{}: not a valid file of this kind", path.display()))
 }
 

@@ -557,7 +557,20 @@ impl TrainState {
                 config.n_demos
             ));
         }
+        // The plots index every row's gate load by the first row's length.
+        let gates = self.log.first().map_or(0, |r| r.gate_load.len());
+        if self.log.iter().any(|r| r.gate_load.len() != gates) {
+            return Err("the log's gate loads differ in length".into());
+        }
         Ok(())
+    }
+}
+
+/// What `--resume` and the checkpoint fuzz target check: [`TrainState::check`].
+impl run::Resumable<TrainConfig> for TrainState {
+    fn check(&self, config: &TrainConfig, iteration: u64) -> Result<()> {
+        let env = config.validate()?;
+        TrainState::check(self, env, config, iteration).map_err(anyhow::Error::msg)
     }
 }
 
@@ -724,10 +737,8 @@ pub fn run_until(
     )?;
     let shape = config.reward_shape(env);
     let (mut it, mut state, elapsed0) = match restored {
+        // `run::open` has checked the state against the configuration (`Resumable`).
         Some(c) => {
-            c.state
-                .check(env, config, c.iteration)
-                .map_err(|e| run::corrupt(out, &e))?;
             if c.state
                 .demos_fingerprint
                 .as_ref()

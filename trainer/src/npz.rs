@@ -380,17 +380,38 @@ pub fn write_npy(path: &Path, array: &NpyArray) -> Result<(), NpzError> {
 /// as `np.load` does). Members not ending in `.npy` are skipped. All arrays together may
 /// hold at most [`crate::limits::MAX_DATA_BYTES`].
 pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, NpzError> {
-    read_npz_limited(path, crate::limits::MAX_DATA_BYTES)
+    let file = std::fs::File::open(path).map_err(|e| io_error(path, "cannot open", &e))?;
+    read_archive(
+        std::io::BufReader::new(file),
+        path,
+        crate::limits::MAX_DATA_BYTES,
+    )
+}
+
+/// [`read_npz`] of an archive held in memory; `path` only names it in errors.
+pub fn parse_npz(bytes: &[u8], path: &Path) -> Result<BTreeMap<String, NpyArray>, NpzError> {
+    read_archive(Cursor::new(bytes), path, crate::limits::MAX_DATA_BYTES)
 }
 
 /// [`read_npz`] with at most `limit` bytes for all members.
+#[cfg(test)]
 fn read_npz_limited(path: &Path, limit: u64) -> Result<BTreeMap<String, NpyArray>, NpzError> {
     let file = std::fs::File::open(path).map_err(|e| io_error(path, "cannot open", &e))?;
+    read_archive(std::io::BufReader::new(file), path, limit)
+}
+
+/// Reads the arrays of the archive `reader` (streamed: each member no further than its
+/// header justifies), at most `limit` bytes for all of them.
+fn read_archive<R: Read + std::io::Seek>(
+    reader: R,
+    path: &Path,
+    limit: u64,
+) -> Result<BTreeMap<String, NpyArray>, NpzError> {
     let zip_error = |e: zip::result::ZipError| NpzError::Zip {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    let mut archive = zip::ZipArchive::new(std::io::BufReader::new(file)).map_err(zip_error)?;
+    let mut archive = zip::ZipArchive::new(reader).map_err(zip_error)?;
     let mut arrays = BTreeMap::new();
     let mut used = 0u64;
     for i in 0..archive.len() {

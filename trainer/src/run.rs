@@ -86,7 +86,7 @@ pub fn holds_a_run(out: &Path, resumable: bool) -> anyhow::Error {
 pub fn open<C, S>(out: &Path, resume: bool, config: &C) -> Result<(Lock, Option<Checkpoint<C, S>>)>
 where
     C: Serialize + DeserializeOwned + PartialEq + std::fmt::Debug,
-    S: DeserializeOwned,
+    S: DeserializeOwned + Resumable<C>,
 {
     let ckpt = out.join(CHECKPOINT);
     // Checked before the lock creates the folder, so that the refusal writes nothing.
@@ -105,7 +105,8 @@ where
     if !resume {
         return Err(holds_a_run(out, true));
     }
-    let c: Checkpoint<C, S> = fsio::read_json(&ckpt)?;
+    let bytes = std::fs::read(&ckpt).with_context(|| format!("{}: cannot read", ckpt.display()))?;
+    let c: Checkpoint<C, S> = parse_checkpoint(&bytes, &ckpt)?;
     if &c.config != config {
         bail!(
             "{}: the run was started with a different configuration; resume with the same settings (saved in {}/config.toml)",
@@ -129,14 +130,6 @@ pub fn check_progress(iteration: u64, iterations: u64, log_rows: usize) -> Resul
     Ok(())
 }
 
-/// The error for a checkpoint in `out` whose state fails its check with `problem`.
-pub fn corrupt(out: &Path, problem: &str) -> anyhow::Error {
-    anyhow::anyhow!(
-        "{}: {problem}; the checkpoint is damaged, start a new run in another --out",
-        out.join(CHECKPOINT).display()
-    )
-}
-
 /// The error of a run whose policy stopped producing finite outputs at iteration `it`
 /// (training diverged): it names the run; its checkpoint still holds the last good
 /// iteration.
@@ -145,6 +138,35 @@ pub fn diverged(out: &Path, it: u64, why: &str) -> anyhow::Error {
         "{}: training diverged at iteration {it}: {why}",
         out.display()
     )
+}
+
+/// A learner state that checks itself against its run's configuration before a resume
+/// trusts it.
+pub trait Resumable<C> {
+    /// Whether the state fits `config` after `iteration` iterations.
+    fn check(&self, config: &C, iteration: u64) -> Result<()>;
+}
+
+/// Parses a checkpoint held in `bytes` and checks its state against its own
+/// configuration; `path` names the file in errors.
+pub fn parse_checkpoint<C, S>(bytes: &[u8], path: &Path) -> Result<Checkpoint<C, S>>
+where
+    C: DeserializeOwned,
+    S: DeserializeOwned + Resumable<C>,
+{
+    let c: Checkpoint<C, S> = fsio::parse_json(bytes, path)?;
+    c.state
+        .check(&c.config, c.iteration)
+        .with_context(|| format!("{}: damaged checkpoint", path.display()))?;
+    Ok(c)
+}
+
+/// A run logs one row per iteration.
+pub fn check_log_len(rows: usize, iteration: u64) -> Result<()> {
+    if rows as u64 != iteration {
+        bail!("{rows} log rows after {iteration} iterations");
+    }
+    Ok(())
 }
 
 /// Writes a checkpoint atomically.

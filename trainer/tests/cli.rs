@@ -114,7 +114,17 @@ fn bad_inputs_are_refused_cleanly() {
     .unwrap();
     std::fs::write(d.join("empty.json"), r#"{"format":"gairl-demos","version":1,"env":"cartpole-v0","obs_dim":4,"n_actions":2,"episodes":[]}"#).unwrap();
     std::fs::write(d.join("mc.json"), r#"{"format":"gairl-demos","version":1,"env":"mountaincar-v0","obs_dim":2,"n_actions":3,"episodes":[{"obs":[0,0,0,0],"actions":[0],"return":-1.0}]}"#).unwrap();
+    // Names quoted from the file may hold a line break: the error stays on one line.
+    std::fs::write(
+        d.join("newline-key.json"),
+        r#"{"format":"gairl-demos","x\ny":1}"#,
+    )
+    .unwrap();
     for (f, needles) in [
+        (
+            "newline-key.json",
+            vec!["newline-key.json", "unknown field `x\\ny`"],
+        ),
         ("nan.json", vec!["nan.json"]),
         ("inf.json", vec!["inf.json", "out of range"]),
         ("nan.npz", vec!["nan.npz", "not finite"]),
@@ -187,6 +197,25 @@ fn bad_inputs_are_refused_cleanly() {
         &["no checkpoint"],
         &out,
     );
+    // Network sizes of `gairl bc` (a zero-unit layer panicked, a huge one aborted).
+    let ok_demos = demo_json("cartpole-v0", "[0,0,0,0,0,0,0,0]");
+    std::fs::write(d.join("ok.json"), ok_demos).unwrap();
+    for hidden in ["[0, 3]", "[100000, 100000]"] {
+        std::fs::write(d.join("bc.toml"), format!("[policy]\nhidden = {hidden}\n")).unwrap();
+        refused(
+            &[
+                "bc",
+                "--demos",
+                &p("ok.json"),
+                "--config",
+                &p("bc.toml"),
+                "--out",
+                o,
+            ],
+            &["policy.hidden"],
+            &out,
+        );
+    }
     std::fs::remove_dir_all(d).unwrap();
 }
 
@@ -988,5 +1017,46 @@ fn messages_name_the_file_and_speak_toml() {
         "_model_2",
     ]);
     assert!(ok, "{err}");
+    std::fs::remove_dir_all(d).unwrap();
+}
+
+#[test]
+fn a_damaged_checkpoint_is_refused_on_resume() {
+    // A checkpoint whose policy lost a parameter (as a hand edit or a bad disk might leave
+    // it) used to be trusted: the resumed run trained on it, and wrote a model or failed
+    // only at the end.
+    let d = tmp("damaged-checkpoint");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    let expert = |resume: bool| {
+        let mut args = vec!["--threads", "1", "expert", "--iterations", "2"];
+        args.extend_from_slice(&["--batch-steps", "50", "--eval-episodes", "1", "--out", o]);
+        if resume {
+            args.push("--resume");
+        }
+        gairl(&args)
+    };
+    let (ok, _, err) = expert(false);
+    assert!(ok, "{err}");
+    // Back to after iteration 1, one parameter short.
+    let ckpt = out.join("checkpoint.json");
+    let mut c: serde_json::Value = serde_json::from_slice(&std::fs::read(&ckpt).unwrap()).unwrap();
+    c["iteration"] = 1.into();
+    c["state"]["log"].as_array_mut().unwrap().pop();
+    let params = &mut c["state"]["learner"]["params"];
+    params.as_array_mut().unwrap().pop();
+    let damaged = serde_json::to_vec_pretty(&c).unwrap();
+    std::fs::write(&ckpt, &damaged).unwrap();
+    let policy = std::fs::read(out.join("policy.gairl")).unwrap();
+
+    let (ok, _, err) = expert(true);
+    assert!(!ok);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    for needle in ["checkpoint.json", "damaged checkpoint", "parameters"] {
+        assert!(lines[0].contains(needle), "{needle}: {err}");
+    }
+    assert_eq!(std::fs::read(&ckpt).unwrap(), damaged);
+    assert_eq!(std::fs::read(out.join("policy.gairl")).unwrap(), policy);
     std::fs::remove_dir_all(d).unwrap();
 }
