@@ -6,7 +6,11 @@
 //! MountainCarContinuous files are not replayed here yet.
 
 use std::cell::RefCell;
+mod common;
+
 use std::path::{Path, PathBuf};
+
+use common::{hex32s, hex64s, reference_dir, same};
 
 use gairl_core::env::{Acrobot, Action, EnvError, Environment, Trig, acrobot};
 use serde::Deserialize;
@@ -38,34 +42,11 @@ struct Trajectory {
 }
 
 fn ref_dir() -> PathBuf {
-    let dir = match std::env::var_os("GAIRL_CLASSIC_REF") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/reference/classic-control"),
-    };
-    assert!(
-        dir.is_dir(),
-        "classic-control reference folder {} is missing (set GAIRL_CLASSIC_REF)",
-        dir.display()
-    );
-    dir
+    reference_dir("GAIRL_CLASSIC_REF", "classic-control")
 }
 
 fn meta() -> Value {
-    let path = ref_dir().join("meta.json");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
-fn hex64s(hs: &[String]) -> Vec<u64> {
-    hs.iter()
-        .map(|h| u64::from_str_radix(h, 16).unwrap_or_else(|e| panic!("bad hex {h}: {e}")))
-        .collect()
-}
-
-fn hex32s(hs: &[String]) -> Vec<u32> {
-    hs.iter()
-        .map(|h| u32::from_str_radix(h, 16).unwrap_or_else(|e| panic!("bad hex {h}: {e}")))
-        .collect()
+    common::read_json(&ref_dir(), "meta.json")
 }
 
 fn state_bits(env: &dyn Environment) -> Vec<u64> {
@@ -118,15 +99,6 @@ fn parse(path: &Path) -> Trajectory {
         seed,
         reset,
         steps,
-    }
-}
-
-/// Checks `got == want`, or describes the difference for the failure report.
-fn same<T: PartialEq + std::fmt::Debug>(what: &str, got: T, want: T) -> Result<(), String> {
-    if got == want {
-        Ok(())
-    } else {
-        Err(format!("{what}: got {got:x?}, want {want:x?}"))
     }
 }
 

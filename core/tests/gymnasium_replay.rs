@@ -5,7 +5,11 @@
 //! A missing folder is a failure, not a skip: these tests are the proof of bit-exactness.
 //! The tests count what the folder holds, so a folder with more seeds replays them all.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::PathBuf;
+
+use common::{hex32s, hex64, hex64s, reference_dir, same};
 
 use gairl_core::env::{
     Action, Env, EnvError, EnvId, Environment, Pcg64, Trig, cartpole, mountaincar,
@@ -47,38 +51,11 @@ struct Trajectory {
 }
 
 fn ref_dir() -> PathBuf {
-    let dir = match std::env::var_os("GAIRL_GYM_REF") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/reference/gymnasium"),
-    };
-    assert!(
-        dir.is_dir(),
-        "Gymnasium reference folder {} is missing (set GAIRL_GYM_REF)",
-        dir.display()
-    );
-    dir
+    reference_dir("GAIRL_GYM_REF", "gymnasium")
 }
 
 fn read_json(name: &str) -> Value {
-    let path = ref_dir().join(name);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
-fn hex64(h: &str) -> u64 {
-    u64::from_str_radix(h, 16).unwrap_or_else(|e| panic!("bad hex {h}: {e}"))
-}
-
-fn hex32(h: &str) -> u32 {
-    u32::from_str_radix(h, 16).unwrap_or_else(|e| panic!("bad hex {h}: {e}"))
-}
-
-fn hex64s(hs: &[String]) -> Vec<u64> {
-    hs.iter().map(|h| hex64(h)).collect()
-}
-
-fn hex32s(hs: &[String]) -> Vec<u32> {
-    hs.iter().map(|h| hex32(h)).collect()
+    common::read_json(&ref_dir(), name)
 }
 
 fn state_bits(env: &Env) -> Vec<u64> {
@@ -154,15 +131,6 @@ fn reference_folder_has_every_kind() {
             t.name,
             t.env_id
         );
-    }
-}
-
-/// Checks `got == want`, or describes the first difference for the failure report.
-fn same<T: PartialEq + std::fmt::Debug>(what: &str, got: T, want: T) -> Result<(), String> {
-    if got == want {
-        Ok(())
-    } else {
-        Err(format!("{what}: got {got:x?}, want {want:x?}"))
     }
 }
 

@@ -97,9 +97,6 @@ where
     // Before anything is written, so that Ctrl-C never kills a run mid-write.
     let _ = interrupt_flag();
     if !ckpt.exists() {
-        if resume {
-            bail!("{}: no checkpoint to resume from", ckpt.display());
-        }
         return Ok((lock, None));
     }
     if !resume {
@@ -159,14 +156,6 @@ where
         .check(&c.config, c.iteration)
         .with_context(|| format!("{}: damaged checkpoint", path.display()))?;
     Ok(c)
-}
-
-/// A run logs one row per iteration.
-pub fn check_log_len(rows: usize, iteration: u64) -> Result<()> {
-    if rows as u64 != iteration {
-        bail!("{rows} log rows after {iteration} iterations");
-    }
-    Ok(())
 }
 
 /// Writes a checkpoint atomically.
