@@ -13,7 +13,9 @@
 #
 # Environment: CARGO_TARGET_DIR (default <repo>/target), GAIRL_CROSS_CACHE (default
 # ~/.cache/gairl-cross: QEMU 10 user-mode binaries), GAIRL_CROSS_SKIP_INSTALL=1 (use what
-# is installed).
+# is installed), GAIRL_CROSS_ONLY=firmware,footprint (a developer's switch, never set by CI:
+# run only the named parts: linux, firmware, footprint, training) and GAIRL_CROSS_BARE="t1 t2"
+# (the bare-metal targets to build; default all four).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -28,6 +30,8 @@ HOST=$(rustc -vV | sed -n 's/^host: //p')
 LINUX64=(aarch64-unknown-linux-gnu s390x-unknown-linux-gnu)
 LINUX32=(i686-unknown-linux-gnu armv7-unknown-linux-gnueabihf powerpc-unknown-linux-gnu)
 BARE=(thumbv7em-none-eabihf thumbv7m-none-eabi thumbv6m-none-eabi riscv32imac-unknown-none-elf)
+[ -n "${GAIRL_CROSS_BARE:-}" ] && read -r -a BARE <<<"$GAIRL_CROSS_BARE"
+part() { [ -z "${GAIRL_CROSS_ONLY:-}" ] || [[ ",$GAIRL_CROSS_ONLY," == *",$1,"* ]]; }
 APT_PACKAGES=(qemu-system-arm qemu-system-misc binutils-arm-none-eabi
   gcc-aarch64-linux-gnu libc6-dev-arm64-cross gcc-arm-linux-gnueabihf libc6-dev-armhf-cross
   gcc-powerpc-linux-gnu libc6-dev-powerpc-cross gcc-s390x-linux-gnu libc6-dev-s390x-cross
@@ -158,6 +162,7 @@ for f in core/tests/*.rs runtime/tests/*.rs; do
 done
 target_args() { for t in "$@"; do printf -- '--target\n%s\n' "$t"; done; }
 
+if part linux; then
 phase "build: Linux cross tests"
 t=$(date +%s)
 mapfile -t A64 < <(target_args "${LINUX64[@]}")
@@ -197,6 +202,7 @@ run_linux() { # target, kind(64|32)
 [ $build32 = ok ] || tail -30 "$LOGS/build-linux32.log"
 for t in "${LINUX64[@]}"; do run_linux "$t" 64; done
 for t in "${LINUX32[@]}"; do run_linux "$t" 32; done
+fi
 
 # ---------------------------------------------------------------- bare metal
 machine() {
@@ -223,8 +229,9 @@ qemu_run() { # elf, output file, machine args...: semihosting, stdin closed, nev
     -kernel "$elf" </dev/null >"$out" 2>&1
 }
 
-phase "build + run: firmware"
 FW=$ROOT/firmware
+if part firmware; then
+phase "build + run: firmware"
 for t in "${BARE[@]}"; do
   s=$(date +%s)
   status=pass passed=0 failed=0 n=0
@@ -250,9 +257,9 @@ for t in "${BARE[@]}"; do
   fpu=$(grep -h "^fpu:" "$LOGS"/fw-"$t"-*.txt 2>/dev/null | head -1)
   record "$t: firmware golden replay" $status "$passed values passed, $failed failed in $n build(s), $(elapsed $s); ${fpu:-no fpu line}"
 done
+fi
 
 # ---------------------------------------------------------------- footprint probe
-phase "footprint probe"
 # Instructions between the probe's markers: QEMU translates one instruction per block
 # (-singlestep, or one-insn-per-tb from QEMU 8.1) and logs every block it executes
 # (-d exec,nochain); awk counts the log lines between the first entries of the markers.
@@ -279,6 +286,8 @@ count_insns() { # elf, machine args...
   rm -f "$fifo" "$fifo.count" "$fifo.out"
 }
 FOOT=$LOGS/footprint.md
+if part footprint; then
+phase "footprint probe"
 {
   echo "| target | profile | .text | model | other .rodata | .data + .bss | peak stack: load | peak stack: steps | runners | step RAM | instructions: policy / reward / step |"
   echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
@@ -316,8 +325,10 @@ for t in "${BARE[@]}"; do
     [ $status = pass ] || cat "$out"
   done
 done
+fi
 
 # ---------------------------------------------------------------- training check
+if part training; then
 phase "training check: aarch64 vs $HOST"
 # The trainer built for both architectures with the same settings (release without LTO and
 # debug info, to keep the build short: LTO changes inlining, never the float semantics),
@@ -366,6 +377,7 @@ if [ $train_ok = 1 ]; then
 else
   record "aarch64: training check" fail "trainer build failed, see $LOGS/build-trainer.log"
 fi
+fi
 
 # ---------------------------------------------------------------- summary
 phase "summary"
@@ -376,8 +388,7 @@ for i in "${!NAMES[@]}"; do
   case ${STATUS[$i]} in pass) pass=$((pass + 1)) ;; fail) fail=$((fail + 1)) ;; esac
 done
 echo
-echo "footprint ($FOOT):"
-cat "$FOOT"
+part footprint && { echo "footprint ($FOOT):"; cat "$FOOT"; }
 for f in "$LOGS"/code-split-*.txt; do [ -f "$f" ] && { echo "$(basename "$f" .txt):"; cat "$f"; }; done
 echo "cross-target checks took $(elapsed "$T0")"
 echo "$pass passed, $fail failed"
