@@ -124,6 +124,15 @@ trait Source: Copy {
     fn rows(self, n: usize) -> impl Iterator<Item = Self::Row>;
     /// Values `j0..j0 + W` of a row (`None` out of range, which the callers rule out).
     fn block<const W: usize>(row: Self::Row, j0: usize) -> Option<[f32; W]>;
+    /// Values `j0..j0 + 4` of a row, read without a closure per value (opt-level "z"
+    /// calls `core::array::from_fn`'s closure out of line).
+    #[cfg(feature = "narrow-kernel")]
+    fn quad(row: Self::Row, j0: usize) -> Option<[f32; 4]>;
+    /// `a[c] + x[0] W[0][j0 + c] + x[1] W[1][j0 + c] + ...` for `c` in `0..4`, rows of `n`
+    /// values: one loop that steps a slice by a row (no iterator adaptors, whose code
+    /// opt-level "z" leaves out of line).
+    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
+    fn quad_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 4]) -> [f32; 4];
 }
 
 impl<'a> Source for &'a [f32] {
@@ -138,6 +147,33 @@ impl<'a> Source for &'a [f32] {
     fn block<const W: usize>(row: &'a [f32], j0: usize) -> Option<[f32; W]> {
         let b = row.get(j0..j0.checked_add(W)?)?;
         <[f32; W]>::try_from(b).ok()
+    }
+
+    #[cfg(feature = "narrow-kernel")]
+    #[inline(always)]
+    fn quad(row: &'a [f32], j0: usize) -> Option<[f32; 4]> {
+        match row.get(j0..j0.checked_add(4)?)? {
+            &[a, b, c, d] => Some([a, b, c, d]),
+            _ => None,
+        }
+    }
+
+    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
+    #[inline(always)]
+    fn quad_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 4]) -> [f32; 4] {
+        let [mut a0, mut a1, mut a2, mut a3] = a;
+        let mut rest = self.get(j0..).unwrap_or(&[]);
+        for &xi in x {
+            let Some((&[w0, w1, w2, w3], _)) = rest.split_first_chunk::<4>() else {
+                break;
+            };
+            a0 += xi * w0;
+            a1 += xi * w1;
+            a2 += xi * w2;
+            a3 += xi * w3;
+            rest = rest.get(n..).unwrap_or(&[]);
+        }
+        [a0, a1, a2, a3]
     }
 }
 
@@ -158,11 +194,69 @@ impl<'a> Source for LeSource<'a> {
         let b = row.get(4 * j0..4 * j0.checked_add(W)?)?;
         Some(core::array::from_fn(|j| le(&b[4 * j..4 * j + 4])))
     }
+
+    #[cfg(feature = "narrow-kernel")]
+    #[inline(always)]
+    fn quad(row: &'a [u8], j0: usize) -> Option<[f32; 4]> {
+        let b = row.get(4 * j0..4 * j0.checked_add(4)?)?;
+        Some(quad_le(b.try_into().ok()?))
+    }
+
+    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
+    #[inline(always)]
+    fn quad_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 4]) -> [f32; 4] {
+        let [mut a0, mut a1, mut a2, mut a3] = a;
+        let mut rest = self.0.get(4 * j0..).unwrap_or(&[]);
+        let stride = 4 * n;
+        for &xi in x {
+            let Some((q, _)) = rest.split_first_chunk::<16>() else {
+                break;
+            };
+            let [w0, w1, w2, w3] = quad_le(q);
+            a0 += xi * w0;
+            a1 += xi * w1;
+            a2 += xi * w2;
+            a3 += xi * w3;
+            rest = rest.get(stride..).unwrap_or(&[]);
+        }
+        [a0, a1, a2, a3]
+    }
+}
+
+/// Four little-endian `f32`.
+#[cfg(feature = "narrow-kernel")]
+#[inline(always)]
+fn quad_le(q: &[u8; 16]) -> [f32; 4] {
+    let &[
+        a0,
+        a1,
+        a2,
+        a3,
+        b0,
+        b1,
+        b2,
+        b3,
+        c0,
+        c1,
+        c2,
+        c3,
+        d0,
+        d1,
+        d2,
+        d3,
+    ] = q;
+    [
+        f32::from_le_bytes([a0, a1, a2, a3]),
+        f32::from_le_bytes([b0, b1, b2, b3]),
+        f32::from_le_bytes([c0, c1, c2, c3]),
+        f32::from_le_bytes([d0, d1, d2, d3]),
+    ]
 }
 
 /// `acc = init + x W` for the matrix `w` of `x.len()` rows and `acc.len()` columns (`w`
 /// holds exactly that many values), where `init` is a row of `acc.len()` values (the
 /// biases) or, for `None`, the old `acc`.
+#[cfg(not(feature = "narrow-kernel"))]
 #[inline]
 fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32]) {
     let n = acc.len();
@@ -189,6 +283,60 @@ fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32
     }
 }
 
+/// The kernel for cores without vector registers (feature `narrow-kernel`: Cortex-M,
+/// RISC-V): passes of 4 outputs held in four scalars, then the last `n % 4` outputs one
+/// scalar sum each. Written out by hand so that opt-level "z", which unrolls nothing, still
+/// keeps the sums in registers; at opt-level 3 it also beats the wide passes there, whose
+/// 8-32 sums spill (measured in `docs/embedded.md`).
+#[cfg(feature = "narrow-kernel")]
+#[inline(never)]
+fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32]) {
+    let n = acc.len();
+    let mut j0 = 0;
+    while j0 + 4 <= n {
+        quad_pass(w, x, init, j0, acc);
+        j0 += 4;
+    }
+    while j0 < n {
+        pass::<S, 1>(w, x, init, j0, j0, acc);
+        j0 += 1;
+    }
+}
+
+/// Outputs `j0..j0 + 4` over all rows, in four scalar sums.
+#[cfg(feature = "narrow-kernel")]
+#[inline(always)]
+fn quad_pass<S: Source>(w: S, x: &[f32], init: Option<S::Row>, j0: usize, acc: &mut [f32]) {
+    let n = acc.len();
+    let Some(Ok(dst)) = acc.get_mut(j0..j0 + 4).map(<&mut [f32; 4]>::try_from) else {
+        return;
+    };
+    let Some(a) = init.map_or(Some(*dst), |b| S::quad(b, j0)) else {
+        return;
+    };
+    // Two loops over the rows with the same sums: opt-level 3 unrolls `rows` and keeps
+    // four rows of loads in flight; opt-level "s"/"z" (build.rs sets `gairl_opt_size`)
+    // leaves iterator adaptors out of line, so there a slice steps by one row.
+    #[cfg(gairl_opt_size)]
+    {
+        *dst = w.quad_column(n, j0, x, a);
+    }
+    #[cfg(not(gairl_opt_size))]
+    {
+        let [mut a0, mut a1, mut a2, mut a3] = a;
+        for (row, &xi) in w.rows(n).zip(x) {
+            if let Some([w0, w1, w2, w3]) = S::quad(row, j0) {
+                a0 += xi * w0;
+                a1 += xi * w1;
+                a2 += xi * w2;
+                a3 += xi * w3;
+            }
+        }
+        *dst = [a0, a1, a2, a3];
+    }
+}
+
+#[cfg(not(feature = "narrow-kernel"))]
 /// Vectors of 4 outputs per pass for `n >= 8` outputs: the fewest lanes overall (passes
 /// times vectors, each pass counted as at least 5 vectors, about what it takes to hide the
 /// add latency), the widest on ties. 100 outputs: 5 passes of 20; 128: 4 of 32.
@@ -210,6 +358,7 @@ const fn pass_groups(n: usize) -> usize {
 }
 
 /// All outputs in passes of `W` (`8 <= W <= acc.len()`).
+#[cfg(not(feature = "narrow-kernel"))]
 #[inline(always)]
 fn passes<S: Source, const W: usize>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32]) {
     let n = acc.len();
@@ -265,6 +414,7 @@ fn pass<S: Source, const W: usize>(
 }
 
 /// `N < 8` outputs: one scalar sum each, all in one pass over the rows.
+#[cfg(not(feature = "narrow-kernel"))]
 #[inline(always)]
 fn small<S: Source, const N: usize>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32]) {
     let Ok(a) = <&mut [f32; N]>::try_from(&mut *acc) else {

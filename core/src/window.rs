@@ -49,11 +49,19 @@ pub fn path_window(
 /// State machine: after [`StateWindow::new`] or [`StateWindow::reset`] the window is
 /// *empty*; the first [`StateWindow::push`] fills every row with that state; each later push
 /// drops the oldest row. [`StateWindow::window`] is `None` while empty.
+///
+/// Storage is a mirrored ring: `2n` rows, every state written at row `i` and row `i + n`,
+/// so the window is always the contiguous rows `head .. head + n` (oldest first) and a push
+/// copies one state twice instead of moving the other `n - 1` (no `memmove`, whose code
+/// was 1.5 KB of the firmware). The window's values, and so every sum over them, are the
+/// same as with a shifting buffer.
 #[derive(Debug, Clone)]
 pub struct StateWindow<const CAP: usize> {
-    buf: [f32; CAP],
+    buf: [[f32; CAP]; 2],
     n: usize,
     obs_dim: usize,
+    /// Row of the oldest state, in `0..n`.
+    head: usize,
     empty: bool,
 }
 
@@ -67,9 +75,10 @@ impl<const CAP: usize> StateWindow<CAP> {
             return Err(Error::BadShape("window larger than its storage"));
         }
         Ok(StateWindow {
-            buf: [0.0; CAP],
+            buf: [[0.0; CAP]; 2],
             n,
             obs_dim,
+            head: 0,
             empty: true,
         })
     }
@@ -98,20 +107,25 @@ impl<const CAP: usize> StateWindow<CAP> {
     pub fn push(&mut self, obs: &[f32]) -> Result<(), Error> {
         let d = self.obs_dim;
         error::expect_len(d, obs.len(), error::input_len)?;
-        let total = self.n * d;
-        let Some(win) = self.buf.get_mut(..total) else {
+        let (n, total) = (self.n, self.n * d);
+        let Some(rows) = self.buf.as_flattened_mut().get_mut(..2 * total) else {
             return Err(Error::BadShape("window larger than its storage"));
         };
         if self.empty {
-            for row in win.chunks_exact_mut(d) {
+            for row in rows.chunks_exact_mut(d) {
                 row.copy_from_slice(obs);
             }
+            self.head = 0;
             self.empty = false;
         } else {
-            win.copy_within(d.., 0);
-            if let Some(last) = win.get_mut(total - d..) {
-                last.copy_from_slice(obs);
+            // The oldest row (and its mirror) takes the newest state; the window then
+            // starts one row later.
+            for at in [self.head, self.head + n] {
+                if let Some(row) = rows.get_mut(at * d..(at + 1) * d) {
+                    row.copy_from_slice(obs);
+                }
             }
+            self.head = if self.head + 1 == n { 0 } else { self.head + 1 };
         }
         Ok(())
     }
@@ -121,7 +135,10 @@ impl<const CAP: usize> StateWindow<CAP> {
         if self.empty {
             None
         } else {
-            self.buf.get(..self.n * self.obs_dim)
+            let start = self.head * self.obs_dim;
+            self.buf
+                .as_flattened()
+                .get(start..start + self.n * self.obs_dim)
         }
     }
 }
@@ -150,6 +167,12 @@ mod tests {
         w.push(&[11.0]).unwrap();
         w.push(&[12.0]).unwrap();
         assert_eq!(w.window().unwrap(), &[10.0, 10.0, 11.0, 12.0]);
+        // Around the ring more than once: always the last four, oldest first.
+        for v in 13..=22 {
+            w.push(&[v as f32]).unwrap();
+            let v = v as f32;
+            assert_eq!(w.window().unwrap(), &[v - 3.0, v - 2.0, v - 1.0, v]);
+        }
         assert!(w.push(&[1.0, 2.0]).is_err());
         w.reset();
         w.push(&[5.0]).unwrap();
