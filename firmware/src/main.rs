@@ -38,6 +38,30 @@ static FIXTURES: &[(&str, &[u8], &[u8])] = &[
         include_bytes!("../../fixtures/optiongan.gairl"),
         include_bytes!("../../fixtures/optiongan.golden"),
     ),
+    #[cfg(feature = "fx-mixed-logit")]
+    (
+        "mixed-logit-log-d",
+        include_bytes!("../../fixtures/mixed-logit-log-d.gairl"),
+        include_bytes!("../../fixtures/mixed-logit-log-d.golden"),
+    ),
+    #[cfg(feature = "fx-sigmoid")]
+    (
+        "sigmoid-neg-log",
+        include_bytes!("../../fixtures/sigmoid-neg-log.gairl"),
+        include_bytes!("../../fixtures/sigmoid-neg-log.golden"),
+    ),
+    #[cfg(feature = "fx-cartpole-v1")]
+    (
+        "cartpole-v1-gairl",
+        include_bytes!("../../fixtures/cartpole-v1-gairl.gairl"),
+        include_bytes!("../../fixtures/cartpole-v1-gairl.golden"),
+    ),
+    #[cfg(feature = "fx-mountaincar")]
+    (
+        "mountaincar-gairl",
+        include_bytes!("../../fixtures/mountaincar-gairl.gairl"),
+        include_bytes!("../../fixtures/mountaincar-gairl.golden"),
+    ),
 ];
 
 fn quantity(q: Quantity) -> &'static str {

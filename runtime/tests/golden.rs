@@ -6,7 +6,7 @@
 use gairl_runtime::golden::{Golden, GoldenError, Quantity, verify};
 
 /// `(name, model, golden)` for every fixture in `fixtures/`.
-const FIXTURES: [(&str, &[u8], &[u8]); 4] = [
+const FIXTURES: [(&str, &[u8], &[u8]); 8] = [
     (
         "cartpole-v0-expert",
         include_bytes!("../../fixtures/cartpole-v0-expert.gairl"),
@@ -26,6 +26,26 @@ const FIXTURES: [(&str, &[u8], &[u8]); 4] = [
         "optiongan",
         include_bytes!("../../fixtures/optiongan.gairl"),
         include_bytes!("../../fixtures/optiongan.golden"),
+    ),
+    (
+        "mixed-logit-log-d",
+        include_bytes!("../../fixtures/mixed-logit-log-d.gairl"),
+        include_bytes!("../../fixtures/mixed-logit-log-d.golden"),
+    ),
+    (
+        "sigmoid-neg-log",
+        include_bytes!("../../fixtures/sigmoid-neg-log.gairl"),
+        include_bytes!("../../fixtures/sigmoid-neg-log.golden"),
+    ),
+    (
+        "cartpole-v1-gairl",
+        include_bytes!("../../fixtures/cartpole-v1-gairl.gairl"),
+        include_bytes!("../../fixtures/cartpole-v1-gairl.golden"),
+    ),
+    (
+        "mountaincar-gairl",
+        include_bytes!("../../fixtures/mountaincar-gairl.gairl"),
+        include_bytes!("../../fixtures/mountaincar-gairl.golden"),
     ),
 ];
 
@@ -117,9 +137,11 @@ fn a_flipped_bit_in_an_expected_value_is_detected() {
     for (name, model, golden) in FIXTURES {
         let l = Layout::of(golden);
         let rec = l.first_record();
-        // Record t = 1: observation value 2 (dynamics), its lowest mantissa bit.
+        // Record t = 1: observation value 2 (dynamics; MountainCar's last, 1), its lowest
+        // mantissa bit.
         let r1 = rec + l.record_len();
-        flipped_is_caught(name, model, golden, r1 + 4 * 2, 0, Quantity::Obs);
+        let v = 2.min(l.obs_dim - 1);
+        flipped_is_caught(name, model, golden, r1 + 4 * v, 0, Quantity::Obs);
         // Record t = 0: probability of action 1, lowest bit.
         let probs = rec + 4 * (l.obs_dim + 1);
         flipped_is_caught(name, model, golden, probs + 4, 0, Quantity::Probs);
@@ -133,6 +155,51 @@ fn a_flipped_bit_in_an_expected_value_is_detected() {
             flipped_is_caught(name, model, golden, reward, 0, Quantity::Reward);
             flipped_is_caught(name, model, golden, reward + 8, 0, Quantity::Gate);
         }
+    }
+}
+
+/// The fixtures together exercise every tag a version-1 file can hold: each environment,
+/// each activation (policy or convolutions), each combine mode and each reward form.
+#[test]
+fn the_fixtures_cover_every_env_activation_combine_and_form() {
+    use gairl_core::env::EnvId;
+    use gairl_core::math::Activation;
+    use gairl_core::reward::{Combine, RewardForm};
+    let (mut envs, mut acts, mut combines, mut forms) = (vec![], vec![], vec![], vec![]);
+    for (_, model, _) in FIXTURES {
+        let m = gairl_runtime::load(model).unwrap();
+        envs.push(m.env());
+        if let Some(p) = m.policy() {
+            acts.push(p.shape().activation);
+        }
+        if let Some(r) = m.reward() {
+            acts.push(r.shape().disc.conv_activation);
+            combines.push(r.shape().combine);
+            forms.push(r.shape().form);
+        }
+    }
+    for e in [EnvId::CartPoleV0, EnvId::CartPoleV1, EnvId::MountainCarV0] {
+        assert!(envs.contains(&e), "no fixture in {e:?}");
+    }
+    for a in [
+        Activation::Identity,
+        Activation::Tanh,
+        Activation::Relu,
+        Activation::Sigmoid,
+    ] {
+        assert!(acts.contains(&a), "no fixture with {a:?}");
+    }
+    for c in [
+        Combine::Single,
+        Combine::Mixture,
+        Combine::MixedLogit,
+        Combine::Top1,
+    ] {
+        assert!(combines.contains(&c), "no fixture with {c:?}");
+    }
+    use RewardForm::*;
+    for f in [D, DMinusOne, LogD, NegLogOneMinusD] {
+        assert!(forms.contains(&f), "no fixture with {f:?}");
     }
 }
 

@@ -9,6 +9,7 @@
 use crate::demos;
 use crate::expert::{self, ExpertConfig};
 use crate::fsio;
+use crate::grad::reward_loss::LossKind;
 use crate::irl::{self, Algo, TrainConfig};
 use crate::model::{self, ModelSpec};
 use crate::rng::{Purpose, Streams};
@@ -17,6 +18,7 @@ use anyhow::{Result, bail};
 use gairl_core::env::{Action, Env, EnvId, Environment};
 use gairl_core::math::Activation;
 use gairl_core::policy;
+use gairl_core::reward::RewardForm;
 use gairl_core::window::StateWindow;
 use std::path::Path;
 
@@ -170,6 +172,79 @@ pub fn irl_configs() -> Vec<(&'static str, TrainConfig)> {
     ]
 }
 
+/// The fixtures that cover what the first four do not: the mixed-logit combine, the reward
+/// forms `log D`, `-log(1 - D)` and `D - 1`, the sigmoid activation, CartPole-v1 and
+/// MountainCar-v0. (file stem, configuration); small networks (16-16 policies, 32 hidden
+/// discriminator units), so that they train in a second and fit the 256 KiB flash parts.
+/// The CartPole-v1 run learns from demonstrations recorded in CartPole-v1, the MountainCar
+/// run from those of [`mountaincar_expert_config`]'s expert.
+pub fn coverage_configs() -> Vec<(&'static str, TrainConfig)> {
+    let mut base = TrainConfig {
+        env: "cartpole-v0".into(),
+        seed: 13,
+        iterations: 3,
+        batch_steps: 1000,
+        n_demos: 10,
+        disc_hidden: 32,
+        schedule: Schedule::Fixed {
+            epochs: 2,
+            every: 3,
+        },
+        eval_episodes: 3,
+        ..TrainConfig::default()
+    };
+    base.policy.hidden = [16, 16];
+    let mut sigmoid = TrainConfig {
+        algo: Algo::Gairl,
+        window: 3,
+        reward_form: Some(RewardForm::NegLogOneMinusD),
+        ..base.clone()
+    };
+    sigmoid.policy.activation = Activation::Sigmoid;
+    let mut mixed = TrainConfig {
+        algo: Algo::Mixgan,
+        window: 2,
+        options: 3,
+        reward_form: Some(RewardForm::LogD),
+        ..base.clone()
+    };
+    mixed.loss.kind = LossKind::MixedLogit;
+    vec![
+        ("mixed-logit-log-d", mixed),
+        ("sigmoid-neg-log", sigmoid),
+        (
+            "cartpole-v1-gairl",
+            TrainConfig {
+                env: "cartpole-v1".into(),
+                window: 2,
+                ..base.clone()
+            },
+        ),
+        (
+            "mountaincar-gairl",
+            TrainConfig {
+                env: "mountaincar-v0".into(),
+                window: 2,
+                reward_form: Some(RewardForm::DMinusOne),
+                batch_steps: 800,
+                ..base
+            },
+        ),
+    ]
+}
+
+/// The MountainCar expert the MountainCar fixture learns from: a few iterations of the
+/// recipe's shaping and entropy bonus on a 16-16 policy (a fixture needs bits, not skill).
+pub fn mountaincar_expert_config() -> ExpertConfig {
+    let mut c = ExpertConfig::for_env(EnvId::MountainCarV0);
+    c.seed = 2;
+    c.iterations = 3;
+    c.batch_steps = 1000;
+    c.eval_episodes = 2;
+    c.policy.hidden = [16, 16];
+    c
+}
+
 /// Trains every fixture model into a scratch folder and writes models and golden files
 /// into `out`. Returns the files written.
 pub fn generate(out: &Path) -> Result<Vec<String>> {
@@ -200,9 +275,37 @@ pub fn generate(out: &Path) -> Result<Vec<String>> {
         false,
         "fixtures expert".into(),
     )?;
-    for (stem, cfg) in irl_configs() {
+    let mc_config = mountaincar_expert_config();
+    expert::run(&work.join("mc-expert"), &mc_config, false)?;
+    let mc_spec = model::load(&work.join("mc-expert/policy.gairl"))?;
+    let mc = mc_spec.policy.as_ref().expect("expert has a policy");
+    let mc_demos = demos::record(
+        EnvId::MountainCarV0,
+        &mc.shape,
+        &mc.weights,
+        10,
+        3,
+        false,
+        "fixtures mountaincar expert".into(),
+    )?;
+    let v1_demos = demos::record(
+        EnvId::CartPoleV1,
+        &p.shape,
+        &p.weights,
+        10,
+        3,
+        false,
+        "fixtures expert in cartpole-v1".into(),
+    )?;
+    let runs = irl_configs().into_iter().chain(coverage_configs());
+    for (stem, cfg) in runs {
         let dir = work.join(stem);
-        irl::run(&dir, &cfg, &demos, false)?;
+        let d = match cfg.env.as_str() {
+            "mountaincar-v0" => &mc_demos,
+            "cartpole-v1" => &v1_demos,
+            _ => &demos,
+        };
+        irl::run(&dir, &cfg, d, false)?;
         let bytes = std::fs::read(dir.join("model.gairl"))?;
         let spec = model::load(&dir.join("model.gairl"))?;
         save(&format!("{stem}.gairl"), &bytes)?;
