@@ -10,10 +10,17 @@ the result's bit patterns in hex. FUNC is tanh, expf, log1pf, sigmoid, softplus,
 softmax or a reward form (form-d, form-d-minus-one, form-log-d, form-neg-log-one-minus-d).
 `tests/tests/spec_reference.rs` pipes a sweep
 through it and compares with gairl-core.
+
+`reference.py replay MODEL GOLDEN RECORDS` reads a model file (FORMAT.md sections 1-7)
+and a golden file (fixtures/README.md) and evaluates the policy and the reward model on
+the first RECORDS recorded observations of every episode: probabilities, greedy and
+sampled actions, reward, top option and gate, each compared bit for bit. It prints
+`N values compared, M mismatches` and exits 1 on a mismatch or a refused file.
 """
 import math
 import struct
 import sys
+import zlib
 
 F32_OVERFLOW = 2.0**128 - 2.0**103  # at or above: rounds to infinity
 
@@ -231,7 +238,223 @@ FUNCS = {
 }
 
 
+# ---------------------------------------------------------------- model files (sections 1-7)
+class Reader:
+    """postcard as section 4 uses it: u8, LEB128 varints, options, byte strings."""
+
+    def __init__(self, data):
+        self.data, self.at = data, 0
+
+    def u8(self):
+        if self.at >= len(self.data):
+            raise ValueError("payload ends early")
+        self.at += 1
+        return self.data[self.at - 1]
+
+    def varint(self, max_bytes):
+        v = 0
+        for i in range(max_bytes):
+            b = self.u8()
+            v |= (b & 0x7F) << (7 * i)
+            if b < 0x80:
+                if b == 0 and i > 0:
+                    raise ValueError("non-canonical varint")
+                return v
+        raise ValueError("varint too long")
+
+    def bytes(self):
+        n = self.varint(5)
+        if self.at + n > len(self.data):
+            raise ValueError("payload ends early")
+        self.at += n
+        return self.data[self.at - n:self.at]
+
+    def option(self):
+        tag = self.u8()
+        if tag > 1:
+            raise ValueError("bad option byte")
+        return tag == 1
+
+
+SCHEMA_HASH = 0xB4EB08EA337796A0
+
+
+def f32s(raw):
+    return list(struct.unpack("<%df" % (len(raw) // 4), raw))
+
+
+def parse_model(data):
+    magic, version, reserved, schema, length, crc = struct.unpack("<8sHHQII", data[:28])
+    if magic != b"GAIRLMDL" or version != 1 or reserved != 0 or schema != SCHEMA_HASH:
+        raise ValueError("not a version-1 gairl model")
+    payload = data[28:]
+    if len(payload) != length or zlib.crc32(payload) != crc:
+        raise ValueError("bad length or CRC-32")
+    r = Reader(payload)
+    m = {"env": r.u8(), "obs_dim": r.varint(5), "n_actions": r.varint(5)}
+    r.bytes(), r.bytes(), r.varint(10), r.varint(10)  # metadata
+    m["policy"] = None
+    if r.option():
+        h = (r.varint(5), r.varint(5))
+        m["policy"] = {"hidden": h, "act": r.u8(), "w": f32s(r.bytes())}
+    m["reward"] = None
+    if r.option():
+        rw = {"window": r.varint(5), "filters": (r.varint(5), r.varint(5))}
+        rw.update(conv_act=r.u8(), hidden=r.varint(5), options=r.varint(5))
+        rw.update(combine=r.u8(), form=r.u8(), w=f32s(r.bytes()))
+        m["reward"] = rw
+    if r.at != len(payload):
+        raise ValueError("trailing payload bytes")
+    return m
+
+
+ACTS = {0: lambda x: x, 1: tanh, 2: relu, 3: sigmoid}
+FORM_BY_TAG = [FORMS[k] for k in ("form-d", "form-d-minus-one", "form-log-d", "form-neg-log-one-minus-d")]
+
+
+def dense(w, at, x, out):
+    """Section 7: y[j] = b[j] + x[0] W[0][j] + ..., W input-major, then the biases."""
+    n_in = len(x)
+    b = at + n_in * out
+    y = w[b:b + out]
+    for i, xi in enumerate(x):
+        row = w[at + i * out:at + (i + 1) * out]
+        y = [add(a, mul(xi, wij)) for a, wij in zip(y, row)]
+    return y, b + out
+
+
+def conv1d(w, at, x, length, cin, cout):
+    """Section 7: K[k][c][o], taps k = 0, 1, 2 outer and c inner, padding skipped."""
+    b = at + 3 * cin * cout
+    y = []
+    for t in range(length):
+        acc = w[b:b + cout]
+        for k in range(3):
+            src = t + k - 1
+            if 0 <= src < length:
+                for c in range(cin):
+                    xv = x[src * cin + c]
+                    row = w[at + (k * cin + c) * cout:at + (k * cin + c + 1) * cout]
+                    acc = [add(a, mul(xv, kv)) for a, kv in zip(acc, row)]
+        y.extend(acc)
+    return y, b + cout
+
+
+def disc(w, at, window, rw, d, outputs):
+    n, (f0, f1) = rw["window"], rw["filters"]
+    act = ACTS[rw["conv_act"]]
+    h, at = conv1d(w, at, window, n, d, f0)
+    h = [act(v) for v in h]
+    h, at = conv1d(w, at, h, n, f0, f1)
+    h = [act(v) for v in h]
+    h, at = dense(w, at, h, rw["hidden"])
+    h = [relu(v) for v in h]
+    z, at = dense(w, at, h, outputs)
+    return z, at
+
+
+def policy_probs(m, obs):
+    p = m["policy"]
+    act = ACTS[p["act"]]
+    h, at = dense(p["w"], 0, obs, p["hidden"][0])
+    h = [act(v) for v in h]
+    h, at = dense(p["w"], at, h, p["hidden"][1])
+    h = [act(v) for v in h]
+    z, _ = dense(p["w"], at, h, m["n_actions"])
+    return softmax(z)
+
+
+def greedy(probs):
+    best, bv = 0, -math.inf
+    for i, v in enumerate(probs):
+        if v > bv:
+            best, bv = i, v
+    return best
+
+
+def sample(probs, u):
+    c, last = 0.0, 0
+    for i, v in enumerate(probs):
+        c = add(c, v)
+        if v > 0.0:
+            last = i
+        if u < c:
+            return i
+    return last
+
+
+def reward_value(m, window):
+    """Sections 6, 7 and 12: option logits, the gate, the combine mode, the form."""
+    rw, d = m["reward"], m["obs_dim"]
+    z, at = [], 0
+    for _ in range(rw["options"]):
+        zi, at = disc(rw["w"], at, window, rw, d, 1)
+        z.append(zi[0])
+    g = [1.0]
+    if rw["options"] > 1:
+        g = softmax(disc(rw["w"], at, window, rw, d, rw["options"])[0])
+    form, combine = FORM_BY_TAG[rw["form"]], rw["combine"]
+    top = greedy(g) if rw["options"] > 1 else 0
+    if combine == 0:
+        r = form(z[0])
+    elif combine == 1:
+        r = 0.0
+        for gi, zi in zip(g, z):
+            r = add(r, mul(gi, form(zi)))
+    elif combine == 2:
+        s = 0.0
+        for gi, zi in zip(g, z):
+            s = add(s, mul(gi, zi))
+        r = form(s)
+    else:
+        r = form(z[top])
+    return r, top, g
+
+
+def replay(model_path, golden_path, records):
+    m = parse_model(open(model_path, "rb").read())
+    g = open(golden_path, "rb").read()
+    magic, version, _env, d, na, options, episodes = struct.unpack("<8s6I", g[:32])
+    if magic != b"GAIRLGLD" or version != 1 or d != m["obs_dim"] or na != m["n_actions"]:
+        raise ValueError("golden file does not fit the model")
+    at, compared, bad = 32, 0, []
+    for ep in range(episodes):
+        (steps,) = struct.unpack_from("<I", g, at)
+        at += 4 + 8 * d
+        win = []
+        for t in range(steps + 1):
+            obs = list(struct.unpack_from("<%df" % d, g, at))
+            u, = struct.unpack_from("<f", g, at + 4 * d)
+            at += 4 * (d + 1)
+            want = list(struct.unpack_from("<%dI" % (na + 2), g, at))
+            at += 4 * (na + 2)
+            if options:
+                want += list(struct.unpack_from("<%dI" % (2 + options), g, at))
+                at += 4 * (2 + options)
+            if t >= records:
+                continue
+            probs = policy_probs(m, obs)
+            got = [bits(p) for p in probs] + [greedy(probs), sample(probs, u)]
+            if options:
+                # The backward window, the first state repeated (section 8).
+                win = [obs] * m["reward"]["window"] if t == 0 else win[1:] + [obs]
+                r, top, gate = reward_value(m, [v for s in win for v in s])
+                got += [bits(r), top] + [bits(v) for v in gate]
+            compared += len(want)
+            bad += [(ep, t, i) for i, (a, b) in enumerate(zip(got, want)) if a != b]
+    print("%d values compared, %d mismatches" % (compared, len(bad)))
+    if bad:
+        print("first mismatches (episode, step, value):", bad[:5])
+    return 0 if compared and not bad else 1
+
+
 def main():
+    if len(sys.argv) == 5 and sys.argv[1] == "replay":
+        try:
+            sys.exit(replay(sys.argv[2], sys.argv[3], int(sys.argv[4])))
+        except (ValueError, struct.error, OSError) as e:
+            print("refused:", e)
+            sys.exit(1)
     out = []
     for line in sys.stdin:
         name, *args = line.split()

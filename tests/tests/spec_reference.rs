@@ -1,6 +1,10 @@
 //! `runtime/FORMAT.md` section 12 is complete: `runtime/spec/reference.py`, written from it
 //! with the Python standard library alone, computes `tanh`, `expf`, `log1pf`, `sigmoid`,
 //! `softplus`, `relu`, the softmax and the reward forms with exactly gairl-core's bits over dense sweeps and every special value.
+//! The same script also reads every committed fixture's model and golden file from
+//! FORMAT.md sections 1-8 and `fixtures/README.md` alone and reproduces the recorded
+//! probabilities, actions, rewards and gates: the layers, sums, windows, combine modes and
+//! reward forms are specified completely too.
 //! (Needs `python3` on the PATH, as the machines that run CI have.)
 
 use gairl_core::math;
@@ -170,4 +174,112 @@ fn the_spec_reproduces_the_core_bit_for_bit() {
         "{} values: the spec's reference equals gairl-core",
         cases.len()
     );
+}
+
+const FIXTURES: [&str; 8] = [
+    "cartpole-v0-expert",
+    "gairl-n4",
+    "mixgan",
+    "optiongan",
+    "mixed-logit-log-d",
+    "sigmoid-neg-log",
+    "cartpole-v1-gairl",
+    "mountaincar-gairl",
+];
+
+fn fixture(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fixtures")
+        .join(name)
+}
+
+/// `reference.py replay MODEL GOLDEN RECORDS`: (exit success, its first output line).
+fn replay(model: &std::path::Path, golden: &std::path::Path, records: u32) -> (bool, String) {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../runtime/spec/reference.py");
+    let out = Command::new("python3")
+        .arg(script)
+        .arg("replay")
+        .args([model, golden])
+        .arg(records.to_string())
+        .output()
+        .expect("python3 runs runtime/spec/reference.py");
+    let text = String::from_utf8_lossy(&out.stdout);
+    (
+        out.status.success(),
+        text.lines().next().unwrap_or("").to_string(),
+    )
+}
+
+/// Values the golden file's first `records` records of each episode hold (fixtures/README.md).
+fn expected_values(golden: &[u8], records: usize) -> usize {
+    let h = *gairl_runtime::golden::Golden::parse(golden)
+        .unwrap()
+        .header();
+    let per = h.n_actions + 2 + if h.options > 0 { 2 + h.options } else { 0 };
+    (h.episodes as usize) * records * per
+}
+
+#[test]
+fn the_spec_alone_replays_every_fixture() {
+    // Three records per episode: the window's fill at t = 0 and two shifts; every fixture
+    // (2 cores: two at a time).
+    let records = 3;
+    let results: Vec<(&str, bool, String)> = std::thread::scope(|s| {
+        let handles: Vec<_> = FIXTURES
+            .chunks(4)
+            .map(|names| {
+                s.spawn(move || {
+                    names
+                        .iter()
+                        .map(|n| {
+                            let model = fixture(&format!("{n}.gairl"));
+                            let golden = fixture(&format!("{n}.golden"));
+                            let (ok, line) = replay(&model, &golden, records);
+                            (*n, ok, line)
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    });
+    for (name, ok, line) in &results {
+        let golden = std::fs::read(fixture(&format!("{name}.golden"))).unwrap();
+        let want = expected_values(&golden, records as usize);
+        assert!(ok, "{name}: {line}");
+        assert_eq!(
+            *line,
+            format!("{want} values compared, 0 mismatches"),
+            "{name}"
+        );
+        println!("{name}: {line}");
+    }
+}
+
+#[test]
+fn a_flipped_bit_in_a_fixture_fails_the_spec_replay() {
+    let dir = std::env::temp_dir().join(format!("gairl-spec-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = fixture("mixed-logit-log-d.gairl");
+    let mut golden = std::fs::read(fixture("mixed-logit-log-d.golden")).unwrap();
+    // Episode 0, record 0 (after the 32-byte header, T and 4 f64): obs[4], u, then the
+    // probability of action 0, whose lowest bit is flipped.
+    let at = 32 + 4 + 8 * 4 + 4 * 5;
+    golden[at] ^= 1;
+    let bad = dir.join("bad.golden");
+    std::fs::write(&bad, &golden).unwrap();
+    let (ok, line) = replay(&model, &bad, 1);
+    assert!(!ok, "a flipped probability bit passed: {line}");
+    assert!(line.ends_with(" 1 mismatches"), "{line}");
+    // A damaged model file is refused, not replayed.
+    let mut m = std::fs::read(&model).unwrap();
+    m[40] ^= 0x10;
+    let bad_model = dir.join("bad.gairl");
+    std::fs::write(&bad_model, &m).unwrap();
+    let (ok, line) = replay(&bad_model, &fixture("mixed-logit-log-d.golden"), 1);
+    assert!(!ok && line.starts_with("refused"), "{line}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
