@@ -66,48 +66,45 @@ pub(crate) struct RewardWire<'a> {
     pub weights: Bytes<'a>,
 }
 
-/// A postcard output that compares what it is given with existing bytes instead of
-/// storing them: re-encoding a decoded payload through it tells, without allocating,
-/// whether the file was in canonical form.
-pub(crate) struct Compare<'a> {
-    rest: &'a [u8],
-    same: bool,
+/// Bytes of the minimal LEB128 varint of `v`.
+const fn varint_len(v: u64) -> usize {
+    let mut n = 1;
+    let mut v = v >> 7;
+    while v != 0 {
+        n += 1;
+        v >>= 7;
+    }
+    n
 }
 
-impl<'a> Compare<'a> {
-    pub fn new(expected: &'a [u8]) -> Self {
-        Compare {
-            rest: expected,
-            same: true,
-        }
-    }
+/// A byte string's length on disk: its minimal count, then the bytes.
+const fn bytes_len(n: usize) -> usize {
+    varint_len(n as u64) + n
 }
 
-impl postcard::ser_flavors::Flavor for Compare<'_> {
-    /// `true` when the output equalled the expected bytes exactly.
-    type Output = bool;
-
-    fn try_extend(&mut self, data: &[u8]) -> postcard::Result<()> {
-        match self.rest.split_at_checked(data.len()) {
-            Some((head, tail)) if head == data => self.rest = tail,
-            _ => {
-                self.same = false;
-                self.rest = &[];
-            }
-        }
-        Ok(())
+/// The length of `p`'s canonical (minimal-varint) encoding.
+fn canonical_len(p: &Payload<'_>) -> usize {
+    let v = |x: u32| varint_len(x as u64);
+    let m = &p.meta;
+    let mut n = 1 + v(p.obs_dim) + v(p.n_actions);
+    n += bytes_len(m.algorithm.len()) + bytes_len(m.trainer_version.len());
+    n += varint_len(m.seed) + varint_len(m.iterations);
+    n += 2; // the two option tags
+    if let Some(w) = &p.policy {
+        n += v(w.hidden[0]) + v(w.hidden[1]) + 1 + bytes_len(w.weights.0.len());
     }
-
-    fn try_push(&mut self, data: u8) -> postcard::Result<()> {
-        self.try_extend(&[data])
+    if let Some(w) = &p.reward {
+        n += v(w.window) + v(w.filters[0]) + v(w.filters[1]) + 1 + v(w.hidden) + v(w.options);
+        n += 2 + bytes_len(w.weights.0.len());
     }
-
-    fn finalize(self) -> postcard::Result<bool> {
-        Ok(self.same && self.rest.is_empty())
-    }
+    n
 }
 
-/// Whether `payload` is the canonical postcard encoding of `p`.
+/// Whether `payload`, which decoded to `p` with nothing left over, is `p`'s canonical
+/// encoding. Only varints can be longer than they need (every other field is raw bytes or
+/// a one-byte tag), and a longer varint decodes to the same value, so the payload is
+/// canonical exactly when its length is the minimal one: no re-encoding needed (which
+/// linked postcard's serializer into every firmware).
 pub(crate) fn is_canonical(p: &Payload<'_>, payload: &[u8]) -> bool {
-    postcard::serialize_with_flavor(p, Compare::new(payload)).unwrap_or(false)
+    canonical_len(p) == payload.len()
 }

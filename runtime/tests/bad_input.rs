@@ -159,6 +159,40 @@ fn payload_encoding_errors() {
     );
 }
 
+/// Every varint of the payload, made one byte longer than it needs (same value), is
+/// refused as non-canonical; the untouched payload loads. (The check compares the payload's
+/// length with the minimal encoding's: this proves it sees every varint field.)
+#[test]
+fn every_varint_must_be_minimal() {
+    assert_eq!(edit(|_| {}), Ok(()));
+    let varints = [
+        at::OBS_DIM,
+        at::N_ACTIONS,
+        at::ALGORITHM_LEN,
+        at::VERSION_LEN,
+        at::SEED,
+        at::SEED + 1,
+        at::POLICY_HIDDEN0,
+        at::POLICY_HIDDEN0 + 1,
+        at::POLICY_WEIGHTS_LEN,
+        at::REWARD_WINDOW,
+        at::REWARD_WINDOW + 1,
+        at::REWARD_WINDOW + 2,
+        at::REWARD_CONV_ACTIVATION + 1,
+        at::REWARD_OPTIONS,
+        at::REWARD_WEIGHTS_LEN,
+    ];
+    for pos in varints {
+        let got = edit(|p| {
+            // The varint's last byte gets a continuation bit and a zero group after it.
+            let end = (pos..).find(|&i| p[i] < 0x80).unwrap();
+            let b = p[end];
+            p.splice(end..end + 1, [b | 0x80, 0x00]);
+        });
+        assert_eq!(got, Err(LoadError::NonCanonical), "varint at {pos}");
+    }
+}
+
 #[test]
 fn unknown_tags() {
     assert_eq!(edit(|p| p[at::ENV] = 9), Err(LoadError::UnknownEnv(9)));
