@@ -1,4 +1,4 @@
-//! Parameter counts in `u64` with checked arithmetic.
+//! Parameter counts with checked arithmetic: u32 per network, u64 for the whole model.
 //!
 //! The core's `param_count()`s are `usize` `const fn`s that assume the product of the sizes
 //! fits: true on 64-bit hosts, but a reward model of 4096 options with 4096-wide layers
@@ -12,18 +12,22 @@ use gairl_core::layers::KERNEL;
 use gairl_core::policy::PolicyShape;
 use gairl_core::reward::RewardShape;
 
-fn u(v: usize) -> u64 {
-    v as u64
+// Each network's count is taken in u32 (checked): with every size at most 4096 it is below
+// 2^28, and 32-bit products are cheap on a Cortex-M, where u64
+// ones are library calls. Only `options * disc` needs u64 (it can reach 2^40).
+
+fn u(v: usize) -> Option<u32> {
+    u32::try_from(v).ok()
 }
 
 /// `input * output + output`, [`gairl_core::layers::Dense::param_count`].
-fn dense(input: u64, output: u64) -> Option<u64> {
+fn dense(input: u32, output: u32) -> Option<u32> {
     input.checked_mul(output)?.checked_add(output)
 }
 
 /// `KERNEL * in_ch * out_ch + out_ch`, [`gairl_core::layers::Conv1d::param_count`].
-fn conv(in_ch: u64, out_ch: u64) -> Option<u64> {
-    u(KERNEL)
+fn conv(in_ch: u32, out_ch: u32) -> Option<u32> {
+    u(KERNEL)?
         .checked_mul(in_ch)?
         .checked_mul(out_ch)?
         .checked_add(out_ch)
@@ -31,25 +35,27 @@ fn conv(in_ch: u64, out_ch: u64) -> Option<u64> {
 
 /// [`PolicyShape::param_count`] without overflow.
 pub(crate) fn policy_params(s: &PolicyShape) -> Option<u64> {
-    let [h0, h1] = s.hidden.map(u);
-    dense(u(s.obs_dim), h0)?
+    let (h0, h1) = (u(s.hidden[0])?, u(s.hidden[1])?);
+    let n = dense(u(s.obs_dim)?, h0)?
         .checked_add(dense(h0, h1)?)?
-        .checked_add(dense(h1, u(s.n_actions))?)
+        .checked_add(dense(h1, u(s.n_actions)?)?)?;
+    Some(u64::from(n))
 }
 
 /// [`DiscShape::param_count`] without overflow.
 pub(crate) fn disc_params(d: &DiscShape) -> Option<u64> {
-    let [f0, f1] = d.filters.map(u);
-    let flat = u(d.window).checked_mul(f1)?;
-    conv(u(d.obs_dim), f0)?
+    let (f0, f1, hidden) = (u(d.filters[0])?, u(d.filters[1])?, u(d.hidden)?);
+    let flat = u(d.window)?.checked_mul(f1)?;
+    let n = conv(u(d.obs_dim)?, f0)?
         .checked_add(conv(f0, f1)?)?
-        .checked_add(dense(flat, u(d.hidden))?)?
-        .checked_add(dense(u(d.hidden), u(d.outputs))?)
+        .checked_add(dense(flat, hidden)?)?
+        .checked_add(dense(hidden, u(d.outputs)?)?)?;
+    Some(u64::from(n))
 }
 
 /// [`RewardShape::param_count`] without overflow.
 pub(crate) fn reward_params(r: &RewardShape) -> Option<u64> {
-    let options = disc_params(&r.disc)?.checked_mul(u(r.options))?;
+    let options = disc_params(&r.disc)?.checked_mul(r.options as u64)?;
     let gate = if r.has_gate() {
         disc_params(&r.gate())?
     } else {
@@ -99,5 +105,32 @@ mod tests {
             r.validate().unwrap();
             assert_eq!(reward_params(&r), Some(r.param_count() as u64));
         }
+    }
+
+    #[test]
+    fn the_largest_sizes_are_counted_not_wrapped() {
+        // Every size 4096: a discriminator of 3*4096^2 + 4096 + 3*4096^2 + 4096 +
+        // (4096^2 + 4096) + (4096 + 1) values, times 4096 options, plus the gate (4096 outputs).
+        let m = 4096usize;
+        let disc = DiscShape {
+            window: 1,
+            obs_dim: m,
+            filters: [m, m],
+            conv_activation: Activation::Identity,
+            hidden: m,
+            outputs: 1,
+        };
+        let r = RewardShape {
+            disc,
+            options: m,
+            combine: Combine::Top1,
+            form: RewardForm::D,
+        };
+        // (validate refuses it for its total; the count must still be exact, not wrapped.)
+        let m = m as u64;
+        let one = 2 * (3 * m * m + m) + (m * m + m) + (m + 1);
+        let gate = 2 * (3 * m * m + m) + (m * m + m) + (m * m + m);
+        assert_eq!(reward_params(&r), Some(m * one + gate));
+        assert!(reward_params(&r).unwrap() > u64::from(u32::MAX));
     }
 }

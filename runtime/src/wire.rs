@@ -108,3 +108,20 @@ fn canonical_len(p: &Payload<'_>) -> usize {
 pub(crate) fn is_canonical(p: &Payload<'_>, payload: &[u8]) -> bool {
     canonical_len(p) == payload.len()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn varint_lengths_are_minimal_leb128() {
+        let mut buf = [0u8; 10];
+        let edges = (0..64).flat_map(|b| [(1u64 << b) - 1, 1u64 << b, (1u64 << b) + 1]);
+        for v in edges.chain([u64::MAX]) {
+            // postcard's own encoder writes the minimal form.
+            let n = postcard::to_slice(&v, &mut buf).unwrap().len();
+            assert_eq!(varint_len(v), n, "{v:#x}");
+        }
+        assert_eq!(bytes_len(300), 2 + 300);
+    }
+}
