@@ -258,6 +258,23 @@ for t in "${BARE[@]}"; do
   fpu=$(grep -h "^fpu:" "$LOGS"/fw-"$t"-*.txt 2>/dev/null | head -1)
   record "$t: firmware golden replay" $status "$passed values passed, $failed failed in $n build(s), $(elapsed $s); ${fpu:-no fpu line}"
 done
+# The size profile (opt-level "z") takes the kernel's other loop form (core/build.rs): replay
+# every fixture with it too, on the Cortex-M4F.
+t=thumbv7em-none-eabihf
+if [[ " ${BARE[*]} " == *" $t "* ]]; then
+  s=$(date +%s) status=pass
+  elf=$LOGS/fw-$t-size.elf out=$LOGS/fw-$t-size.txt
+  if (cd "$FW" && cargo build --profile size --target "$t" --bin gairl-firmware) >"$LOGS/build-fw-$t-size.log" 2>&1; then
+    cp "$TD/$t/size/gairl-firmware" "$elf"
+    qemu_run "$elf" "$out" $(machine "$t") || status=fail
+  else
+    tail -20 "$LOGS/build-fw-$t-size.log"
+    status=fail
+  fi
+  line=$(grep -E "^firmware $t: [0-9]+ passed, 0 failed$" "$out" 2>/dev/null)
+  [ -n "$line" ] || { status=fail; cat "$out" 2>/dev/null; }
+  record "$t: firmware golden replay (opt z)" $status "${line#firmware $t: }, $(elapsed $s)"
+fi
 fi
 
 # ---------------------------------------------------------------- footprint probe

@@ -133,6 +133,9 @@ trait Source: Copy {
     /// opt-level "z" leaves out of line).
     #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
     fn quad_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 4]) -> [f32; 4];
+    /// The same for 8 outputs `j0..j0 + 8` (half the loop overhead per product).
+    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
+    fn oct_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 8]) -> [f32; 8];
 }
 
 impl<'a> Source for &'a [f32] {
@@ -174,6 +177,37 @@ impl<'a> Source for &'a [f32] {
             rest = rest.get(n..).unwrap_or(&[]);
         }
         [a0, a1, a2, a3]
+    }
+
+    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
+    #[inline(always)]
+    fn oct_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 8]) -> [f32; 8] {
+        let [
+            mut a0,
+            mut a1,
+            mut a2,
+            mut a3,
+            mut a4,
+            mut a5,
+            mut a6,
+            mut a7,
+        ] = a;
+        let mut rest = self.get(j0..).unwrap_or(&[]);
+        for &xi in x {
+            let Some((&[w0, w1, w2, w3, w4, w5, w6, w7], _)) = rest.split_first_chunk::<8>() else {
+                break;
+            };
+            a0 += xi * w0;
+            a1 += xi * w1;
+            a2 += xi * w2;
+            a3 += xi * w3;
+            a4 += xi * w4;
+            a5 += xi * w5;
+            a6 += xi * w6;
+            a7 += xi * w7;
+            rest = rest.get(n..).unwrap_or(&[]);
+        }
+        [a0, a1, a2, a3, a4, a5, a6, a7]
     }
 }
 
@@ -220,6 +254,42 @@ impl<'a> Source for LeSource<'a> {
             rest = rest.get(stride..).unwrap_or(&[]);
         }
         [a0, a1, a2, a3]
+    }
+
+    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
+    #[inline(always)]
+    fn oct_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 8]) -> [f32; 8] {
+        let [
+            mut a0,
+            mut a1,
+            mut a2,
+            mut a3,
+            mut a4,
+            mut a5,
+            mut a6,
+            mut a7,
+        ] = a;
+        let mut rest = self.0.get(4 * j0..).unwrap_or(&[]);
+        let stride = 4 * n;
+        for &xi in x {
+            let Some((lo, tail)) = rest.split_first_chunk::<16>() else {
+                break;
+            };
+            let Some(hi) = tail.first_chunk::<16>() else {
+                break;
+            };
+            let ([w0, w1, w2, w3], [w4, w5, w6, w7]) = (quad_le(lo), quad_le(hi));
+            a0 += xi * w0;
+            a1 += xi * w1;
+            a2 += xi * w2;
+            a3 += xi * w3;
+            a4 += xi * w4;
+            a5 += xi * w5;
+            a6 += xi * w6;
+            a7 += xi * w7;
+            rest = rest.get(stride..).unwrap_or(&[]);
+        }
+        [a0, a1, a2, a3, a4, a5, a6, a7]
     }
 }
 
@@ -293,6 +363,11 @@ fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32
 fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32]) {
     let n = acc.len();
     let mut j0 = 0;
+    #[cfg(gairl_opt_size)]
+    while j0 + 8 <= n {
+        oct_pass(w, x, init, j0, acc);
+        j0 += 8;
+    }
     while j0 + 4 <= n {
         quad_pass(w, x, init, j0, acc);
         j0 += 4;
@@ -301,6 +376,24 @@ fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32
         pass::<S, 1>(w, x, init, j0, j0, acc);
         j0 += 1;
     }
+}
+
+/// Outputs `j0..j0 + 8` over all rows, in eight scalar sums (opt-level "s"/"z").
+#[cfg(gairl_opt_size)]
+#[inline(always)]
+fn oct_pass<S: Source>(w: S, x: &[f32], init: Option<S::Row>, j0: usize, acc: &mut [f32]) {
+    let n = acc.len();
+    let Some(Ok(dst)) = acc.get_mut(j0..j0 + 8).map(<&mut [f32; 8]>::try_from) else {
+        return;
+    };
+    let a = match init {
+        Some(b) => match (S::quad(b, j0), S::quad(b, j0 + 4)) {
+            (Some([b0, b1, b2, b3]), Some([b4, b5, b6, b7])) => [b0, b1, b2, b3, b4, b5, b6, b7],
+            _ => return,
+        },
+        None => *dst,
+    };
+    *dst = w.oct_column(n, j0, x, a);
 }
 
 /// Outputs `j0..j0 + 4` over all rows, in four scalar sums.
