@@ -354,10 +354,10 @@ fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32
 }
 
 /// The kernel for cores without vector registers (feature `narrow-kernel`: Cortex-M,
-/// RISC-V): passes of 4 outputs held in four scalars, then the last `n % 4` outputs one
-/// scalar sum each. Written out by hand so that opt-level "z", which unrolls nothing, still
-/// keeps the sums in registers; at opt-level 3 it also beats the wide passes there, whose
-/// 8-32 sums spill (measured in `docs/embedded.md`).
+/// RISC-V): passes of 4 outputs held in four scalars (at opt-level "s"/"z" passes of 8
+/// first), then the last outputs one scalar sum each. Written out by hand so that
+/// opt-level "z", which unrolls nothing, still keeps the sums in registers; at opt-level 3
+/// it also beats the wide passes there, whose 8-32 sums spill (`docs/embedded.md`).
 #[cfg(feature = "narrow-kernel")]
 #[inline(never)]
 fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32]) {
