@@ -51,6 +51,7 @@
 pub mod discriminator;
 pub mod env;
 pub mod error;
+pub mod int8;
 pub mod layers;
 pub mod math;
 pub mod params;
