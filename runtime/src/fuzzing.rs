@@ -103,6 +103,7 @@ pub fn load_and_eval(data: &[u8]) -> Outcome {
         }
     }
     let Ok(model) = load(&file) else {
+        int8_eval(&file, &mut rng, steps, &mut out);
         return out;
     };
     out.loaded = true;
@@ -220,4 +221,50 @@ fn run_reward<const W: usize, const S: usize>(
         }
     }
     ok
+}
+
+/// An int8 (version 2) file: loads or not without a panic; a loaded one re-encodes to its
+/// own bytes, and its runners give valid actions and options.
+fn int8_eval(file: &[u8], rng: &mut Rng, steps: usize, out: &mut Outcome) {
+    use crate::int8::{PaperQPolicyRunner, PaperQRewardRunner, encode, load, wire::QPayload};
+    let Ok(model) = load(file) else {
+        return;
+    };
+    out.loaded = true;
+    if let Some(payload) = file.get(HEADER_LEN..) {
+        let p: Result<QPayload<'_>, _> = postcard::from_bytes(payload);
+        let again = p.ok().and_then(|p| encode(&p).ok());
+        assert_eq!(
+            again.as_deref(),
+            Some(file),
+            "re-encoding changed the int8 file"
+        );
+    }
+    let mut obs = [0.0f32; 8];
+    if let Some(mut r) = model.policy.and_then(|p| PaperQPolicyRunner::new(p).ok()) {
+        let n = model.env.n_actions();
+        for _ in 0..steps {
+            let len = observation(rng, model.env.obs_dim(), &mut obs);
+            if let Ok(a) = r.act(&obs[..len]) {
+                assert!(a < n);
+                out.policy_steps += 1;
+            }
+            if let Ok(a) = r.act_sampled(&obs[..len], rng.uniform()) {
+                assert!(a < n);
+            }
+        }
+    }
+    if let Some(mut r) = model.reward.and_then(|q| PaperQRewardRunner::new(q).ok()) {
+        let options = model.reward.map_or(0, |q| q.shape.options);
+        r.reset();
+        assert_eq!(r.value().err(), Some(EvalError::NoObservation));
+        for _ in 0..steps {
+            let len = observation(rng, model.env.obs_dim(), &mut obs);
+            let _ = r.observe(&obs[..len]);
+            if let Ok(v) = r.value() {
+                assert!(v.top_option < options);
+                out.reward_steps += 1;
+            }
+        }
+    }
 }

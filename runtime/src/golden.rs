@@ -207,7 +207,7 @@ fn take_u32(rest: &mut &[u8], base: usize, total: usize) -> Result<u32, GoldenEr
     take(rest, 4, base, total).map(le32)
 }
 
-fn sat32(v: usize) -> u32 {
+pub(crate) fn sat32(v: usize) -> u32 {
     u32::try_from(v).unwrap_or(u32::MAX)
 }
 
@@ -487,14 +487,21 @@ impl Report {
         self.mismatches == 0 && self.checked > 0
     }
 
-    fn compare(&mut self, at: (u32, u32), what: Quantity, index: usize, expected: u32, got: u32) {
+    pub(crate) fn compare(
+        &mut self,
+        at: (u32, u32),
+        what: Quantity,
+        index: usize,
+        expected: u32,
+        got: u32,
+    ) {
         self.checked = self.checked.saturating_add(1);
         if expected != got {
             self.mismatch(at, what, index, expected, got);
         }
     }
 
-    fn compare_f32(
+    pub(crate) fn compare_f32(
         &mut self,
         at: (u32, u32),
         what: Quantity,
@@ -515,7 +522,13 @@ impl Report {
 
     /// Compares a recorded run of floats with computed ones; a length difference counts
     /// one mismatch per missing or extra value.
-    fn compare_f32s(&mut self, at: (u32, u32), what: Quantity, expected: F32s<'_>, got: &[f32]) {
+    pub(crate) fn compare_f32s(
+        &mut self,
+        at: (u32, u32),
+        what: Quantity,
+        expected: F32s<'_>,
+        got: &[f32],
+    ) {
         let n = expected.len().max(got.len());
         for i in 0..n {
             match (expected.get(i), got.get(i)) {
@@ -530,7 +543,7 @@ impl Report {
     }
 
     /// A failed call where `count` values were expected.
-    fn failed(&mut self, at: (u32, u32), count: usize) {
+    pub(crate) fn failed(&mut self, at: (u32, u32), count: usize) {
         for i in 0..count.max(1) {
             self.checked = self.checked.saturating_add(1);
             self.mismatch(at, Quantity::Failed, i, 0, u32::MAX);

@@ -73,6 +73,12 @@ impl Header {
     /// field, schema hash. The payload length and checksum are read but not checked (see
     /// [`Header::payload`]).
     pub fn parse(bytes: &[u8]) -> Result<Header, LoadError> {
+        Header::parse_as(bytes, VERSION, SCHEMA_HASH)
+    }
+
+    /// [`Header::parse`] for a reader of format `version` with schema hash `schema_hash`
+    /// (the int8 format's reader, [`crate::int8`], is version 2).
+    pub fn parse_as(bytes: &[u8], version: u16, schema_hash: u64) -> Result<Header, LoadError> {
         if bytes.len() < HEADER_LEN {
             return Err(LoadError::Truncated {
                 needed: HEADER_LEN as u64,
@@ -89,19 +95,19 @@ impl Header {
             payload_len: u32::from_le_bytes(field(bytes, 20)),
             payload_crc: u32::from_le_bytes(field(bytes, 24)),
         };
-        if h.version != VERSION {
+        if h.version != version {
             return Err(LoadError::UnsupportedVersion {
                 found: h.version,
-                supported: VERSION,
+                supported: version,
             });
         }
         if h.reserved != 0 {
             return Err(LoadError::Reserved(h.reserved));
         }
-        if h.schema_hash != SCHEMA_HASH {
+        if h.schema_hash != schema_hash {
             return Err(LoadError::SchemaMismatch {
                 found: h.schema_hash,
-                expected: SCHEMA_HASH,
+                expected: schema_hash,
             });
         }
         Ok(h)

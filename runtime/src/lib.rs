@@ -63,6 +63,7 @@ pub mod fuzzing;
 #[cfg_attr(docsrs, doc(cfg(feature = "golden")))]
 pub mod golden;
 pub mod header;
+pub mod int8;
 pub mod model;
 pub mod policy;
 pub mod presets;

@@ -114,7 +114,11 @@ pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
     })
 }
 
-fn same_as_env(what: &'static str, expected: usize, found: u32) -> Result<(), LoadError> {
+pub(crate) fn same_as_env(
+    what: &'static str,
+    expected: usize,
+    found: u32,
+) -> Result<(), LoadError> {
     if expected as u64 == u64::from(found) {
         Ok(())
     } else {
@@ -126,7 +130,7 @@ fn same_as_env(what: &'static str, expected: usize, found: u32) -> Result<(), Lo
     }
 }
 
-fn meta(m: MetaWire<'_>) -> Result<Meta<'_>, LoadError> {
+pub(crate) fn meta(m: MetaWire<'_>) -> Result<Meta<'_>, LoadError> {
     for (field, s) in [
         ("algorithm", m.algorithm),
         ("trainer_version", m.trainer_version),
@@ -148,11 +152,11 @@ fn meta(m: MetaWire<'_>) -> Result<Meta<'_>, LoadError> {
 
 /// A file size as `usize`; one too large for this target saturates, and the core's
 /// `MAX_DIM` check then refuses it.
-fn dim(v: u32) -> usize {
+pub(crate) fn dim(v: u32) -> usize {
     usize::try_from(v).unwrap_or(usize::MAX)
 }
 
-fn activation(tag: u8) -> Result<Activation, LoadError> {
+pub(crate) fn activation(tag: u8) -> Result<Activation, LoadError> {
     Activation::from_tag(tag).ok_or(LoadError::UnknownActivation(tag))
 }
 
