@@ -32,6 +32,7 @@ pub mod outputs;
 pub mod par;
 pub mod pg;
 pub mod plot;
+pub mod quantize;
 pub mod rng;
 pub mod rollout;
 pub mod run;
