@@ -317,6 +317,29 @@ for t in "${BARE[@]}"; do
   done
 done
 
+# ---------------------------------------------------------------- int8 path
+phase "int8: golden replay + footprint probe"
+# Every int8 fixture replayed on each bare-metal target (fixtures/int8/, all four fit
+# the 256 KiB parts), and the int8 probe's instructions per step (firmware/src/bin/step_int8.rs).
+for t in "${BARE[@]}"; do
+  s=$(date +%s)
+  status=pass
+  log=$LOGS/build-int8-$t.log
+  if ! (cd "$FW" && cargo build --release --target "$t" --bin golden_int8 --bin step_int8) >"$log" 2>&1; then
+    tail -20 "$log"
+    record "$t: int8 golden replay + probe" fail "build failed"
+    continue
+  fi
+  out=$LOGS/int8-golden-$t.txt
+  qemu_run "$TD/$t/release/golden_int8" "$out" $(machine "$t") || status=fail
+  line=$(grep -E "^firmware-int8 $t: [0-9]+ passed, 0 failed$" "$out") || status=fail
+  [ $status = pass ] || cat "$out"
+  qemu_run "$TD/$t/release/step_int8" "$LOGS/int8-step-$t.txt" $(machine "$t") || status=fail
+  read -r ip ir is <<<"$(count_insns "$TD/$t/release/step_int8" $(machine "$t"))"
+  echo "| $t | int8 release | - | $(stat -c %s fixtures/int8/gairl-n4.gairl) | - | - | - | - | - | - | $ip / $ir / $is |" >>"$FOOT"
+  record "$t: int8 golden replay + probe" $status "${line#firmware-int8 $t: }; step $is instructions, $(elapsed $s)"
+done
+
 # ---------------------------------------------------------------- training check
 phase "training check: aarch64 vs $HOST"
 # The trainer built for both architectures with the same settings (release without LTO and

@@ -49,18 +49,27 @@ impl QLinear<'_> {
     }
 
     /// Adds rows `row0..row0 + x.len()` of the weights times `x - zp` to `acc` (`zp` holds
-    /// the zero point of each value of `x`).
+    /// the zero point of each value of `x`). Outputs go in blocks of 8, then 4, then 1,
+    /// each block's sums kept in registers over all rows (integer sums: any order gives
+    /// the same bits).
     #[inline(always)]
     fn rows(&self, row0: usize, x: &[i8], zp: &[u8], acc: &mut [i32]) {
         let n = acc.len();
         let Some(w) = self.weights.get(row0 * n..(row0 + x.len()) * n) else {
             return;
         };
-        for ((row, &xi), &z) in w.chunks_exact(n).zip(x).zip(zp) {
-            let v = i32::from(xi) - i32::from(z as i8);
-            for (a, &wj) in acc.iter_mut().zip(row) {
-                *a = a.wrapping_add(v.wrapping_mul(i32::from(wj as i8)));
-            }
+        let mut j0 = 0;
+        while j0 + 8 <= n {
+            block::<8>(w, n, j0, x, zp, acc);
+            j0 += 8;
+        }
+        if j0 + 4 <= n {
+            block::<4>(w, n, j0, x, zp, acc);
+            j0 += 4;
+        }
+        while j0 < n {
+            block::<1>(w, n, j0, x, zp, acc);
+            j0 += 1;
         }
     }
 
@@ -84,6 +93,24 @@ impl QLinear<'_> {
             }
         }
     }
+}
+
+/// Outputs `j0..j0 + W` of `acc += (x - zp) w` over all rows of `w` (`n` values each).
+#[inline(always)]
+fn block<const W: usize>(w: &[u8], n: usize, j0: usize, x: &[i8], zp: &[u8], acc: &mut [i32]) {
+    let Some(Ok(a)) = acc.get_mut(j0..j0 + W).map(<&mut [i32; W]>::try_from) else {
+        return;
+    };
+    let mut s = *a;
+    for ((row, &xi), &z) in w.chunks_exact(n).zip(x).zip(zp) {
+        let v = i32::from(xi) - i32::from(z as i8);
+        if let Some(r) = row.get(j0..j0 + W) {
+            for j in 0..W {
+                s[j] = s[j].wrapping_add(v.wrapping_mul(i32::from(r[j] as i8)));
+            }
+        }
+    }
+    *a = s;
 }
 
 /// A hidden layer's output stage: requantise each accumulator with its multiplier and
@@ -111,15 +138,16 @@ impl QOutput<'_> {
             Activation::Relu => self.zp,
             _ => -128,
         };
-        let table = matches!(self.activation, Activation::Tanh | Activation::Sigmoid);
-        for (j, (o, &a)) in out.iter_mut().zip(acc).enumerate() {
-            let m = u32_at(self.mult, j) as i32;
-            let q = to_i8(requantize(a, m, i8_at(self.shift, j)), self.zp, floor);
-            *o = if table {
-                i8_at(self.table, (i32::from(q) + 128) as usize)
-            } else {
-                q
-            };
+        let table = match self.activation {
+            Activation::Tanh | Activation::Sigmoid => <&[u8; 256]>::try_from(self.table).ok(),
+            _ => None,
+        };
+        let per_out = out.iter_mut().zip(acc).zip(self.mult.chunks_exact(4));
+        for (((o, &a), m), &sh) in per_out.zip(self.shift) {
+            let m = i32::from_le_bytes([m[0], m[1], m[2], m[3]]);
+            let q = to_i8(requantize(a, m, sh as i8), self.zp, floor);
+            // `q + 128` as an index: the byte of `q` with its sign bit flipped.
+            *o = table.map_or(q, |t| t[usize::from(q as u8 ^ 0x80)] as i8);
         }
     }
 }
@@ -152,6 +180,36 @@ mod tests {
         l.dense(&[4, 0], &mut acc);
         // x - zp = [3, 2]: acc0 = 10 + 3*2 + 2*3 = 22; acc1 = -5 - 3 + 8 = 0
         assert_eq!(acc, [22, 0]);
+    }
+
+    #[test]
+    fn blocked_dense_equals_the_naive_loop() {
+        let mut w = [0u8; 7 * 21];
+        for (i, v) in w.iter_mut().enumerate() {
+            *v = (i as u32).wrapping_mul(2_654_435_761).to_le_bytes()[3];
+        }
+        let x = [127i8, -128, 5, -7, 0, 99, -1];
+        let zp = [3u8, 250, 0, 1, 128, 7, 127];
+        for n in [1, 3, 4, 5, 8, 9, 12, 13, 16, 21] {
+            let w = &w[..7 * n];
+            let mut bias = [0u8; 4 * 21];
+            bias[..4].copy_from_slice(&(-1000i32).to_le_bytes());
+            let l = QLinear {
+                in_zp: &zp,
+                weights: w,
+                bias: &bias[..4 * n],
+            };
+            let mut acc = [0i32; 21];
+            l.dense(&x, &mut acc[..n]);
+            for j in 0..n {
+                let mut want = if j == 0 { -1000 } else { 0 };
+                for i in 0..7 {
+                    want +=
+                        (i32::from(x[i]) - i32::from(zp[i] as i8)) * i32::from(w[i * n + j] as i8);
+                }
+                assert_eq!(acc[j], want, "{n} outputs, output {j}");
+            }
+        }
     }
 
     #[test]
