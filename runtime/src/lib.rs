@@ -42,6 +42,7 @@
 //! * [`policy`], [`reward`]: evaluation and the runners. [`presets`]: buffer sizes for the
 //!   paper's networks.
 //! * [`error`]: [`LoadError`] and [`EvalError`].
+//! * [`int8`]: format version 2, int8 models: `int8::load`, int8 runners, golden replay.
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]

@@ -65,6 +65,18 @@ fn payload(file: &[u8]) -> QPayload<'_> {
 }
 
 #[test]
+fn format_md_quotes_the_v2_schema_and_hash() {
+    let doc = include_str!("../FORMAT.md");
+    let joined: String = int8::SCHEMA.split(';').collect::<Vec<_>>().join(";\n");
+    assert!(
+        doc.contains(&joined),
+        "FORMAT.md's int8 section lacks the schema"
+    );
+    assert!(doc.contains(&format!("0x{:016x}", int8::SCHEMA_HASH)));
+    assert!(doc.contains(&format!("{} bytes", int8::SCHEMA.len())));
+}
+
+#[test]
 fn versions_are_told_apart_and_the_encoding_is_canonical() {
     let v1 = include_bytes!("../../fixtures/gairl-n4.gairl");
     assert_eq!(
