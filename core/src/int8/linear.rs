@@ -10,7 +10,7 @@
 //! int32 arithmetic (exact: the model's sizes keep it far from overflow, and wrapping
 //! makes even a hostile file well defined). Integer sums are exact in any order.
 
-use super::requant::{requantize, to_i8};
+use super::requant::requantize_i8;
 use crate::layers::Conv1d;
 use crate::math::Activation;
 
@@ -145,7 +145,7 @@ impl QOutput<'_> {
         let per_out = out.iter_mut().zip(acc).zip(self.mult.chunks_exact(4));
         for (((o, &a), m), &sh) in per_out.zip(self.shift) {
             let m = i32::from_le_bytes([m[0], m[1], m[2], m[3]]);
-            let q = to_i8(requantize(a, m, sh as i8), self.zp, floor);
+            let q = requantize_i8(a, m, sh as i8, self.zp, floor);
             // `q + 128` as an index: the byte of `q` with its sign bit flipped.
             *o = table.map_or(q, |t| t[usize::from(q as u8 ^ 0x80)] as i8);
         }

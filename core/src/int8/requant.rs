@@ -28,6 +28,37 @@ pub fn to_i8(v: i64, zp: i8, floor: i8) -> i8 {
     (v + i64::from(zp)).clamp(i64::from(floor), 127) as i8
 }
 
+/// `to_i8(requantize(acc, mult, shift), zp, floor)` without 64-bit shifts or clamps (the
+/// output stage's hot path; the same bits, checked against the definition in the tests).
+///
+/// With `s = 30 - shift` in `0..=61`, `requantize` is `floor((floor(p / 2^s) + 1) / 2)` for
+/// `p = acc * mult`. `floor(p / 2^s)` is taken from the product's high word alone when
+/// `s >= 32`, else as a 32-bit funnel shift saturated to i32 (saturation keeps the side of
+/// the final clamp, whose bounds are far inside i32).
+#[inline(always)]
+pub fn requantize_i8(acc: i32, mult: i32, shift: i8, zp: i8, floor: i8) -> i8 {
+    let s = (30 - i32::from(shift.clamp(SHIFT_MIN, SHIFT_MAX))) as u32;
+    let p = i64::from(acc) * i64::from(mult);
+    let hi = (p >> 32) as i32;
+    let q = if s >= 32 {
+        hi >> (s - 32)
+    } else {
+        // floor(p / 2^s) for s < 32: the shift stays below 32 (a funnel shift).
+        let q = p >> s;
+        if q > i64::from(i32::MAX) {
+            i32::MAX
+        } else if q < i64::from(i32::MIN) {
+            i32::MIN
+        } else {
+            q as i32
+        }
+    };
+    // floor((q + 1) / 2) without overflow.
+    let r = (q >> 1) + (q & 1);
+    // |r| <= 2^30: adding an int8 cannot overflow.
+    (r + i32::from(zp)).clamp(i32::from(floor), 127) as i8
+}
+
 /// One observation value to int8: `clamp(roundf(x * inv_scale) + zp, -128, 127)`, with
 /// `roundf` rounding halves away from zero (`libm`), the f32 product rounded to nearest
 /// even (IEEE). A non-finite `x` (the runtime refuses those) gives `zp` for NaN and the
@@ -76,6 +107,44 @@ mod tests {
         // Out-of-range shifts are clamped, not a panic.
         assert_eq!(requantize(8, half, 100), requantize(8, half, SHIFT_MAX));
         assert_eq!(requantize(8, half, -100), requantize(8, half, SHIFT_MIN));
+    }
+
+    /// The fused output stage against the definition: every shift, edge accumulators and
+    /// multipliers, a spread of values, every zero point and floor kind.
+    #[test]
+    fn fused_requantisation_equals_the_definition() {
+        let mut accs = [0i32; 610];
+        accs[..10].copy_from_slice(&[0, 1, -1, 2, -2, 3, -3, i32::MAX, i32::MIN, i32::MIN + 1]);
+        let mut x = 0x9e37_79b9u32;
+        for pair in accs[10..].chunks_exact_mut(2) {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            pair[0] = x as i32;
+            pair[1] = (x as i32) >> (x % 31);
+        }
+        let mults = [
+            1,
+            2,
+            3,
+            1 << 30,
+            (1 << 30) + 1,
+            1_518_500_250,
+            i32::MAX - 1,
+            i32::MAX,
+        ];
+        for shift in -40..=40i32 {
+            let shift = shift as i8;
+            for &m in &mults {
+                for &a in &accs {
+                    for (zp, floor) in [(0, -128), (-128, -128), (127, -128), (5, 5), (-7, -7)] {
+                        let want = to_i8(requantize(a, m, shift), zp, floor);
+                        let got = requantize_i8(a, m, shift, zp, floor);
+                        assert_eq!(got, want, "{a} {m} {shift} {zp} {floor}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
