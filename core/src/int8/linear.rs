@@ -49,9 +49,9 @@ impl QLinear<'_> {
     }
 
     /// Adds rows `row0..row0 + x.len()` of the weights times `x - zp` to `acc` (`zp` holds
-    /// the zero point of each value of `x`). Outputs go in blocks of 10, then 4, then 1,
-    /// each block's sums kept in registers over all rows (integer sums: any order gives
-    /// the same bits).
+    /// the zero point of each value of `x`). Outputs go in blocks of 10, then at most one
+    /// each of 8, 5 and 4 (the conv layers' 5 filters in one pass), then 1, each block's
+    /// sums kept in registers over all rows (integer sums: any order gives the same bits).
     #[inline(always)]
     fn rows(&self, row0: usize, x: &[i8], zp: &[u8], acc: &mut [i32]) {
         let n = acc.len();
@@ -62,6 +62,14 @@ impl QLinear<'_> {
         while j0 + 10 <= n {
             block::<10>(w, n, j0, x, zp, acc);
             j0 += 10;
+        }
+        if j0 + 8 <= n {
+            block::<8>(w, n, j0, x, zp, acc);
+            j0 += 8;
+        }
+        if j0 + 5 <= n {
+            block::<5>(w, n, j0, x, zp, acc);
+            j0 += 5;
         }
         if j0 + 4 <= n {
             block::<4>(w, n, j0, x, zp, acc);
@@ -184,22 +192,22 @@ mod tests {
 
     #[test]
     fn blocked_dense_equals_the_naive_loop() {
-        let mut w = [0u8; 7 * 25];
+        let mut w = [0u8; 7 * 27];
         for (i, v) in w.iter_mut().enumerate() {
             *v = (i as u32).wrapping_mul(2_654_435_761).to_le_bytes()[3];
         }
         let x = [127i8, -128, 5, -7, 0, 99, -1];
         let zp = [3u8, 250, 0, 1, 128, 7, 127];
-        for n in [1, 3, 4, 5, 8, 9, 10, 11, 13, 14, 15, 20, 24, 25] {
+        for n in [1, 3, 4, 5, 8, 9, 10, 11, 13, 14, 15, 18, 20, 23, 24, 27] {
             let w = &w[..7 * n];
-            let mut bias = [0u8; 4 * 25];
+            let mut bias = [0u8; 4 * 27];
             bias[..4].copy_from_slice(&(-1000i32).to_le_bytes());
             let l = QLinear {
                 in_zp: &zp,
                 weights: w,
                 bias: &bias[..4 * n],
             };
-            let mut acc = [0i32; 25];
+            let mut acc = [0i32; 27];
             l.dense(&x, &mut acc[..n]);
             for j in 0..n {
                 let mut want = if j == 0 { -1000 } else { 0 };
