@@ -37,7 +37,9 @@ pub fn to_i8(v: i64, zp: i8, floor: i8) -> i8 {
 /// the final clamp, whose bounds are far inside i32).
 #[inline(always)]
 pub fn requantize_i8(acc: i32, mult: i32, shift: i8, zp: i8, floor: i8) -> i8 {
-    let s = (30 - i32::from(shift.clamp(SHIFT_MIN, SHIFT_MAX))) as u32;
+    // Clamping `30 - shift` is clamping `shift` (one clamp fewer per output).
+    let s =
+        (30 - i32::from(shift)).clamp(30 - i32::from(SHIFT_MAX), 30 - i32::from(SHIFT_MIN)) as u32;
     let p = i64::from(acc) * i64::from(mult);
     let hi = (p >> 32) as i32;
     let q = if s >= 32 {
