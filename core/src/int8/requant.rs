@@ -57,8 +57,9 @@ pub fn requantize_i8(acc: i32, mult: i32, shift: i8, zp: i8, floor: i8) -> i8 {
     };
     // floor((q + 1) / 2) without overflow.
     let r = (q >> 1) + (q & 1);
-    // |r| <= 2^30: adding an int8 cannot overflow.
-    (r + i32::from(zp)).clamp(i32::from(floor), 127) as i8
+    // |r| <= 2^30: adding an int8 cannot overflow. The clamp to int8 first (one `ssat`
+    // on ARMv7E-M), then the floor (`floor` is at least -128: the same value).
+    (r + i32::from(zp)).clamp(-128, 127).max(i32::from(floor)) as i8
 }
 
 /// One observation value to int8: `clamp(roundf(x * inv_scale) + zp, -128, 127)`, with
