@@ -1,0 +1,81 @@
+"""Reader of the `.golden` fixtures (fixtures/README.md, version 1), standard library and NumPy."""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+FIXTURES = Path(__file__).resolve().parents[2] / "fixtures"
+ENVS = {0: "CartPole-v0", 1: "CartPole-v1", 2: "MountainCar-v0"}
+
+
+@dataclass
+class Episode:
+    init_state: np.ndarray  # float64 (obs_dim,)
+    obs: np.ndarray  # float32 (T+1, obs_dim)
+    u: np.ndarray  # float32 (T+1,)
+    probs: np.ndarray  # float32 (T+1, n_actions)
+    greedy: np.ndarray  # (T+1,)
+    sampled: np.ndarray  # (T+1,)
+    reward: np.ndarray = field(default=None)  # float32 (T+1,) or None
+    top: np.ndarray = field(default=None)
+    gate: np.ndarray = field(default=None)  # float32 (T+1, options)
+
+
+@dataclass
+class Golden:
+    env_id: str
+    obs_dim: int
+    n_actions: int
+    options: int
+    episodes: list
+
+
+def read(path: Path) -> Golden:
+    b = path.read_bytes()
+    assert b[:8] == b"GAIRLGLD"
+    version, tag, d, a, options, n_eps = struct.unpack_from("<6I", b, 8)
+    assert version == 1
+    pos = 32
+    episodes = []
+
+    def take(fmt):
+        nonlocal pos
+        v = struct.unpack_from("<" + fmt, b, pos)
+        pos += struct.calcsize("<" + fmt)
+        return v
+
+    for _ in range(n_eps):
+        (t,) = take("I")
+        init = np.array(take(f"{d}d"), dtype=np.float64)
+        rec = {k: [] for k in ("obs", "u", "probs", "greedy", "sampled", "reward", "top", "gate")}
+        for _ in range(t + 1):
+            rec["obs"].append(take(f"{d}f"))
+            rec["u"].append(take("f")[0])
+            rec["probs"].append(take(f"{a}f"))
+            g, s = take("2I")
+            rec["greedy"].append(g)
+            rec["sampled"].append(s)
+            if options > 0:
+                rec["reward"].append(take("f")[0])
+                rec["top"].append(take("I")[0])
+                rec["gate"].append(take(f"{options}f"))
+        f32 = lambda k: np.array(rec[k], dtype=np.float32)  # noqa: E731
+        ep = Episode(init, f32("obs"), f32("u"), f32("probs"), np.array(rec["greedy"]), np.array(rec["sampled"]))
+        if options > 0:
+            ep.reward, ep.top, ep.gate = f32("reward"), np.array(rec["top"]), f32("gate")
+        episodes.append(ep)
+    assert pos == len(b), "trailing bytes"
+    return Golden(ENVS[tag], d, a, options, episodes)
+
+
+def bits(a) -> np.ndarray:
+    """The IEEE-754 bit patterns of a float32 array (compare these, not values)."""
+    return np.asarray(a, dtype=np.float32).view(np.uint32)
+
+
+def fixtures() -> list[str]:
+    return sorted(p.stem for p in FIXTURES.glob("*.golden"))
