@@ -31,7 +31,7 @@ def _check_fits(env: gymnasium.Env, model: Model) -> None:
     if model.reward is None:
         raise ValueError(f"model: this {model.algorithm} model has no reward model (policy only)")
     space = env.observation_space
-    if not isinstance(space, spaces.Box) or space.dtype != np.float32 or space.shape != (model.obs_dim,):
+    if not isinstance(space, spaces.Box) or space.dtype != np.float32 or len(space.shape) != 1:
         raise TypeError(
             f"env: LearnedReward supports a float32 Box observation space of shape "
             f"({model.obs_dim},) for a {model.env_id} model, got {space}"
@@ -41,6 +41,11 @@ def _check_fits(env: gymnasium.Env, model: Model) -> None:
         same = _SAME_DYNAMICS.get(env_id) is not None and _SAME_DYNAMICS.get(env_id) == _SAME_DYNAMICS.get(model.env_id)
         if not same:
             raise ValueError(f"model: trained on {model.env_id}, cannot reward {env_id}")
+    if space.shape != (model.obs_dim,):
+        raise ValueError(
+            f"model: trained on {model.env_id} ({model.obs_dim} observations), "
+            f"the env observes {space.shape[0]}"
+        )
 
 
 class LearnedReward(gymnasium.Wrapper):
