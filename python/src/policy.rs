@@ -109,6 +109,18 @@ impl Policy {
         self.env.gym_id()
     }
 
+    /// Activation of the hidden layers: `"tanh"` or `"relu"`.
+    #[getter]
+    fn activation(&self) -> String {
+        format!("{:?}", self.shape.activation).to_lowercase()
+    }
+
+    /// A copy of the weights, float32 in file order: per layer the `(in, out)` matrix
+    /// row-major (input-major, so a layer is `x @ W + b`), then its `out` biases.
+    fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.weights)
+    }
+
     /// Action probabilities: `(n_actions,)` float32 for an `(obs_dim,)` observation,
     /// `(N, n_actions)` for an `(N, obs_dim)` batch.
     fn probs<'py>(&self, py: Python<'py>, obs: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {

@@ -1,0 +1,142 @@
+"""Type stubs of gairl's Rust extension module (python/src/)."""
+
+from os import PathLike
+from typing import Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+ENV_IDS: list[str]
+
+Obs = npt.NDArray[np.float32]
+RngLike = Union[int, np.random.Generator]
+
+def load(path: Union[str, PathLike[str]]) -> Model:
+    """Loads and checks a model file; ValueError naming the file if it is invalid, OSError if unreadable."""
+
+def loads(data: bytes) -> Model:
+    """Loads and checks a model from the bytes of a model file."""
+
+class Model:
+    """A gairl model file: a policy, a reward model, or both, for one environment."""
+
+    @property
+    def env_id(self) -> str: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def n_actions(self) -> int: ...
+    @property
+    def algorithm(self) -> str: ...
+    @property
+    def trainer_version(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def policy(self) -> Optional[Policy]: ...
+    @property
+    def reward(self) -> Optional[Reward]: ...
+    def to_bytes(self) -> bytes:
+        """The file's bytes exactly as loaded."""
+
+class Policy:
+    """The categorical MLP policy (stateless)."""
+
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def n_actions(self) -> int: ...
+    @property
+    def hidden(self) -> tuple[int, int]: ...
+    @property
+    def env_id(self) -> str: ...
+    @property
+    def activation(self) -> str: ...
+    def weights(self) -> npt.NDArray[np.float32]:
+        """A copy of the weights in file order (per layer the (in, out) matrix row-major, then biases)."""
+    def probs(self, obs: Obs) -> npt.NDArray[np.float32]:
+        """(n_actions,) for an (obs_dim,) observation, (N, n_actions) for an (N, obs_dim) batch."""
+    def act(
+        self,
+        obs: Obs,
+        *,
+        rng: Optional[RngLike] = None,
+        u: Union[float, npt.NDArray[np.float32], None] = None,
+    ) -> Union[int, npt.NDArray[np.int64]]:
+        """Greedy actions, or sampled with rng (seed or Generator) or u (uniforms in [0, 1))."""
+
+class RewardValue:
+    """The reward model's output for one window."""
+
+    reward: float
+    top_option: int
+    gate: npt.NDArray[np.float32]
+    logits: npt.NDArray[np.float32]
+
+class Reward:
+    """The learned reward model with its own window of the last `window` states."""
+
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def window(self) -> int: ...
+    @property
+    def options(self) -> int: ...
+    @property
+    def env_id(self) -> str: ...
+    @property
+    def is_empty(self) -> bool: ...
+    def copy(self) -> Reward:
+        """An independent reward model with the same weights and an empty window."""
+    def reset(self) -> None:
+        """Empties the window (call at every episode start)."""
+    def observe(self, obs: Obs) -> None:
+        """Appends an (obs_dim,) float32 observation to the window."""
+    def value(self) -> RewardValue:
+        """The reward of the window ending at the latest observation."""
+    def score(
+        self, states: Obs
+    ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[np.int64]]:
+        """(rewards (T,), gates (T, options), top options (T,)) of a path of (T, obs_dim) states."""
+
+class CoreEnv:
+    """One environment stepped by the core (gairl.envs.GairlEnv wraps it)."""
+
+    def __init__(self, env_id: str, trig: str = "platform") -> None: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def n_actions(self) -> int: ...
+    @property
+    def max_episode_steps(self) -> int: ...
+    @property
+    def reset_draws(self) -> int: ...
+    @property
+    def elapsed_steps(self) -> int: ...
+    @property
+    def state(self) -> npt.NDArray[np.float64]: ...
+    def reset(self, uniforms: Sequence[float]) -> Obs:
+        """Starts an episode from `reset_draws` uniform numbers in [0, 1)."""
+    def reset_to_state(self, state: Sequence[float]) -> Obs:
+        """Starts an episode at an exact float64 state."""
+    def step(self, action: int) -> tuple[Obs, float, bool, bool]:
+        """(obs, reward, terminated, truncated)."""
+
+class CoreVecEnv:
+    """num_envs copies stepped in one call, next-step autoreset (gairl.envs.GairlVectorEnv wraps it)."""
+
+    def __init__(self, env_id: str, num_envs: int, trig: str = "platform") -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def n_actions(self) -> int: ...
+    def reset(self, seeds: Sequence[Optional[int]], mask: Optional[Sequence[bool]] = None) -> Obs:
+        """Resets the copies (all, or where mask is true); None continues a copy's generator."""
+    def step(
+        self, actions: npt.NDArray[np.int64]
+    ) -> tuple[Obs, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+        """(obs, rewards, terminations, truncations)."""
