@@ -160,3 +160,14 @@ def test_bad_arguments():
         gairl.GairlVectorEnv("CartPole-v1", 0)
     with pytest.raises(ValueError, match="render_mode"):
         gairl.GairlEnv("CartPole-v1", render_mode="human")
+
+
+def test_make_passes_trig_through():
+    g = read(FIXTURES / "gairl-n4.golden")
+    env = quiet_make(f"gairl/{g.env_id}", trig="libm")
+    env.reset(seed=0)
+    ep = g.episodes[0]
+    env.unwrapped._core.reset_to_state(ep.init_state.tolist())
+    for t in range(len(ep.obs) - 1):
+        obs = env.unwrapped.step(int(ep.sampled[t]))[0]
+        assert np.array_equal(bits(obs), bits(ep.obs[t + 1]))

@@ -133,3 +133,15 @@ def test_bad_files_name_the_file(tmp_path):
         gairl.load(tmp_path / "missing.gairl")
     with pytest.raises(ValueError, match="model bytes: not a valid gairl model"):
         gairl.loads(bytes(flipped))
+
+
+def test_strided_and_fortran_arrays_read_in_row_order():
+    m = gairl.load(FIXTURES / "optiongan.gairl")
+    obs = np.random.default_rng(1).normal(0, 0.1, (50, 4)).astype(np.float32)
+    want = bits(m.policy.probs(obs))
+    assert np.array_equal(bits(m.policy.probs(np.asfortranarray(obs))), want)
+    wide = np.zeros((50, 8), np.float32)
+    wide[:, ::2] = obs
+    assert np.array_equal(bits(m.policy.probs(wide[:, ::2])), want)
+    assert np.array_equal(bits(m.reward.score(np.asfortranarray(obs))[0]), bits(m.reward.score(obs)[0]))
+    assert m.policy.act(np.zeros((0, 4), np.float32)).shape == (0,)
