@@ -8,6 +8,7 @@ gives the same bits as the ``no_std`` runtime on a microcontroller.
   ``Acrobot-v1``) and ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``:
   registered on import (:mod:`gairl.envs`).
 * :class:`gairl.wrappers.LearnedReward`: a Gymnasium env rewarded by a gairl model.
+* :mod:`gairl.train`: ``expert`` and ``train`` (GAIRL/MixGan/OptionGan) from Python.
 """
 
 from gairl._gairl import (
@@ -21,7 +22,7 @@ from gairl._gairl import (
     load,
     loads,
 )
-from gairl import envs, wrappers
+from gairl import envs, train, wrappers
 from gairl.envs import GairlEnv, GairlVectorEnv
 
 __all__ = [
@@ -37,6 +38,7 @@ __all__ = [
     "envs",
     "load",
     "loads",
+    "train",
     "wrappers",
 ]
 __version__ = "0.1.0"

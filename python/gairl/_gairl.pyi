@@ -140,3 +140,18 @@ class CoreVecEnv:
         self, actions: npt.NDArray[np.int64]
     ) -> tuple[Obs, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
         """(obs, rewards, terminations, truncations)."""
+
+def train_expert(env: str, out: PathLike[str], seed: int, config: str = "", resume: bool = False) -> str:
+    """Trains a TRPO expert into `out` (config: TOML text); returns summary.json's text. Use gairl.train.expert."""
+
+def train_irl(
+    algo: str,
+    env: str,
+    demos_path: Optional[PathLike[str]],
+    demos: Optional[Sequence[tuple[Sequence[float], Sequence[int], bool]]],
+    out: PathLike[str],
+    seed: int,
+    config: str = "",
+    resume: bool = False,
+) -> str:
+    """Trains GAIRL/MixGan/OptionGan into `out`; returns summary.json's text. Use gairl.train.train."""

@@ -11,6 +11,7 @@
 //! * [`model`]: `load`/`loads` and the loaded `Model`.
 //! * [`policy`], [`reward`]: the policy and the reward model of a `Model`.
 //! * [`env`]: one environment (`CoreEnv`); [`vector`]: many in one call (`CoreVecEnv`).
+//! * [`train`]: training through `gairl-trainer` (the only module that calls it).
 
 use pyo3::prelude::*;
 
@@ -19,6 +20,7 @@ pub mod env;
 pub mod model;
 pub mod policy;
 pub mod reward;
+pub mod train;
 pub mod vector;
 
 /// The extension module: every class and function the `gairl` package re-exports.
@@ -32,6 +34,8 @@ fn _gairl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<reward::RewardValue>()?;
     m.add_class::<env::CoreEnv>()?;
     m.add_class::<vector::CoreVecEnv>()?;
+    m.add_function(wrap_pyfunction!(train::train_expert, m)?)?;
+    m.add_function(wrap_pyfunction!(train::train_irl, m)?)?;
     m.add("ENV_IDS", env::ENV_IDS.to_vec())?;
     Ok(())
 }

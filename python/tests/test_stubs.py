@@ -5,7 +5,7 @@ import inspect
 from pathlib import Path
 
 import gairl
-from gairl import _gairl, envs, wrappers
+from gairl import _gairl, envs, train, wrappers
 
 STUB = Path(gairl.__file__).with_name("_gairl.pyi")
 
@@ -39,7 +39,7 @@ def test_stub_lists_every_public_name_of_the_extension():
 
 
 def test_everything_public_has_a_docstring():
-    for module in (_gairl, envs, wrappers):
+    for module in (_gairl, envs, train, wrappers):
         for name in getattr(module, "__all__", public(module)):
             obj = getattr(module, name)
             if callable(obj):
