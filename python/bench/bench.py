@@ -5,7 +5,8 @@
    stepped in one Rust call) against Gymnasium's SyncVectorEnv of gymnasium.make copies.
 2. One action for one observation from the paper's 4-100-100-2 tanh policy: gairl's
    policy.act against a torch forward of the same network (same weights) and SB3's
-   model.predict on a PPO policy of that shape (with the same weights in its actor).
+   model.predict on a PPO policy of that shape (with the same weights in its actor); and
+   gairl's act over a 10,000-row batch per row (the Rust forward pass without the call).
 
 Runs alternate (gairl, peer, gairl, peer, ...) so background load hits both; each figure is
 the best of --reps repetitions. Needs torch and stable-baselines3 (the package does not).
@@ -134,6 +135,10 @@ def bench_act(reps: int, n: int) -> dict:
         for k, f in calls.items():
             best[k] = min(best[k], per_call(f, counts[k]))
     out = {f"{k}_us": v * 1e6 for k, v in best.items()}
+    # The Rust forward pass alone: a 10,000-row batch per call, per row.
+    batch = np.random.default_rng(0).normal(0, 0.1, (10_000, 4)).astype(np.float32)
+    per_row = min(per_call(lambda: policy.act(batch), 10) for _ in range(reps)) / len(batch)
+    out["gairl_act_batched_per_row_us"] = per_row * 1e6
     out["torch_threads"] = 1
     return out
 
