@@ -43,29 +43,27 @@ fn describe(obj: &Bound<'_, PyAny>) -> String {
 
 /// Checks and copies `obj`: float32, shape `(dim,)` (or `(N, dim)` if `batch`), finite.
 pub fn rows(obj: &Bound<'_, PyAny>, dim: usize, batch: bool, what: &str) -> PyResult<Rows> {
-    let expected = shapes(dim, batch);
-    let Ok(array) = obj.cast::<PyArrayDyn<f32>>() else {
-        return Err(PyValueError::new_err(format!(
-            "{what}: expected a float32 array of shape {expected}, got {}",
-            describe(obj)
-        )));
+    // Formatted only for an error: this runs on every call.
+    let wrong = |got: String| {
+        PyValueError::new_err(format!(
+            "{what}: expected a float32 array of shape {}, got {got}",
+            shapes(dim, batch)
+        ))
     };
-    let shape = array.shape().to_vec();
-    let (n, single) = match shape.as_slice() {
+    let Ok(array) = obj.cast::<PyArrayDyn<f32>>() else {
+        return Err(wrong(describe(obj)));
+    };
+    let (n, single) = match array.shape() {
         [d] if *d == dim => (1, true),
         [n, d] if batch && *d == dim => (*n, false),
-        _ => {
-            return Err(PyValueError::new_err(format!(
-                "{what}: expected a float32 array of shape {expected}, got shape {shape:?}"
-            )));
-        }
+        shape => return Err(wrong(format!("shape {shape:?}"))),
     };
-    let data = array
-        .readonly()
-        .as_array()
-        .iter()
-        .copied()
-        .collect::<Vec<f32>>();
+    // A C-contiguous array is copied in one go, without numpy's borrow bookkeeping (we
+    // only read a copy); any other layout is read element by element in row order.
+    let data = match array.to_vec() {
+        Ok(v) if array.is_c_contiguous() => v,
+        _ => array.to_owned_array().iter().copied().collect(),
+    };
     check_finite(&data, dim, what)?;
     Ok(Rows { data, n, single })
 }
