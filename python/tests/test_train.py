@@ -87,6 +87,12 @@ def test_bad_input_is_refused(expert, tmp_path):
         gairl.train.train("gairl", "CartPole-v0", [obs], tmp_path / "g")
     with pytest.raises(ValueError, match="missing.json"):
         gairl.train.train("gairl", "CartPole-v0", tmp_path / "missing.json", tmp_path / "h")
+    # A folder that holds a finished run is refused, not overwritten.
+    gairl.train.expert("CartPole-v0", tmp_path / "done", config=dict(SMALL, iterations=1))
+    before = (tmp_path / "done" / "policy.gairl").read_bytes()
+    with pytest.raises(ValueError, match="done"):
+        gairl.train.expert("CartPole-v0", tmp_path / "done", seed=5, config=dict(SMALL, iterations=1))
+    assert (tmp_path / "done" / "policy.gairl").read_bytes() == before
     for name in "abcdefgh":
         assert not (tmp_path / name / "model.gairl").exists()
 
