@@ -62,10 +62,14 @@ impl Policy {
             (Some(_), Some(_)) => {
                 return Err(PyValueError::new_err("act: pass rng or u, not both"));
             }
-            (None, Some(u)) => match u.extract::<f32>() {
-                Ok(v) if n == 1 => vec![v],
-                _ => arrays::rows(u, n, false, "act: u")?.data,
-            },
+            (None, Some(u)) => {
+                // A Python float for one row; arrays are checked as arrays (never squeezed).
+                let is_array = u.cast::<numpy::PyUntypedArray>().is_ok();
+                match u.extract::<f32>() {
+                    Ok(v) if n == 1 && !is_array => vec![v],
+                    _ => arrays::rows(u, n, false, "act: u")?.data,
+                }
+            }
             (Some(rng), None) => {
                 let np = py.import("numpy")?;
                 let generator = np.getattr("random")?.call_method1("default_rng", (rng,))?;

@@ -91,7 +91,15 @@ fn run_interruptibly<T: Send>(
     if let Some(e) = stopped_by {
         return Err(e);
     }
-    result.map_err(|e| value_err(format!("{e:#}")))
+    result.map_err(|e| value_err(python_words(&format!("{e:#}"))))
+}
+
+/// The trainer's messages name the CLI's flags; from Python they are arguments.
+fn python_words(message: &str) -> String {
+    message
+        .replace("--resume", "resume=True")
+        .replace("--out", "out")
+        .replace("--demos", "demos")
 }
 
 /// Trains a TRPO expert on the true reward into `out` (the CLI's `gairl expert`): the

@@ -90,7 +90,7 @@ def test_bad_input_is_refused(expert, tmp_path):
     # A folder that holds a finished run is refused, not overwritten.
     gairl.train.expert("CartPole-v0", tmp_path / "done", config=dict(SMALL, iterations=1))
     before = (tmp_path / "done" / "policy.gairl").read_bytes()
-    with pytest.raises(ValueError, match="done"):
+    with pytest.raises(ValueError, match="done already holds a run; pass resume=True"):
         gairl.train.expert("CartPole-v0", tmp_path / "done", seed=5, config=dict(SMALL, iterations=1))
     assert (tmp_path / "done" / "policy.gairl").read_bytes() == before
     for name in "abcdefgh":
