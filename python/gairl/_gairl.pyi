@@ -1,7 +1,7 @@
 """Type stubs of gairl's Rust extension module (python/src/)."""
 
 from os import PathLike
-from typing import Optional, Sequence, Union
+from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -141,7 +141,14 @@ class CoreVecEnv:
     ) -> tuple[Obs, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
         """(obs, rewards, terminations, truncations)."""
 
-def train_expert(env: str, out: PathLike[str], seed: int, config: str = "", resume: bool = False) -> str:
+def train_expert(
+    env: str,
+    out: PathLike[str],
+    seed: int,
+    config: str = "",
+    resume: bool = False,
+    progress: Optional[Callable[[dict], Any]] = None,
+) -> str:
     """Trains a TRPO expert into `out` (config: TOML text); returns summary.json's text. Use gairl.train.expert."""
 
 def train_irl(
@@ -153,5 +160,6 @@ def train_irl(
     seed: int,
     config: str = "",
     resume: bool = False,
+    progress: Optional[Callable[[dict], Any]] = None,
 ) -> str:
     """Trains GAIRL/MixGan/OptionGan into `out`; returns summary.json's text. Use gairl.train.train."""

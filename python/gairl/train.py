@@ -4,7 +4,10 @@ Each function runs the trainer exactly as the ``gairl`` CLI does (the same folde
 ``out``: ``config.toml``, checkpoint, model, ``log.csv``/``log.jsonl``, ``summary.json``;
 resumable with ``resume=True``), with the GIL released. Ctrl-C stops the run cleanly: the
 iteration in progress finishes, the checkpoint is saved, and ``KeyboardInterrupt`` reaches
-the caller (``resume=True`` continues it bit for bit).
+the caller (``resume=True`` continues it bit for bit). ``progress``, if given, is called
+with the newest log row (a dict) after each iteration (at most once per iteration; rows may
+be skipped if iterations finish faster than it is polled, every 20 ms); an exception it
+raises stops the run the same way and reaches the caller.
 
 ``config`` is a dict of the CLI's TOML configuration keys laid over the defaults, e.g.
 ``{"iterations": 30, "batch_steps": 5000, "policy": {"trpo": {"max_kl": 0.01}}}``; an unknown
@@ -17,7 +20,7 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any, Iterable, Optional, Sequence, Union
+from typing import Any, Callable, Iterable, Optional, Union
 
 import numpy as np
 
@@ -67,15 +70,24 @@ def _log(out: Path) -> list[dict]:
         return [json.loads(line) for line in f if line.strip()]
 
 
+Progress = Optional[Callable[[dict], Any]]
+
+
 def expert(
-    env: str, out: PathLike, *, seed: int = 1, config: Optional[dict] = None, resume: bool = False
+    env: str,
+    out: PathLike,
+    *,
+    seed: int = 1,
+    config: Optional[dict] = None,
+    resume: bool = False,
+    progress: Progress = None,
 ) -> tuple[Model, list[dict]]:
     """Trains a TRPO expert on the true reward (``gairl expert``).
 
     Returns the model (``out/policy.gairl``) and the per-iteration log (``log.jsonl`` rows).
     """
     out = Path(out)
-    train_expert(env, out, int(seed), _toml(config), bool(resume))
+    train_expert(env, out, int(seed), _toml(config), bool(resume), progress)
     return load(out / "policy.gairl"), _log(out)
 
 
@@ -113,6 +125,7 @@ def train(
     seed: int = 1,
     config: Optional[dict] = None,
     resume: bool = False,
+    progress: Progress = None,
 ) -> tuple[Model, list[dict]]:
     """Trains a reward and a policy from demonstrations' states (``gairl train``).
 
@@ -127,5 +140,5 @@ def train(
         path, episodes = Path(demos), None
     else:
         path, episodes = None, [_episode(d, k) for k, d in enumerate(demos)]
-    train_irl(algo, env, path, episodes, out, int(seed), _toml(config), bool(resume))
+    train_irl(algo, env, path, episodes, out, int(seed), _toml(config), bool(resume), progress)
     return load(out / "model.gairl"), _log(out)

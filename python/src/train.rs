@@ -5,11 +5,13 @@
 //! resumable the same way. The training runs on a thread of its own with the GIL released;
 //! the calling thread watches for Python signals, and a Ctrl-C (KeyboardInterrupt) sets
 //! the trainer's stop flag, so the run finishes its iteration, saves its checkpoint and
-//! stops, and the KeyboardInterrupt then reaches the caller.
+//! stops, and the KeyboardInterrupt then reaches the caller. An optional progress callback
+//! gets the newest log row after each iteration (read from the checkpoint the trainer
+//! writes then); an exception it raises stops the run the same way.
 
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
-use std::time::Duration;
+use std::time::{Duration, SystemTime};
 
 use gairl_core::env::{EnvId, cartpole, mountaincar};
 use gairl_trainer::demos::{DemoEpisode, Demos};
@@ -56,10 +58,58 @@ fn overlay<T: serde::Serialize + serde::de::DeserializeOwned>(base: &T, text: &s
         .map_err(|e| value_err(format!("config: {e}")))
 }
 
-/// Runs `job` on its own thread with the GIL released; a Python signal (Ctrl-C) stops it
-/// cleanly through the trainer's flag and is re-raised once the run has saved and stopped.
-fn run_interruptibly<T: Send>(
-    py: Python<'_>,
+/// Calls a Python callback with the newest log row whenever the run's checkpoint (written
+/// after every iteration) changes.
+struct Progress<'py> {
+    callback: Option<Bound<'py, PyAny>>,
+    path: PathBuf,
+    seen: Option<SystemTime>,
+}
+
+impl<'py> Progress<'py> {
+    fn new(callback: Option<Bound<'py, PyAny>>, out: &std::path::Path) -> Progress<'py> {
+        let path = out.join(gairl_trainer::run::CHECKPOINT);
+        let seen = modified(&path);
+        Progress {
+            callback,
+            path,
+            seen,
+        }
+    }
+
+    /// At most one call per change; a checkpoint being replaced is read on a later poll.
+    fn poll(&mut self, py: Python<'py>) -> PyResult<()> {
+        let Some(callback) = &self.callback else {
+            return Ok(());
+        };
+        let now = modified(&self.path);
+        if now.is_none() || now == self.seen {
+            return Ok(());
+        }
+        let Ok(text) = std::fs::read_to_string(&self.path) else {
+            return Ok(());
+        };
+        self.seen = now;
+        let checkpoint = py.import("json")?.call_method1("loads", (text,))?;
+        let row = checkpoint
+            .get_item("state")?
+            .get_item("log")?
+            .get_item(-1)?;
+        callback.call1((row,))?;
+        Ok(())
+    }
+}
+
+fn modified(path: &std::path::Path) -> Option<SystemTime> {
+    std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+/// Runs `job` on its own thread with the GIL released; a Python signal (Ctrl-C) or an
+/// exception of the progress callback stops it cleanly through the trainer's flag and is
+/// re-raised once the run has saved and stopped.
+fn run_interruptibly<'py, T: Send>(
+    py: Python<'py>,
+    progress: &mut Progress<'py>,
     job: impl FnOnce() -> anyhow::Result<T> + Send,
 ) -> PyResult<T> {
     // The trainer installs its Ctrl-C handler on first use; Python keeps handling SIGINT.
@@ -75,10 +125,14 @@ fn run_interruptibly<T: Send>(
     let mut stopped_by: Option<PyErr> = None;
     let outcome = std::thread::scope(|s| {
         let handle = s.spawn(job);
-        while !handle.is_finished() {
-            py.detach(|| std::thread::sleep(Duration::from_millis(20)));
+        let mut finished = false;
+        while !finished {
+            finished = handle.is_finished();
+            if !finished {
+                py.detach(|| std::thread::sleep(Duration::from_millis(20)));
+            }
             if stopped_by.is_none()
-                && let Err(e) = py.check_signals()
+                && let Err(e) = py.check_signals().and_then(|()| progress.poll(py))
             {
                 flag.store(true, Ordering::SeqCst);
                 stopped_by = Some(e);
@@ -106,14 +160,15 @@ fn python_words(message: &str) -> String {
 /// environment's defaults with `config` (TOML text) laid over them. Returns the run's
 /// `summary.json` text.
 #[pyfunction]
-#[pyo3(signature = (env, out, seed, config="", resume=false))]
-pub fn train_expert(
-    py: Python<'_>,
+#[pyo3(signature = (env, out, seed, config="", resume=false, progress=None))]
+pub fn train_expert<'py>(
+    py: Python<'py>,
     env: &str,
     out: PathBuf,
     seed: u64,
     config: &str,
     resume: bool,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<String> {
     let id = env_id(env)?;
     let mut c: ExpertConfig = overlay(&ExpertConfig::for_env(id), config)?;
@@ -121,7 +176,8 @@ pub fn train_expert(
     c.seed = seed;
     c.validate()
         .map_err(|e| value_err(format!("config: {e}")))?;
-    run_interruptibly(py, || {
+    let mut progress = Progress::new(progress, &out);
+    run_interruptibly(py, &mut progress, || {
         expert::run(&out, &c, resume)?;
         Ok(std::fs::read_to_string(out.join("summary.json"))?)
     })
@@ -159,10 +215,10 @@ fn demos_of(env: EnvId, episodes: Vec<DemoIn>) -> PyResult<Demos> {
 /// `demos` is a demonstrations file (`.json`/`.npz`) or a list of `(obs, actions,
 /// terminated)` episodes of `env`. Returns the run's `summary.json` text.
 #[pyfunction]
-#[pyo3(signature = (algo, env, demos_path, demos, out, seed, config="", resume=false))]
+#[pyo3(signature = (algo, env, demos_path, demos, out, seed, config="", resume=false, progress=None))]
 #[allow(clippy::too_many_arguments)]
-pub fn train_irl(
-    py: Python<'_>,
+pub fn train_irl<'py>(
+    py: Python<'py>,
     algo: &str,
     env: &str,
     demos_path: Option<PathBuf>,
@@ -171,6 +227,7 @@ pub fn train_irl(
     seed: u64,
     config: &str,
     resume: bool,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<String> {
     let id = env_id(env)?;
     let algo_toml = format!("algo = {:?}\n", algo.to_ascii_lowercase());
@@ -192,7 +249,8 @@ pub fn train_irl(
             id.gym_id()
         )));
     }
-    run_interruptibly(py, || {
+    let mut progress = Progress::new(progress, &out);
+    run_interruptibly(py, &mut progress, || {
         irl::run(&out, &c, &demos, resume)?;
         Ok(std::fs::read_to_string(out.join("summary.json"))?)
     })

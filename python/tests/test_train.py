@@ -111,3 +111,21 @@ def test_ctrl_c_stops_cleanly_and_the_run_resumes_bit_for_bit(tmp_path):
     assert resumed.to_bytes() == whole.to_bytes()
     # Python still handles Ctrl-C after training.
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_progress_gets_log_rows_and_can_stop_the_run(tmp_path):
+    rows = []
+    config = {"iterations": 6, "batch_steps": 400, "eval_episodes": 2}
+    _, log = gairl.train.expert("CartPole-v0", tmp_path / "a", seed=4, config=config, progress=rows.append)
+    iterations = [r["iteration"] for r in rows]
+    assert iterations and iterations == sorted(set(iterations)) and iterations[-1] == 5
+    assert all(r == log[r["iteration"]] for r in rows)
+
+    def stop_at_2(row):
+        if row["iteration"] >= 2:
+            raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="enough"):
+        gairl.train.expert("CartPole-v0", tmp_path / "b", seed=4, config=dict(config, iterations=200), progress=stop_at_2)
+    assert not (tmp_path / "b" / "policy.gairl").exists()
+    assert (tmp_path / "b" / "checkpoint.json").exists()
