@@ -65,8 +65,11 @@ impl Policy {
             (None, Some(u)) => {
                 // A Python float for one row; arrays are checked as arrays (never squeezed).
                 let is_array = u.cast::<numpy::PyUntypedArray>().is_ok();
-                match u.extract::<f32>() {
-                    Ok(v) if n == 1 && !is_array => vec![v],
+                match (is_array, n) {
+                    (false, 1) => match u.extract::<f32>() {
+                        Ok(v) => vec![v],
+                        Err(_) => arrays::rows(u, n, false, "act: u")?.data,
+                    },
                     _ => arrays::rows(u, n, false, "act: u")?.data,
                 }
             }
