@@ -7,10 +7,10 @@
 //! model trained now, by the code as it is, for each adversarial method.
 
 use gairl_core::env::EnvId;
-use gairl_trainer::demos::{self, Demos};
-use gairl_trainer::irl::{self, Algo, TrainConfig};
-use gairl_trainer::model;
-use gairl_trainer::schedule::Schedule;
+use gairl_trainer::adversarial::schedule::Schedule;
+use gairl_trainer::adversarial::{self, Algo, TrainConfig};
+use gairl_trainer::data::demos::{self, Demos};
+use gairl_trainer::formats::model;
 use std::path::{Path, PathBuf};
 
 fn workspace() -> &'static Path {
@@ -62,7 +62,7 @@ fn trained_models_replay_bit_for_bit_in_the_runtime() {
     let demos = expert_demos();
     for algo in [Algo::Gairl, Algo::Mixgan, Algo::Optiongan] {
         let dir = tmp(algo.name());
-        irl::run(&dir, &tiny(algo), &demos, false).unwrap();
+        adversarial::run(&dir, &tiny(algo), &demos, false).unwrap();
         let bytes = std::fs::read(dir.join("model.gairl")).unwrap();
 
         // The trainer's side: decode the file and record what the core computes on it.

@@ -16,10 +16,10 @@
 
 use anyhow::{Context, Result};
 use gairl_core::env::EnvId;
-use gairl_trainer::demos::{self, Demos};
-use gairl_trainer::expert::{self, ExpertConfig};
-use gairl_trainer::irl::{self, Algo, TrainConfig};
-use gairl_trainer::model;
+use gairl_trainer::adversarial::{self, Algo, TrainConfig};
+use gairl_trainer::data::demos::{self, Demos};
+use gairl_trainer::formats::model;
+use gairl_trainer::rl::expert::{self, ExpertConfig};
 use std::path::{Path, PathBuf};
 
 fn target_dir() -> PathBuf {
@@ -61,9 +61,9 @@ fn v1_expert(dir: &Path) -> Result<PathBuf> {
 /// Seconds until the batch mean first reaches `level`, and the final batch mean.
 fn time_to(dir: &Path, c: &TrainConfig, demos: &Demos, level: f64) -> Result<(Option<f64>, f64)> {
     let _ = std::fs::remove_dir_all(dir);
-    irl::run(dir, c, demos, false)?;
+    adversarial::run(dir, c, demos, false)?;
     let text = std::fs::read_to_string(dir.join("log.jsonl"))?;
-    let rows: Vec<irl::TrainLogRow> = text
+    let rows: Vec<adversarial::TrainLogRow> = text
         .lines()
         .map(serde_json::from_str)
         .collect::<Result<_, _>>()

@@ -12,11 +12,12 @@
 use criterion::{BatchSize as CBatch, Criterion, Throughput, criterion_group, criterion_main};
 use gairl_core::env::EnvId;
 use gairl_core::policy::PolicyShape;
-use gairl_trainer::baseline::{discounted_returns, normalise};
+use gairl_trainer::data::rollout::{self, Actor, BatchSize, Path};
+use gairl_trainer::grad::{init, linalg};
+use gairl_trainer::par;
+use gairl_trainer::rl::baseline::{discounted_returns, normalise};
+use gairl_trainer::rl::trpo::{self, PolicyBatch, TrpoConfig};
 use gairl_trainer::rng::{Purpose, Streams};
-use gairl_trainer::rollout::{self, Actor, BatchSize, Path};
-use gairl_trainer::trpo::{self, PolicyBatch, TrpoConfig};
-use gairl_trainer::{init, linalg, par};
 use std::hint::black_box;
 
 const STEPS: usize = 4000;

@@ -4,12 +4,12 @@
 //! between the softmax output and the one-hot action is an option. Every step of every
 //! demonstration is a sample, so episodes of any length mix freely.
 
-use crate::adam::{Adam, AdamConfig};
-use crate::demos::Demos;
+use crate::data::demos::Demos;
+use crate::grad::init;
 use crate::grad::policy::PolicyGrad;
-use crate::init;
 use crate::par;
-use crate::pg::PolicyConfig;
+use crate::rl::adam::{Adam, AdamConfig};
+use crate::rl::pg::PolicyConfig;
 use crate::rng::{Purpose, Streams};
 use anyhow::{Result, bail};
 use gairl_core::policy::PolicyShape;

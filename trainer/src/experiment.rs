@@ -29,14 +29,14 @@ pub mod plan;
 pub mod report;
 pub mod slurm;
 
+use crate::adversarial::{self, TrainConfig, TrainLogRow, TrainSummary};
 use crate::bc::{self, BcConfig};
-use crate::demos::{self, Demos};
-use crate::eval::{self, EvalResult};
-use crate::expert::{self, ExpertConfig};
-use crate::fsio;
-use crate::irl::{self, TrainConfig, TrainLogRow, TrainSummary};
-use crate::model;
+use crate::data::demos::{self, Demos};
+use crate::data::eval::{self, EvalResult};
+use crate::formats::fsio;
+use crate::formats::model;
 use crate::par;
+use crate::rl::expert::{self, ExpertConfig};
 use crate::run;
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -882,7 +882,7 @@ pub fn status(root: &Path, exp: Name, job: &Job) -> Result<Status> {
 /// Trains `job` into `dir` (resuming it if `resume`); returns its headline evaluation.
 fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalResult> {
     match &job.kind {
-        JobKind::Irl(c) => Ok(irl::run(dir, c, demos, resume)?.eval),
+        JobKind::Irl(c) => Ok(adversarial::run(dir, c, demos, resume)?.eval),
         JobKind::Bc(b) => {
             let t = Instant::now();
             let env = job.env();

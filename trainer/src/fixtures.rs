@@ -6,13 +6,13 @@
 //! are computed with the core's forward passes on the trainer's `f32` weights; the runtime
 //! tests then check that the runtime, reading the model file, reproduces them.
 
-use crate::demos;
-use crate::expert::{self, ExpertConfig};
-use crate::fsio;
-use crate::irl::{self, Algo, TrainConfig};
-use crate::model::{self, ModelSpec};
+use crate::adversarial::schedule::Schedule;
+use crate::adversarial::{self, Algo, TrainConfig};
+use crate::data::demos;
+use crate::formats::fsio;
+use crate::formats::model::{self, ModelSpec};
+use crate::rl::expert::{self, ExpertConfig};
 use crate::rng::{Purpose, Streams};
-use crate::schedule::Schedule;
 use anyhow::{Result, bail};
 use gairl_core::env::{Action, Env, EnvId, Environment};
 use gairl_core::math::Activation;
@@ -202,7 +202,7 @@ pub fn generate(out: &Path) -> Result<Vec<String>> {
     )?;
     for (stem, cfg) in irl_configs() {
         let dir = work.join(stem);
-        irl::run(&dir, &cfg, &demos, false)?;
+        adversarial::run(&dir, &cfg, &demos, false)?;
         let bytes = std::fs::read(dir.join("model.gairl"))?;
         let spec = model::load(&dir.join("model.gairl"))?;
         save(&format!("{stem}.gairl"), &bytes)?;

@@ -7,11 +7,11 @@
 //! rest is: for configs, modulo 3, expert, train or bc; for checkpoints, modulo 2, expert
 //! or train.
 
+use crate::adversarial::{TrainConfig, TrainState};
 use crate::bc::BcConfig;
 use crate::cli;
-use crate::demos::Demos;
-use crate::expert::{ExpertConfig, ExpertState};
-use crate::irl::{TrainConfig, TrainState};
+use crate::data::demos::Demos;
+use crate::rl::expert::{ExpertConfig, ExpertState};
 use crate::run;
 use anyhow::Result;
 use std::path::Path;

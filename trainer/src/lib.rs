@@ -4,37 +4,48 @@
 //! networks, Adam, TRPO, rollouts, experts, demonstrations, behavioural cloning and the
 //! adversarial methods (GAIRL, MixGan, OptionGan).
 //!
-//! Determinism: every random draw comes from a [`rng::Streams`] stream named by what it is
-//! for; every parallel reduction goes through [`par`], which fixes the order of the sums
-//! whatever the thread count.
+//! ## The layers, from the bottom up
+//!
+//! Each layer uses only the ones above it in this list (and the `gairl-core` crate, whose
+//! forward passes are the ones the runtime evaluates on firmware).
+//!
+//! * **Foundations.** [`rng`]: every random draw comes from a [`rng::Streams`] stream named
+//!   by what it is for (seed, purpose, iteration, index). [`par`]: every parallel
+//!   reduction fixes the order of its sums whatever the thread count. [`limits`]: the
+//!   memory and size budgets checked before anything runs.
+//! * **Gradients** ([`grad`]): hand-written backward passes of the core's policy,
+//!   discriminator and reward networks, the trainer's losses, the networks' initial
+//!   parameters and the fixed-order matrix products ([`grad::linalg`]) they use.
+//! * **Data** ([`data`]): episodes rolled out from a policy in parallel, expert
+//!   demonstrations and their validation, evaluation on the true reward.
+//! * **File formats** ([`formats`]): model files (written with the runtime's encoder),
+//!   NumPy `.npz`, atomic file output, SVG plots, output-path checks. Used by every layer
+//!   below this one to read and write.
+//! * **Reinforcement learning** ([`rl`]): the policy learner (advantages, baselines, the
+//!   TRPO step, Adam), and the expert, which is that learner on the true reward.
+//! * **Methods that learn from demonstrations**: [`bc`] (behavioural cloning, from the
+//!   demonstrations' actions) and [`adversarial`] (GAIRL, MixGan, OptionGan: a reward
+//!   learned from the demonstrations' states, alternated with the policy learner on the
+//!   schedules of [`adversarial::schedule`]).
+//! * **Runs** ([`run`]): what every long-running command shares: its locked output
+//!   folder, checkpoints, Ctrl-C, the progress bar.
+//! * **Front ends**: [`cli`] (the `gairl` commands), [`experiment`] (the paper's tables and
+//!   figures as many resumable runs, in process or on Slurm), [`fixtures`] (the golden
+//!   models and expected outputs of `fixtures/`).
 #![forbid(unsafe_code)]
 
-pub mod adam;
-pub mod baseline;
+pub mod adversarial;
 pub mod bc;
 pub mod cli;
-pub mod demos;
-pub mod eval;
+pub mod data;
 pub mod experiment;
-pub mod expert;
 pub mod fixtures;
-pub mod fsio;
+pub mod formats;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod grad;
-pub mod init;
-pub mod irl;
 pub mod limits;
-pub mod linalg;
-pub mod model;
-pub mod npz;
-pub mod outputs;
 pub mod par;
-pub mod pg;
-pub mod plot;
+pub mod rl;
 pub mod rng;
-pub mod rollout;
 pub mod run;
-pub mod schedule;
-pub mod trpo;
-pub mod value;

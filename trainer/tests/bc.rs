@@ -2,7 +2,8 @@
 
 use gairl_core::env::EnvId;
 use gairl_trainer::bc::{self, BcConfig, BcLoss};
-use gairl_trainer::{demos, eval, model};
+use gairl_trainer::data::{demos, eval};
+use gairl_trainer::formats::model;
 
 #[test]
 fn bc_from_20_expert_demos_reaches_200() {

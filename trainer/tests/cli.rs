@@ -90,19 +90,28 @@ fn bad_inputs_are_refused_cleanly() {
     )
     .unwrap();
     // Binary demonstrations can hold NaN: NumPy files must be checked value by value.
-    let nan_obs = gairl_trainer::npz::NpyArray {
+    let nan_obs = gairl_trainer::formats::npz::NpyArray {
         shape: vec![2, 4],
-        data: gairl_trainer::npz::NpyData::F32(vec![0.0, 0.0, 0.0, 0.0, 0.0, f32::NAN, 0.0, 0.0]),
+        data: gairl_trainer::formats::npz::NpyData::F32(vec![
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            f32::NAN,
+            0.0,
+            0.0,
+        ]),
     };
-    let acts = gairl_trainer::npz::NpyArray {
+    let acts = gairl_trainer::formats::npz::NpyArray {
         shape: vec![1],
-        data: gairl_trainer::npz::NpyData::I64(vec![0]),
+        data: gairl_trainer::formats::npz::NpyData::I64(vec![0]),
     };
-    let lens = gairl_trainer::npz::NpyArray {
+    let lens = gairl_trainer::formats::npz::NpyArray {
         shape: vec![1],
-        data: gairl_trainer::npz::NpyData::I64(vec![1]),
+        data: gairl_trainer::formats::npz::NpyData::I64(vec![1]),
     };
-    gairl_trainer::npz::write_npz(
+    gairl_trainer::formats::npz::write_npz(
         &d.join("nan.npz"),
         &[("obs", &nan_obs), ("acts", &acts), ("ep_lengths", &lens)],
     )

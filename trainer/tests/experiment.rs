@@ -3,8 +3,8 @@
 //! skips finished runs when invoked again.
 
 use gairl_core::env::EnvId;
+use gairl_trainer::adversarial;
 use gairl_trainer::experiment::{self, JobKind, Name, Options, Scale, plan};
-use gairl_trainer::irl;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::SystemTime;
@@ -100,7 +100,7 @@ fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
         panic!("not an adversarial run")
     };
     let partial = root.join("table1").join(&job.name);
-    assert!(irl::run_until(&partial, cfg, &cp.demos, false, Some(3)).is_err());
+    assert!(adversarial::run_until(&partial, cfg, &cp.demos, false, Some(3)).is_err());
     assert_eq!(
         experiment::status(&root, Name::Table1, &job).unwrap(),
         experiment::Status::Partial
@@ -203,7 +203,7 @@ fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
 
     // The interrupted run was resumed and ended as an uninterrupted one does.
     let fresh = tmp("fresh");
-    irl::run(&fresh, cfg, &cp.demos, false).unwrap();
+    adversarial::run(&fresh, cfg, &cp.demos, false).unwrap();
     assert!(
         std::fs::read(fresh.join("model.gairl")).unwrap()
             == std::fs::read(partial.join("model.gairl")).unwrap(),

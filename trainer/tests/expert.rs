@@ -1,8 +1,8 @@
 //! The expert end to end: it solves CartPole, its results do not depend on the thread count,
 //! and an interrupted run resumed from its checkpoint ends with the same bytes.
 
-use gairl_trainer::expert::{self, ExpertConfig};
 use gairl_trainer::par;
+use gairl_trainer::rl::expert::{self, ExpertConfig};
 use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {
@@ -108,7 +108,7 @@ fn cartpole_expert_reaches_200() {
 
 #[test]
 fn mlp_baseline_is_used_deterministic_and_resumable() {
-    use gairl_trainer::pg::BaselineKind;
+    use gairl_trainer::rl::pg::BaselineKind;
     let mut c = small();
     c.policy.baseline = BaselineKind::Mlp;
     let (one, two, parts, linear) = (tmp("m1"), tmp("m2"), tmp("mparts"), tmp("mlin"));

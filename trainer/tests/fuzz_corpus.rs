@@ -11,18 +11,18 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use gairl_core::env::EnvId;
-use gairl_trainer::adam::AdamConfig;
+use gairl_trainer::adversarial::schedule::Schedule;
+use gairl_trainer::adversarial::{Algo, RewardLearner, TrainConfig, TrainState};
 use gairl_trainer::bc::BcConfig;
-use gairl_trainer::demos::{DemoEpisode, Demos};
-use gairl_trainer::expert::{ExpertConfig, ExpertState};
+use gairl_trainer::data::demos::{DemoEpisode, Demos};
+use gairl_trainer::formats::npz::{self, NpyArray, NpyData};
 use gairl_trainer::fuzzing;
-use gairl_trainer::irl::{Algo, RewardLearner, TrainConfig, TrainState};
-use gairl_trainer::npz::{self, NpyArray, NpyData};
-use gairl_trainer::pg::{BaselineKind, PolicyConfig, PolicyLearner};
+use gairl_trainer::rl::adam::AdamConfig;
+use gairl_trainer::rl::expert::{ExpertConfig, ExpertState};
+use gairl_trainer::rl::pg::{BaselineKind, PolicyConfig, PolicyLearner};
+use gairl_trainer::rl::value::ValueConfig;
 use gairl_trainer::rng::{Purpose, Streams};
 use gairl_trainer::run::Checkpoint;
-use gairl_trainer::schedule::Schedule;
-use gairl_trainer::value::ValueConfig;
 
 type Target = fn(&[u8]) -> anyhow::Result<()>;
 

@@ -3,12 +3,12 @@
 //! deterministic across thread counts and resumable bit for bit.
 
 use gairl_core::env::EnvId;
-use gairl_trainer::demos::{self, Demos};
-use gairl_trainer::irl::{self, Algo, TrainConfig, TrainState};
-use gairl_trainer::model;
+use gairl_trainer::adversarial::schedule::Schedule;
+use gairl_trainer::adversarial::{self, Algo, TrainConfig, TrainState};
+use gairl_trainer::data::demos::{self, Demos};
+use gairl_trainer::formats::model;
 use gairl_trainer::par;
 use gairl_trainer::run::Checkpoint;
-use gairl_trainer::schedule::Schedule;
 use std::path::{Path, PathBuf};
 
 fn tmp(name: &str) -> PathBuf {
@@ -50,7 +50,7 @@ fn small(algo: Algo) -> TrainConfig {
 }
 
 fn state(dir: &Path) -> Checkpoint<TrainConfig, TrainState> {
-    gairl_trainer::fsio::read_json(&dir.join("checkpoint.json")).unwrap()
+    gairl_trainer::formats::fsio::read_json(&dir.join("checkpoint.json")).unwrap()
 }
 
 /// Coefficient of variation of a vector.
@@ -68,7 +68,7 @@ fn importance_weight_changes_the_gate_balance() {
         let dir = tmp(&format!("imp{w}"));
         let mut c = small(Algo::Mixgan);
         c.loss.importance_weight = w;
-        irl::run(&dir, &c, &d, false).unwrap();
+        adversarial::run(&dir, &c, &d, false).unwrap();
         let load = &state(&dir).state.log.last().unwrap().gate_load.clone();
         cvs.push(cv(load));
         std::fs::remove_dir_all(dir).unwrap();
@@ -89,10 +89,10 @@ fn optiongan_gate_learns_and_options_split_the_states() {
     let mut c = small(Algo::Optiongan);
     c.window = 1;
     c.loss.importance_weight = 0.25;
-    irl::run(&dir, &c, &d, false).unwrap();
+    adversarial::run(&dir, &c, &d, false).unwrap();
     let trained = state(&dir).state.reward;
     let shape = trained.shape;
-    let init = gairl_trainer::init::init_reward(
+    let init = gairl_trainer::grad::init::init_reward(
         &shape,
         &mut gairl_trainer::rng::Streams::new(c.seed).get(gairl_trainer::rng::Purpose::Init, 1, 0),
     );
@@ -152,15 +152,15 @@ fn training_is_deterministic_across_threads_and_resumable() {
         ..small(Algo::Mixgan)
     };
     let (a, b, r) = (tmp("a"), tmp("b"), tmp("r"));
-    par::with_threads(1, || irl::run(&a, &c, &d, false)).unwrap();
-    par::with_threads(2, || irl::run(&b, &c, &d, false)).unwrap();
+    par::with_threads(1, || adversarial::run(&a, &c, &d, false)).unwrap();
+    par::with_threads(2, || adversarial::run(&b, &c, &d, false)).unwrap();
     let bytes = |p: &Path| std::fs::read(p.join("model.gairl")).unwrap();
     assert!(
         bytes(&a) == bytes(&b),
         "1 and 2 threads gave different models"
     );
-    assert!(irl::run_until(&r, &c, &d, false, Some(2)).is_err());
-    irl::run(&r, &c, &d, true).unwrap();
+    assert!(adversarial::run_until(&r, &c, &d, false, Some(2)).is_err());
+    adversarial::run(&r, &c, &d, true).unwrap();
     assert!(bytes(&a) == bytes(&r), "the resumed run ended differently");
     for p in [a, b, r] {
         std::fs::remove_dir_all(p).unwrap();

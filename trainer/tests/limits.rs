@@ -4,7 +4,7 @@
 
 use gairl_core::env::EnvId;
 use gairl_core::policy::PolicyShape;
-use gairl_trainer::npz::{NpyArray, NpyData, write_npz};
+use gairl_trainer::formats::npz::{NpyArray, NpyData, write_npz};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -303,8 +303,9 @@ fn a_model_whose_outputs_overflow_is_refused() {
     let model = d.join("huge-weights.gairl");
     let shape = PolicyShape::paper(4, 2);
     let weights = vec![3e38f32; shape.param_count()];
-    let meta = gairl_trainer::model::meta("test", 0, 0);
-    gairl_trainer::model::save_policy(&model, EnvId::CartPoleV0, shape, &weights, meta).unwrap();
+    let meta = gairl_trainer::formats::model::meta("test", 0, 0);
+    gairl_trainer::formats::model::save_policy(&model, EnvId::CartPoleV0, shape, &weights, meta)
+        .unwrap();
     let out = d.join("demos.json");
     refused(
         &["eval", "--model", s(&model)],

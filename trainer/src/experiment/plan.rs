@@ -1,10 +1,10 @@
 //! The experiments' settings and the runs each one plans.
 
 use super::{BcJob, Job, JobKind};
+use crate::adversarial::schedule::Schedule;
+use crate::adversarial::{Algo, TrainConfig};
 use crate::bc::BcConfig;
-use crate::expert::ExpertConfig;
-use crate::irl::{Algo, TrainConfig};
-use crate::schedule::Schedule;
+use crate::rl::expert::ExpertConfig;
 use gairl_core::env::EnvId;
 use serde::Serialize;
 

@@ -13,11 +13,11 @@
 use super::mesh;
 use super::plan::{self, ALGOS, IMPORTANCE, Name, SCHEDULES, Scale, WINDOWS};
 use super::{Expert, RunResult};
-use crate::eval;
-use crate::fsio;
-use crate::irl::Algo;
-use crate::model;
-use crate::plot::{self, Figure, Panel, Series};
+use crate::adversarial::Algo;
+use crate::data::eval;
+use crate::formats::fsio;
+use crate::formats::model;
+use crate::formats::plot::{self, Figure, Panel, Series};
 use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
 use std::fmt::Write as _;
@@ -388,7 +388,7 @@ fn table1(
         mc.n_demos,
         mc.batch_steps,
         mc.iterations,
-        crate::irl::TrainConfig::default().options,
+        crate::adversarial::TrainConfig::default().options,
         scale.recorded_demos
     );
     let _ = write!(
@@ -852,7 +852,7 @@ fn option_correlation(r: &RunResult, expert: &Expert) -> Result<Option<f64>> {
         return Ok(None);
     }
     let (d, n, omega) = (shape.disc.obs_dim, shape.disc.window, shape.options);
-    let windows = crate::irl::path_windows(&expert.demos.to_paths(), d, n);
+    let windows = crate::adversarial::path_windows(&expert.demos.to_paths(), d, n);
     let mut scratch = vec![0.0f32; shape.scratch_len()];
     let mut logits = Vec::new();
     for w in windows.chunks_exact(n * d) {

@@ -7,7 +7,7 @@
 //! finished runs and atomic writes are the experiment's own.
 
 use super::plan::{Name, Scale};
-use crate::fsio;
+use crate::formats::fsio;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::Deserialize;

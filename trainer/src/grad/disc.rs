@@ -152,7 +152,7 @@ pub fn disc_backward(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::init::init_disc;
+    use crate::grad::init::init_disc;
     use crate::rng::{Purpose, Rng32, Streams};
 
     /// An f64 reference forward of the same network (same layouts), for finite differences

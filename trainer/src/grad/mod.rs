@@ -6,7 +6,12 @@
 //!   into them (callers zero them), so per-chunk sums can be combined with
 //!   [`crate::par::chunked_sum`] in a fixed order;
 //! * samples are processed in index order.
+//!
+//! [`linalg`] holds the batched matrix products in one fixed summation order and [`init`]
+//! the networks' initial parameters. Depends only on the core and [`crate::par`]/[`crate::rng`].
 
 pub mod disc;
+pub mod init;
+pub mod linalg;
 pub mod policy;
 pub mod reward_loss;

@@ -8,11 +8,11 @@
 //! Two forms:
 //! * [`PolicyGrad`]: one sample at a time (behavioural cloning, tests).
 //! * [`BatchGrad`] on [`PolicyChunk`]s: a chunk of samples at a time as matrix-matrix
-//!   products ([`crate::linalg`]), with the direction-independent part of the Jacobian kept
+//!   products ([`crate::grad::linalg`]), with the direction-independent part of the Jacobian kept
 //!   per chunk, for TRPO's Fisher-vector products. The batched passes agree with the
 //!   per-sample ones to rounding (the layer-2 and layer-3 weight gradients bit for bit).
 
-use crate::linalg::{add_column_sums, gemm_nn, gemm_tn};
+use crate::grad::linalg::{add_column_sums, gemm_nn, gemm_tn};
 use gairl_core::layers::Dense;
 use gairl_core::policy::PolicyShape;
 
@@ -222,7 +222,7 @@ pub fn categorical_fisher(p: &[f32], t: &[f64], out: &mut [f64]) {
 }
 
 // ----------------------------------------------------------------------------------------
-// Batched passes: a chunk of samples at a time, as matrix-matrix products (crate::linalg).
+// Batched passes: a chunk of samples at a time, as matrix-matrix products (crate::grad::linalg).
 
 /// The forward pass of `n` samples at once, kept as matrices (row `s` is sample `s`).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -340,7 +340,7 @@ impl PolicyChunk {
 
 /// Batched backward passes and Jacobian-vector products of one policy at fixed parameters,
 /// on [`PolicyChunk`]s. All arithmetic is f64 from the f32 activations, like [`PolicyGrad`];
-/// every sum has a fixed order (the products' orders are [`crate::linalg`]'s), so results
+/// every sum has a fixed order (the products' orders are [`crate::grad::linalg`]'s), so results
 /// depend only on the chunk's samples, never on threads.
 #[derive(Debug, Clone)]
 pub struct BatchGrad {
@@ -449,7 +449,7 @@ impl BatchGrad {
     ///  + dot(gamma_c[s], p1[s])`
     ///
     /// with `p1 = vb1 + obs V1`, `p2 = vb2 + h1 V2`, `q2 = act'(h2) * p2` (products in
-    /// [`crate::linalg`]'s order, `dot` the fixed-order [`dot`]).
+    /// [`crate::grad::linalg`]'s order, `dot` the fixed-order [`dot`]).
     pub fn tangent(&self, chunk: &PolicyChunk, v: &[f64]) -> Vec<f64> {
         let s = &self.shape;
         let n = chunk.len();

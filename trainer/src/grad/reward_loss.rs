@@ -529,7 +529,7 @@ pub fn reward_loss(
 mod tests {
     use super::*;
     use crate::grad::disc::tests::forward_f64;
-    use crate::init::init_reward;
+    use crate::grad::init::init_reward;
     use crate::rng::{Purpose, Rng32, Streams};
     use gairl_core::discriminator::DiscShape;
     use gairl_core::math::Activation;

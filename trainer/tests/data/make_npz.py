@@ -1,4 +1,4 @@
-"""Regenerates the NumPy fixtures read by `trainer/src/npz.rs` tests.
+"""Regenerates the NumPy fixtures read by `trainer/src/formats/npz.rs` tests.
 
 Run from anywhere: `python3 trainer/tests/data/make_npz.py` (needs numpy). The tests
 themselves never run Python; they read the files this script leaves beside it.

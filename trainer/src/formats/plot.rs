@@ -224,7 +224,7 @@ impl Figure {
 
 /// Writes `fig` as SVG to `path`, atomically (temporary file, then rename).
 pub fn write_svg(path: &Path, fig: &Figure) -> anyhow::Result<()> {
-    crate::fsio::write_atomic(path, fig.to_svg().as_bytes())
+    crate::formats::fsio::write_atomic(path, fig.to_svg().as_bytes())
 }
 
 impl Panel {

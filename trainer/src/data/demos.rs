@@ -20,10 +20,10 @@
 //!
 //! The adversarial methods use only `obs`; behavioural cloning uses `actions` too.
 
-use crate::fsio;
-use crate::npz::{self, NpyArray, NpyData};
+use crate::data::rollout::{self, Actor, BatchSize, Path};
+use crate::formats::fsio;
+use crate::formats::npz::{self, NpyArray, NpyData};
 use crate::rng::{Purpose, Streams};
-use crate::rollout::{self, Actor, BatchSize, Path};
 use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
 use gairl_core::policy::PolicyShape;
@@ -155,7 +155,7 @@ impl Demos {
     /// Mean and standard deviation of the returns.
     pub fn return_stats(&self) -> (f64, f64) {
         let r: Vec<f64> = self.episodes.iter().map(|e| e.ret).collect();
-        let (m, s, _, _) = crate::eval::stats(&r);
+        let (m, s, _, _) = crate::data::eval::stats(&r);
         (m, s)
     }
 

@@ -11,21 +11,23 @@
 //! the runtime's `StateWindow` does. (The authors' code trained on forward windows and
 //! rewarded `n` copies of one state.)
 
-use crate::adam::{Adam, AdamConfig};
-use crate::demos::Demos;
-use crate::eval::{self, EvalResult};
-use crate::fsio;
+pub mod schedule;
+
+use crate::adversarial::schedule::{AdaptiveState, RewardDist, Schedule};
+use crate::data::demos::Demos;
+use crate::data::eval::{self, EvalResult};
+use crate::data::rollout::{self, Actor, BatchSize, Path};
+use crate::formats::fsio;
+use crate::formats::model;
+use crate::formats::plot;
+use crate::grad::init;
 use crate::grad::reward_loss::{self, Batch, Diagnostics, LossKind, RewardLoss};
-use crate::init;
 use crate::limits;
-use crate::model;
 use crate::par;
-use crate::pg::{PolicyConfig, PolicyLearner};
-use crate::plot;
+use crate::rl::adam::{Adam, AdamConfig};
+use crate::rl::pg::{PolicyConfig, PolicyLearner};
 use crate::rng::{Purpose, Streams};
-use crate::rollout::{self, Actor, BatchSize, Path};
 use crate::run::{self, Checkpoint};
-use crate::schedule::{AdaptiveState, RewardDist, Schedule};
 use anyhow::{Context, Result, bail};
 use gairl_core::discriminator::DiscShape;
 use gairl_core::env::EnvId;

@@ -2,12 +2,12 @@
 //! baseline refit. The expert trains it on the true reward, GAIRL and friends on a learned
 //! one.
 
-use crate::baseline::{LinearBaseline, discounted_returns, gae, normalise};
-use crate::init;
+use crate::data::rollout::Path;
+use crate::grad::init;
+use crate::rl::baseline::{LinearBaseline, discounted_returns, gae, normalise};
+use crate::rl::trpo::{self, PolicyBatch, TrpoConfig, TrpoStats};
+use crate::rl::value::{MlpBaseline, ValueConfig};
 use crate::rng::{Rng32, Streams};
-use crate::rollout::Path;
-use crate::trpo::{self, PolicyBatch, TrpoConfig, TrpoStats};
-use crate::value::{MlpBaseline, ValueConfig};
 use gairl_core::env::EnvId;
 use gairl_core::math::Activation;
 use gairl_core::policy::PolicyShape;

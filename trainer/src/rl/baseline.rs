@@ -5,7 +5,7 @@
 //! (`reg` 1e-5, raised tenfold while the solution is not finite). As in rllab, the fit made
 //! on a batch is used to compute the *next* batch's advantages.
 
-use crate::rollout::Path;
+use crate::data::rollout::Path;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 

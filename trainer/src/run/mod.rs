@@ -7,7 +7,7 @@
 //! iteration, index), continuing from a checkpoint draws exactly what the uninterrupted run
 //! would have drawn, so the two end with the same bytes.
 
-use crate::fsio;
+use crate::formats::fsio;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize, de::DeserializeOwned};

@@ -7,14 +7,14 @@
 //! pumping energy into the swing. Evaluation and the logged returns always use the true
 //! reward.
 
-use crate::eval::{self, EvalResult};
-use crate::fsio;
+use crate::data::eval::{self, EvalResult};
+use crate::data::rollout::{self, Actor, BatchSize, Path};
+use crate::formats::fsio;
+use crate::formats::model;
+use crate::formats::plot;
 use crate::limits;
-use crate::model;
-use crate::pg::{PolicyConfig, PolicyLearner};
-use crate::plot;
+use crate::rl::pg::{PolicyConfig, PolicyLearner};
 use crate::rng::{Purpose, Streams};
-use crate::rollout::{self, Actor, BatchSize, Path};
 use crate::run::{self, Checkpoint};
 use anyhow::{Context, Result, bail};
 use gairl_core::env::{EnvId, mountaincar};

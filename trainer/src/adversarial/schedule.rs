@@ -28,7 +28,7 @@ pub struct RewardDist {
 impl RewardDist {
     /// The Normal fit of `rewards`.
     pub fn fit(rewards: &[f64]) -> Self {
-        let (mean, std, _, _) = crate::eval::stats(rewards);
+        let (mean, std, _, _) = crate::data::eval::stats(rewards);
         RewardDist {
             mean,
             std: std.max(1e-6),

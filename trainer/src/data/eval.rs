@@ -1,8 +1,8 @@
 //! Evaluating a policy on the true reward.
 
+use crate::data::rollout::{self, Actor, Path};
 use crate::par;
 use crate::rng::{Purpose, Streams};
-use crate::rollout::{self, Actor, Path};
 use gairl_core::env::EnvId;
 use gairl_core::policy::PolicyShape;
 use serde::{Deserialize, Serialize};
@@ -116,8 +116,8 @@ impl std::fmt::Display for EvalResult {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::init;
-    use crate::rollout::BatchSize;
+    use crate::data::rollout::BatchSize;
+    use crate::grad::init;
 
     #[test]
     fn waves_give_the_bits_of_one_batch() {

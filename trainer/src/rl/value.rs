@@ -11,9 +11,9 @@
 //! Everything runs in f64 in one fixed order, and the shuffles come from the run's seeded
 //! streams, so fits are bit-identical whatever the thread count and across resumes.
 
-use crate::adam::{Adam, AdamConfig};
+use crate::data::rollout::Path;
+use crate::rl::adam::{Adam, AdamConfig};
 use crate::rng::{Purpose, Streams};
-use crate::rollout::Path;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the MLP value function.

@@ -558,7 +558,7 @@ pub fn write_npz(path: &Path, arrays: &[(&str, &NpyArray)]) -> Result<(), NpzErr
 }
 
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), NpzError> {
-    crate::fsio::write_atomic(path, bytes).map_err(|e| NpzError::Io {
+    crate::formats::fsio::write_atomic(path, bytes).map_err(|e| NpzError::Io {
         path: path.to_path_buf(),
         message: format!("{e:#}"),
     })

@@ -1,6 +1,6 @@
 //! Reading and writing model files (the format of `runtime/FORMAT.md`) from the trainer.
 
-use crate::fsio;
+use crate::formats::fsio;
 use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
 use gairl_core::policy::PolicyShape;

@@ -211,7 +211,7 @@ pub fn collect(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::init;
+    use crate::grad::init;
     use gairl_core::env::{Acrobot, Trig, acrobot};
 
     #[test]

@@ -2,13 +2,13 @@
 //! parses and dispatches, so tests can drive the same functions.
 
 use crate::bc::{self, BcConfig, BcLoss};
-use crate::demos::{self, Demos};
-use crate::eval;
-use crate::expert::{self, ExpertConfig};
-use crate::fsio;
+use crate::data::demos::{self, Demos};
+use crate::data::eval;
+use crate::formats::fsio;
+use crate::formats::model;
+use crate::formats::outputs::Files;
 use crate::limits;
-use crate::model;
-use crate::outputs::Files;
+use crate::rl::expert::{self, ExpertConfig};
 use crate::run;
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -188,7 +188,7 @@ pub struct ExpertArgs {
     pub eval_episodes: Option<usize>,
     /// Baseline of the advantages: auto (= linear for experts), linear or mlp.
     #[arg(long, value_enum)]
-    pub baseline: Option<crate::pg::BaselineKind>,
+    pub baseline: Option<crate::rl::pg::BaselineKind>,
     /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).
     #[arg(long)]
     pub entropy_coef: Option<f64>,
@@ -762,7 +762,7 @@ pub fn inspect(path: &Path) -> Result<()> {
 pub struct TrainArgs {
     /// Method.
     #[arg(long, value_enum)]
-    pub algo: Option<crate::irl::Algo>,
+    pub algo: Option<crate::adversarial::Algo>,
     /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0.
     #[arg(long)]
     pub env: Option<String>,
@@ -803,7 +803,7 @@ pub struct TrainArgs {
     /// Baseline of the policy's advantages: auto (MLP on MountainCar, linear otherwise),
     /// linear or mlp.
     #[arg(long, value_enum)]
-    pub baseline: Option<crate::pg::BaselineKind>,
+    pub baseline: Option<crate::rl::pg::BaselineKind>,
     /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).
     #[arg(long)]
     pub entropy_coef: Option<f64>,
@@ -820,9 +820,9 @@ pub struct TrainArgs {
 
 impl TrainArgs {
     /// The resolved configuration.
-    pub fn config(&self) -> Result<crate::irl::TrainConfig> {
+    pub fn config(&self) -> Result<crate::adversarial::TrainConfig> {
         use gairl_core::reward::RewardForm;
-        let file: crate::irl::TrainConfig = read_config(self.config.as_deref())?;
+        let file: crate::adversarial::TrainConfig = read_config(self.config.as_deref())?;
         let mut c = file.clone();
         if let Some(v) = self.algo {
             c.algo = v;
@@ -856,9 +856,9 @@ impl TrainArgs {
         }
         if let Some(s) = &self.schedule {
             c.schedule = if s == "adaptive" {
-                crate::schedule::Schedule::adaptive()
+                crate::adversarial::schedule::Schedule::adaptive()
             } else {
-                crate::schedule::Schedule::default()
+                crate::adversarial::schedule::Schedule::default()
             };
         }
         if let Some(b) = self.baseline {
@@ -876,7 +876,7 @@ impl TrainArgs {
             });
         }
         let file = self.config.as_deref().map(|p| (p, &file));
-        validated(&c, file, crate::irl::TrainConfig::validate)?;
+        validated(&c, file, crate::adversarial::TrainConfig::validate)?;
         Ok(c)
     }
 }
@@ -901,7 +901,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
             env.name()
         );
     }
-    let s = crate::irl::run(&a.out, &c, &demos, a.resume)?;
+    let s = crate::adversarial::run(&a.out, &c, &demos, a.resume)?;
     println!("{}", s.eval);
     println!(
         "{} trained {} iterations in {:.1} s from {} demonstrations; wrote {}/model.gairl (policy + reward), log.csv, log.jsonl, curve.svg, summary.json",
@@ -922,7 +922,7 @@ pub struct QuickstartArgs {
     pub env: String,
     /// Method.
     #[arg(long, value_enum, default_value = "gairl")]
-    pub algo: crate::irl::Algo,
+    pub algo: crate::adversarial::Algo,
     /// Seed of every stage.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -967,7 +967,7 @@ pub fn quickstart(a: QuickstartArgs) -> Result<()> {
         "2/3 demos: 100 episodes, return {m:.2} +/- {s:.2} -> {}",
         demos_path.display()
     );
-    let train_cfg = crate::irl::TrainConfig {
+    let train_cfg = crate::adversarial::TrainConfig {
         algo: a.algo,
         env: env.name().into(),
         seed: a.seed,
@@ -981,7 +981,7 @@ pub fn quickstart(a: QuickstartArgs) -> Result<()> {
         train_cfg.n_demos,
         train_dir.display()
     );
-    let ts = crate::irl::run(&train_dir, &train_cfg, &d, resume)?;
+    let ts = crate::adversarial::run(&train_dir, &train_cfg, &d, resume)?;
     println!("    {}", ts.eval);
     println!();
     println!("| policy | mean return | std | episodes |");
