@@ -15,12 +15,11 @@ use crate::formats::plot;
 use crate::limits;
 use crate::rl::pg::{PolicyConfig, PolicyLearner};
 use crate::rng::{Purpose, Streams};
-use crate::run::{self, Checkpoint};
+use crate::run::{self, driver};
 use anyhow::{Context, Result, bail};
 use gairl_core::env::{EnvId, mountaincar};
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
-use std::time::Instant;
 
 /// Reward shaping used while training the expert (never in evaluation).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -325,57 +324,114 @@ pub fn run_until(
     resume: bool,
     stop_after: Option<u64>,
 ) -> Result<ExpertSummary> {
-    let env = config.validate()?;
-    let shaping = config.effective_shaping(env);
-    let streams = Streams::new(config.seed);
-    let (_lock, restored): (_, Option<Checkpoint<ExpertConfig, ExpertState>>) =
-        run::open(out, resume, config)?;
-    fsio::write_atomic(
-        &out.join("config.toml"),
-        toml::to_string(config)?.as_bytes(),
-    )?;
-    let (mut start, mut state, elapsed0) = match restored {
-        // `run::open` has checked the state against the configuration (`Resumable`).
-        Some(c) => (c.iteration, c.state, c.elapsed_s),
-        None => {
-            let learner =
-                PolicyLearner::new(env, config.policy, &mut streams.get(Purpose::Init, 0, 0));
-            (
-                0,
-                ExpertState {
-                    learner,
-                    log: Vec::new(),
-                    best: None,
-                },
-                0.0,
-            )
+    let method = Expert::new(out, config)?;
+    let trained = driver::train(out, &method, resume, stop_after)?;
+    method.finish(&trained.state, trained.train_time_s)
+}
+
+/// An expert run: TRPO on the true reward (plus the training-time shaping).
+struct Expert<'a> {
+    out: &'a FsPath,
+    config: &'a ExpertConfig,
+    env: EnvId,
+    shaping: Shaping,
+    streams: Streams,
+}
+
+impl<'a> Expert<'a> {
+    fn new(out: &'a FsPath, config: &'a ExpertConfig) -> Result<Self> {
+        let env = config.validate()?;
+        Ok(Expert {
+            out,
+            config,
+            env,
+            shaping: config.effective_shaping(env),
+            streams: Streams::new(config.seed),
+        })
+    }
+
+    /// The policy kept (the last iterate or the best batch's) and its iteration.
+    fn kept<'s>(&self, state: &'s ExpertState) -> (&'s [f32], u64) {
+        match (&self.config.keep, &state.best) {
+            (Keep::BestBatch, Some((_, it, best))) => (best, *it),
+            _ => (&state.learner.params, self.config.iterations),
         }
-    };
-    let interrupt = run::interrupt_flag();
-    let t0 = Instant::now();
-    let pb = run::progress(config.iterations, "expert iterations");
-    pb.set_position(start);
-    while start < config.iterations {
-        let it = start;
+    }
+
+    /// Saves the kept policy, evaluates it and writes the summary.
+    fn finish(&self, state: &ExpertState, train_time_s: f64) -> Result<ExpertSummary> {
+        let (config, out, env) = (self.config, self.out, self.env);
+        let (params, kept_iteration) = self.kept(state);
+        let shape = state.learner.shape;
+        let meta = model::meta("expert-trpo", config.seed, config.iterations);
+        model::save_policy(&out.join("policy.gairl"), env, shape, params, meta)?;
+        let eval = eval::evaluate(
+            env,
+            &shape,
+            params,
+            config.eval_episodes,
+            config.seed,
+            false,
+        )
+        .with_context(|| format!("{}/policy.gairl", out.display()))?;
+        let summary = ExpertSummary {
+            eval,
+            train_time_s,
+            iterations: config.iterations,
+            kept_iteration,
+        };
+        fsio::write_json(&out.join("summary.json"), &summary)?;
+        Ok(summary)
+    }
+}
+
+impl driver::Method for Expert<'_> {
+    type Config = ExpertConfig;
+    type State = ExpertState;
+
+    fn config(&self) -> &ExpertConfig {
+        self.config
+    }
+
+    fn iterations(&self) -> u64 {
+        self.config.iterations
+    }
+
+    fn label(&self) -> String {
+        "expert iterations".into()
+    }
+
+    fn write_config(&self, out: &FsPath) -> Result<()> {
+        fsio::write_atomic(
+            &out.join("config.toml"),
+            toml::to_string(self.config)?.as_bytes(),
+        )
+    }
+
+    fn initial_state(&self) -> ExpertState {
+        let rng = &mut self.streams.get(Purpose::Init, 0, 0);
+        ExpertState {
+            learner: PolicyLearner::new(self.env, self.config.policy, rng),
+            log: Vec::new(),
+            best: None,
+        }
+    }
+
+    fn step(&self, state: &mut ExpertState, it: u64, clock: &driver::Clock) -> Result<f64> {
+        let (env, config) = (self.env, self.config);
         let l = &mut state.learner;
         let actor = Actor::Policy {
             shape: &l.shape,
             params: &l.params,
             greedy: false,
         };
-        let paths = rollout::collect(
-            env,
-            actor,
-            &streams,
-            Purpose::Rollout,
-            it,
-            BatchSize::MinSteps(config.batch_steps),
-        );
+        let batch = BatchSize::MinSteps(config.batch_steps);
+        let paths = rollout::collect(env, actor, &self.streams, Purpose::Rollout, it, batch);
         rollout::check_finite(&paths, env.n_actions(), 0)
-            .map_err(|e| run::diverged(out, it, &e))?;
+            .map_err(|e| run::diverged(self.out, it, &e))?;
         let rewards: Vec<Vec<f64>> = paths
             .iter()
-            .map(|p| training_rewards(p, env, shaping, l.config.gamma))
+            .map(|p| training_rewards(p, env, self.shaping, l.config.gamma))
             .collect();
         let returns: Vec<f64> = paths.iter().map(Path::true_return).collect();
         let (mean, std, min, max) = eval::stats(&returns);
@@ -395,72 +451,13 @@ pub fn run_until(
             surrogate_gain: stats.surrogate_gain,
             accepted: stats.accepted,
             entropy: stats.entropy,
-            wall_time_s: elapsed0 + t0.elapsed().as_secs_f64(),
+            wall_time_s: clock.seconds(),
         });
-        start += 1;
-        run::save(
-            out,
-            &Checkpoint {
-                config: config.clone(),
-                iteration: start,
-                elapsed_s: elapsed0 + t0.elapsed().as_secs_f64(),
-                state: state.clone(),
-            },
-        )?;
-        pb.set_position(start);
-        pb.set_message(format!("return {mean:.1}"));
-        let stop = interrupt.load(std::sync::atomic::Ordering::SeqCst)
-            || stop_after.is_some_and(|k| start >= k);
-        if stop && start < config.iterations {
-            drop(pb);
-            write_logs(
-                out,
-                &state.log,
-                &format!("expert on {}", env.name()),
-                Some(env.reward_threshold()),
-            )?;
-            bail!("interrupted after iteration {start}; continue with --resume");
-        }
+        Ok(mean)
     }
-    pb.finish_and_clear();
-    let train_time_s = elapsed0 + t0.elapsed().as_secs_f64();
-    let l = &state.learner;
-    let params = match (&config.keep, &state.best) {
-        (Keep::BestBatch, Some((_, _, best))) => best.clone(),
-        _ => l.params.clone(),
-    };
-    write_logs(
-        out,
-        &state.log,
-        &format!("expert on {}", env.name()),
-        Some(env.reward_threshold()),
-    )?;
-    model::save_policy(
-        &out.join("policy.gairl"),
-        env,
-        l.shape,
-        &params,
-        model::meta("expert-trpo", config.seed, config.iterations),
-    )?;
-    let eval = eval::evaluate(
-        env,
-        &l.shape,
-        &params,
-        config.eval_episodes,
-        config.seed,
-        false,
-    )
-    .with_context(|| format!("{}/policy.gairl", out.display()))?;
-    let kept_iteration = match (&config.keep, &state.best) {
-        (Keep::BestBatch, Some((_, it, _))) => *it,
-        _ => config.iterations,
-    };
-    let summary = ExpertSummary {
-        eval,
-        train_time_s,
-        iterations: config.iterations,
-        kept_iteration,
-    };
-    fsio::write_json(&out.join("summary.json"), &summary)?;
-    Ok(summary)
+
+    fn write_logs(&self, out: &FsPath, state: &ExpertState) -> Result<()> {
+        let title = format!("expert on {}", self.env.name());
+        write_logs(out, &state.log, &title, Some(self.env.reward_threshold()))
+    }
 }

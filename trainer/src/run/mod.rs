@@ -7,6 +7,8 @@
 //! iteration, index), continuing from a checkpoint draws exactly what the uninterrupted run
 //! would have drawn, so the two end with the same bytes.
 
+pub mod driver;
+
 use crate::formats::fsio;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};

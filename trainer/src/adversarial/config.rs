@@ -1,0 +1,223 @@
+//! The settings of an adversarial run (`gairl train`): the method, the reward model's shape
+//! and form, the discriminator's loss and schedule, and their validation.
+
+use crate::adversarial::schedule::Schedule;
+use crate::grad::reward_loss::{LossKind, RewardLoss};
+use crate::limits;
+use crate::rl::adam::AdamConfig;
+use crate::rl::pg::PolicyConfig;
+use anyhow::{Context, Result, bail};
+use gairl_core::discriminator::DiscShape;
+use gairl_core::env::EnvId;
+use gairl_core::math::Activation;
+use gairl_core::reward::{Combine, RewardForm, RewardShape};
+use serde::{Deserialize, Serialize};
+
+/// The three methods of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Algo {
+    /// One discriminator; its output is the reward.
+    Gairl,
+    /// Ω discriminators and a softmax gate; the reward is the gate-weighted mixture.
+    Mixgan,
+    /// The same, rewarded by the option the gate ranks first.
+    Optiongan,
+}
+
+impl Algo {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Gairl => "gairl",
+            Algo::Mixgan => "mixgan",
+            Algo::Optiongan => "optiongan",
+        }
+    }
+
+    /// The name as the paper writes it, for figures and messages.
+    pub fn title(self) -> &'static str {
+        match self {
+            Algo::Gairl => "GAIRL",
+            Algo::Mixgan => "MixGan",
+            Algo::Optiongan => "OptionGan",
+        }
+    }
+}
+
+/// Settings of `gairl train`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainConfig {
+    /// Method.
+    pub algo: Algo,
+    /// Environment name.
+    pub env: String,
+    /// Run seed.
+    pub seed: u64,
+    /// TRPO iterations.
+    pub iterations: u64,
+    /// Whole episodes per iteration until at least this many steps.
+    pub batch_steps: usize,
+    /// Expert demonstrations used, chosen at random with the seed.
+    pub n_demos: usize,
+    /// Window length `n`.
+    pub window: usize,
+    /// Reward options Ω (MixGan and OptionGan).
+    pub options: usize,
+    /// Filters of the two convolutions.
+    pub filters: [usize; 2],
+    /// Activation after each convolution (identity in the authors' code).
+    pub conv_activation: Activation,
+    /// Dense hidden units.
+    pub disc_hidden: usize,
+    /// Reward form; by default `d` on CartPole (a survival bonus fits a task where
+    /// surviving is the goal) and `d-minus-one` on MountainCar (a cost per step, so that
+    /// ending the episode early pays, as the true reward does).
+    pub reward_form: Option<RewardForm>,
+    /// Discriminator loss (data term, importance weight, mutual-information penalty).
+    pub loss: RewardLoss,
+    /// Discriminator optimiser.
+    pub disc_adam: AdamConfig,
+    /// Discriminator minibatch size.
+    pub minibatch: usize,
+    /// When the discriminator and the policy update.
+    pub schedule: Schedule,
+    /// Uniform-random paths added to the novice data at each discriminator update.
+    pub noise_paths: usize,
+    /// Weight expert terms by `n_novice / n_expert`.
+    pub class_weighting: bool,
+    /// Repeat expert windows `max(floor(n_novice / n_expert), 1)` times.
+    pub oversample: bool,
+    /// Policy and TRPO settings.
+    pub policy: PolicyConfig,
+    /// Episodes of the final evaluation.
+    pub eval_episodes: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            algo: Algo::Gairl,
+            env: "cartpole-v0".into(),
+            seed: 1,
+            iterations: 30,
+            batch_steps: 4000,
+            n_demos: 10,
+            window: 4,
+            options: 4,
+            filters: [5, 5],
+            conv_activation: Activation::Identity,
+            disc_hidden: 128,
+            reward_form: None,
+            loss: RewardLoss::default(),
+            disc_adam: AdamConfig::default(),
+            minibatch: 20,
+            schedule: Schedule::default(),
+            noise_paths: 5,
+            class_weighting: true,
+            oversample: false,
+            policy: PolicyConfig::default(),
+            eval_episodes: 20,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Parses the environment and checks every setting.
+    pub fn validate(&self) -> Result<EnvId> {
+        let Some(env) = EnvId::parse(&self.env) else {
+            bail!(
+                "unknown environment '{}' (expected cartpole-v0, cartpole-v1 or mountaincar-v0)",
+                self.env
+            );
+        };
+        if self.iterations == 0
+            || self.batch_steps == 0
+            || self.n_demos == 0
+            || self.minibatch == 0
+            || self.eval_episodes == 0
+        {
+            bail!(
+                "iterations, batch_steps, n_demos, minibatch and eval_episodes must all be at least 1"
+            );
+        }
+        if !(1..=64).contains(&self.window) {
+            bail!("window must be in 1..=64, got {}", self.window);
+        }
+        if self.algo != Algo::Gairl && !(2..=64).contains(&self.options) {
+            bail!(
+                "options must be in 2..=64 for {}, got {}",
+                self.algo.name(),
+                self.options
+            );
+        }
+        if !(self.loss.importance_weight >= 0.0 && self.loss.importance_weight.is_finite()) {
+            bail!(
+                "loss.importance-weight must be >= 0, got {}",
+                self.loss.importance_weight
+            );
+        }
+        if !(self.loss.mi_weight >= 0.0 && self.loss.mi_weight.is_finite()) {
+            bail!("loss.mi-weight must be >= 0, got {}", self.loss.mi_weight);
+        }
+        if !(self.disc_adam.lr > 0.0 && self.disc_adam.lr.is_finite()) {
+            bail!("disc_adam.lr must be positive, got {}", self.disc_adam.lr);
+        }
+        self.schedule.validate().map_err(anyhow::Error::msg)?;
+        self.policy.validate().map_err(anyhow::Error::msg)?;
+        self.reward_shape(env)
+            .validate()
+            .map_err(|e| anyhow::anyhow!("reward model: {e}"))?;
+        limits::check_count(
+            "eval_episodes",
+            self.eval_episodes,
+            limits::MAX_EVAL_EPISODES,
+        )?;
+        let step = limits::policy_step_bytes(&self.policy.shape(env))
+            + limits::reward_step_bytes(&self.reward_shape(env));
+        limits::check_batch(env, self.batch_steps, self.noise_paths, step)
+            .context("batch_steps, noise_paths")?;
+        Ok(env)
+    }
+
+    /// The reward form in force.
+    pub fn effective_form(&self, env: EnvId) -> RewardForm {
+        self.reward_form.unwrap_or(match env {
+            EnvId::MountainCarV0 => RewardForm::DMinusOne,
+            _ => RewardForm::D,
+        })
+    }
+
+    /// The reward model's shape.
+    pub fn reward_shape(&self, env: EnvId) -> RewardShape {
+        let disc = DiscShape {
+            window: self.window,
+            obs_dim: env.obs_dim(),
+            filters: self.filters,
+            conv_activation: self.conv_activation,
+            hidden: self.disc_hidden,
+            outputs: 1,
+        };
+        let form = self.effective_form(env);
+        match self.algo {
+            Algo::Gairl => RewardShape::single(disc, form),
+            Algo::Mixgan => RewardShape {
+                disc,
+                options: self.options,
+                combine: if self.loss.kind == LossKind::MixedLogit {
+                    Combine::MixedLogit
+                } else {
+                    Combine::Mixture
+                },
+                form,
+            },
+            Algo::Optiongan => RewardShape {
+                disc,
+                options: self.options,
+                combine: Combine::Top1,
+                form,
+            },
+        }
+    }
+}

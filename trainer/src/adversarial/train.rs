@@ -1,0 +1,313 @@
+//! An adversarial run: its checkpointed state, and one iteration (rollouts, the
+//! discriminator phase, scoring, a TRPO step) for the training driver.
+
+use super::disc_phase::discriminator_phase;
+use super::{RewardLearner, TrainConfig, TrainLogRow, path_windows, score_paths, write_logs};
+use crate::adversarial::schedule::RewardDist;
+use crate::data::demos::Demos;
+use crate::data::eval::{self, EvalResult};
+use crate::data::rollout::{self, Actor, BatchSize, Path};
+use crate::formats::fsio;
+use crate::formats::model;
+use crate::rl::pg::{PolicyConfig, PolicyLearner};
+use crate::rng::{Purpose, Streams};
+use crate::run::{self, driver};
+use anyhow::{Context, Result, bail};
+use gairl_core::env::EnvId;
+use serde::{Deserialize, Serialize};
+use std::path::Path as FsPath;
+
+/// What a checkpoint of `gairl train` holds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TrainState {
+    /// Policy side.
+    pub policy: PolicyLearner,
+    /// Reward side.
+    pub reward: RewardLearner,
+    /// Indices of the demonstrations used.
+    pub demo_indices: Vec<usize>,
+    /// [`Demos::fingerprint`] of the demonstrations file the run started from (absent in
+    /// checkpoints written before it was recorded, which are resumed unchecked).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demos_fingerprint: Option<String>,
+    /// Log so far.
+    pub log: Vec<TrainLogRow>,
+}
+
+impl TrainState {
+    /// Checks a restored state against the configuration: a checkpoint edited or cut short
+    /// must be refused, not resumed with networks of the wrong size.
+    pub fn check(&self, env: EnvId, config: &TrainConfig, iteration: u64) -> Result<(), String> {
+        run::check_progress(iteration, config.iterations, self.log.len())?;
+        let policy = PolicyConfig {
+            baseline: config.policy.baseline.for_adversarial(env),
+            ..config.policy
+        };
+        self.policy.check(env, &policy)?;
+        let r = &self.reward;
+        if r.shape != config.reward_shape(env) {
+            return Err("reward model shape differs from the configuration".into());
+        }
+        let n = r.shape.param_count();
+        if r.params.len() != n {
+            return Err(format!(
+                "reward model holds {} parameters, its shape needs {n}",
+                r.params.len()
+            ));
+        }
+        r.adam
+            .check(&config.disc_adam, n)
+            .map_err(|e| format!("reward model: {e}"))?;
+        if self.demo_indices.len() != config.n_demos {
+            return Err(format!(
+                "{} demonstrations recorded, the run uses {}",
+                self.demo_indices.len(),
+                config.n_demos
+            ));
+        }
+        // The plots index every row's gate load by the first row's length.
+        let gates = self.log.first().map_or(0, |r| r.gate_load.len());
+        if self.log.iter().any(|r| r.gate_load.len() != gates) {
+            return Err("the log's gate loads differ in length".into());
+        }
+        Ok(())
+    }
+}
+
+/// What `--resume` and the checkpoint fuzz target check: [`TrainState::check`].
+impl run::Resumable<TrainConfig> for TrainState {
+    fn check(&self, config: &TrainConfig, iteration: u64) -> Result<()> {
+        let env = config.validate()?;
+        TrainState::check(self, env, config, iteration).map_err(anyhow::Error::msg)
+    }
+}
+
+/// The result of a finished run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TrainSummary {
+    /// Final evaluation on the true reward (sampled actions).
+    pub eval: EvalResult,
+    /// Training wall time, seconds.
+    pub train_time_s: f64,
+    /// Demonstrations used (indices into the file).
+    pub demo_indices: Vec<usize>,
+}
+
+/// Trains a reward and a policy from `demos` into `out`.
+pub fn run(
+    out: &FsPath,
+    config: &TrainConfig,
+    demos: &Demos,
+    resume: bool,
+) -> Result<TrainSummary> {
+    run_until(out, config, demos, resume, None)
+}
+
+/// [`run`], stopping as an interruption would after `stop_after` iterations (for tests).
+pub fn run_until(
+    out: &FsPath,
+    config: &TrainConfig,
+    demos: &Demos,
+    resume: bool,
+    stop_after: Option<u64>,
+) -> Result<TrainSummary> {
+    let method = Adversarial::new(out, config, demos)?;
+    let trained = driver::train(out, &method, resume, stop_after)?;
+    method.finish(&trained.state, trained.train_time_s)
+}
+
+/// An adversarial run and what it derives once from its inputs.
+struct Adversarial<'a> {
+    out: &'a FsPath,
+    config: &'a TrainConfig,
+    demos: &'a Demos,
+    env: EnvId,
+    streams: Streams,
+    /// Indices (into the file) of the demonstrations the run uses.
+    demo_indices: Vec<usize>,
+    /// The demonstrations' content hash.
+    fingerprint: String,
+    /// The chosen demonstrations' windows: the discriminator's expert class.
+    expert_windows: Vec<f32>,
+    /// The chosen demonstrations' mean return: the curve's expert level.
+    expert_mean: f64,
+    /// Length of one discriminator input (a window).
+    disc_input: usize,
+}
+
+impl<'a> Adversarial<'a> {
+    fn new(out: &'a FsPath, config: &'a TrainConfig, demos: &'a Demos) -> Result<Self> {
+        let env = config.validate()?;
+        if demos.env.obs_dim() != env.obs_dim() {
+            bail!(
+                "demonstrations of {} ({} observations) do not fit {}",
+                demos.env.name(),
+                demos.env.obs_dim(),
+                env.name()
+            );
+        }
+        let (chosen, demo_indices) = demos.choose(config.n_demos, config.seed)?;
+        Ok(Adversarial {
+            out,
+            config,
+            demos,
+            env,
+            streams: Streams::new(config.seed),
+            demo_indices,
+            fingerprint: demos.fingerprint(),
+            expert_windows: path_windows(&chosen.to_paths(), env.obs_dim(), config.window),
+            expert_mean: chosen.return_stats().0,
+            disc_input: config.reward_shape(env).disc.input_len(),
+        })
+    }
+
+    /// Saves the model (policy and reward), evaluates the policy and writes the summary.
+    fn finish(&self, state: &TrainState, train_time_s: f64) -> Result<TrainSummary> {
+        let (config, out, env) = (self.config, self.out, self.env);
+        let spec = model::ModelSpec {
+            env,
+            policy: Some(model::PolicySpec {
+                shape: state.policy.shape,
+                weights: state.policy.params.clone(),
+            }),
+            reward: Some(model::RewardSpec {
+                shape: state.reward.shape,
+                weights: state.reward.params.clone(),
+            }),
+            meta: model::meta(config.algo.name(), config.seed, config.iterations),
+        };
+        model::save(&out.join("model.gairl"), &spec)?;
+        let (shape, params) = (&state.policy.shape, &state.policy.params);
+        let eval = eval::evaluate(env, shape, params, config.eval_episodes, config.seed, false)
+            .with_context(|| format!("{}/model.gairl", out.display()))?;
+        let summary = TrainSummary {
+            eval,
+            train_time_s,
+            demo_indices: self.demo_indices.clone(),
+        };
+        fsio::write_json(&out.join("summary.json"), &summary)?;
+        Ok(summary)
+    }
+}
+
+impl driver::Method for Adversarial<'_> {
+    type Config = TrainConfig;
+    type State = TrainState;
+
+    fn config(&self) -> &TrainConfig {
+        self.config
+    }
+
+    fn iterations(&self) -> u64 {
+        self.config.iterations
+    }
+
+    fn label(&self) -> String {
+        format!("{} iterations", self.config.algo.name())
+    }
+
+    /// The demonstrations go in a comment: config.toml stays a TrainConfig that --config
+    /// and the experiments read as before.
+    fn write_config(&self, out: &FsPath) -> Result<()> {
+        let demos = self.demos;
+        let record = format!(
+            "# demonstrations: {} episodes of {}, content fnv1a-64 {}, from: {}\n",
+            demos.episodes.len(),
+            demos.env.name(),
+            self.fingerprint,
+            demos.source.replace(['\n', '\r'], " ")
+        );
+        let text = record + &toml::to_string(self.config)?;
+        fsio::write_atomic(&out.join("config.toml"), text.as_bytes())
+    }
+
+    fn initial_state(&self) -> TrainState {
+        let (config, env) = (self.config, self.env);
+        let policy = PolicyConfig {
+            baseline: config.policy.baseline.for_adversarial(env),
+            ..config.policy
+        };
+        let shape = config.reward_shape(env);
+        TrainState {
+            policy: PolicyLearner::new(env, policy, &mut self.streams.get(Purpose::Init, 0, 0)),
+            reward: RewardLearner::new(shape, config.disc_adam, &self.streams),
+            demo_indices: self.demo_indices.clone(),
+            demos_fingerprint: Some(self.fingerprint.clone()),
+            log: Vec::new(),
+        }
+    }
+
+    fn check_resumed(&self, state: &TrainState) -> Result<()> {
+        let fingerprint = &self.fingerprint;
+        if let Some(f) = state
+            .demos_fingerprint
+            .as_ref()
+            .filter(|f| *f != fingerprint)
+        {
+            bail!(
+                "{}: the demonstrations changed since the run started (content {f}, now {fingerprint}); resume with the same demonstrations or start a new run in another --out",
+                self.out.display(),
+            );
+        }
+        if state.demo_indices != self.demo_indices {
+            bail!(
+                "{}: the run used other demonstrations; resume with the same --demos file",
+                self.out.display()
+            );
+        }
+        Ok(())
+    }
+
+    fn step(&self, state: &mut TrainState, it: u64, clock: &driver::Clock) -> Result<f64> {
+        let (config, env, out) = (self.config, self.env, self.out);
+        let actor = Actor::Policy {
+            shape: &state.policy.shape,
+            params: &state.policy.params,
+            greedy: false,
+        };
+        let batch = BatchSize::MinSteps(config.batch_steps);
+        let paths = rollout::collect(env, actor, &self.streams, Purpose::Rollout, it, batch);
+        rollout::check_finite(&paths, env.n_actions(), 0)
+            .map_err(|e| run::diverged(out, it, &e))?;
+        let (windows, len) = (&self.expert_windows, self.disc_input);
+        let reward = &mut state.reward;
+        let disc = discriminator_phase(config, reward, &paths, windows, len, it, &self.streams)?;
+        let (rewards, gate_load) = score_paths(&state.reward.shape, &state.reward.params, &paths);
+        let flat: Vec<f64> = rewards.iter().flatten().copied().collect();
+        if let Some(i) = flat.iter().position(|r| !r.is_finite()) {
+            let why = format!("the reward model's output for batch step {i} is not finite");
+            return Err(run::diverged(out, it, &why));
+        }
+        let dist = RewardDist::fit(&flat);
+        let returns: Vec<f64> = paths.iter().map(Path::true_return).collect();
+        let stats = state.policy.update(&paths, &rewards);
+        let (rm, rs, _, _) = eval::stats(&returns);
+        state.log.push(TrainLogRow {
+            iteration: it,
+            steps: flat.len(),
+            episodes: paths.len(),
+            return_mean: rm,
+            return_std: rs,
+            reward_mean: dist.mean,
+            reward_std: dist.std,
+            disc_epochs: disc.epochs,
+            disc_loss: disc.loss,
+            acc_expert: disc.diag.as_ref().and_then(|d| d.accuracy_expert),
+            acc_novice: disc.diag.as_ref().and_then(|d| d.accuracy_novice),
+            gate_load,
+            policy_shift: disc.policy_shift,
+            disc_shift: disc.disc_shift,
+            kl: stats.kl,
+            surrogate_gain: stats.surrogate_gain,
+            accepted: stats.accepted,
+            entropy: stats.entropy,
+            wall_time_s: clock.seconds(),
+        });
+        Ok(rm)
+    }
+
+    fn write_logs(&self, out: &FsPath, state: &TrainState) -> Result<()> {
+        let title = format!("{} on {}", self.config.algo.name(), self.env.name());
+        write_logs(out, &state.log, &title, Some(self.expert_mean))
+    }
+}

@@ -1,0 +1,122 @@
+//! The one training loop every iterative method runs: open or resume the run folder, take
+//! one iteration step at a time, checkpoint after each, show progress, stop cleanly on
+//! Ctrl-C, and write the logs. A method says only what one iteration does ([`Method`]).
+
+use super::{Checkpoint, Lock, Resumable};
+use anyhow::{Result, bail};
+use serde::{Serialize, de::DeserializeOwned};
+use std::path::Path;
+use std::time::Instant;
+
+/// Wall time of a run across resumptions: what earlier sessions spent plus this one's.
+#[derive(Debug)]
+pub struct Clock {
+    before: f64,
+    t0: Instant,
+}
+
+impl Clock {
+    fn new(before: f64) -> Clock {
+        Clock {
+            before,
+            t0: Instant::now(),
+        }
+    }
+
+    /// Seconds spent on the run so far.
+    pub fn seconds(&self) -> f64 {
+        self.before + self.t0.elapsed().as_secs_f64()
+    }
+}
+
+/// An iterative method: its configuration, its learner state (which a checkpoint holds
+/// whole), and one iteration step.
+pub trait Method {
+    /// The run's configuration (a resumed run must be started with the same).
+    type Config: Serialize + DeserializeOwned + PartialEq + std::fmt::Debug;
+    /// Everything that changes from iteration to iteration.
+    type State: Serialize + DeserializeOwned + Resumable<Self::Config>;
+
+    /// The configuration.
+    fn config(&self) -> &Self::Config;
+    /// Iterations the run takes.
+    fn iterations(&self) -> u64;
+    /// What the progress bar counts, e.g. `expert iterations`.
+    fn label(&self) -> String;
+    /// Writes the run's `config.toml` (after the folder is locked, before training).
+    fn write_config(&self, out: &Path) -> Result<()>;
+    /// The state of a fresh run.
+    fn initial_state(&self) -> Self::State;
+    /// Checks a restored state beyond [`Resumable`] (e.g. against the inputs).
+    fn check_resumed(&self, _state: &Self::State) -> Result<()> {
+        Ok(())
+    }
+    /// Runs iteration `it`, updating `state` (its log row records `clock`); returns the
+    /// batch's mean true return for the progress bar.
+    fn step(&self, state: &mut Self::State, it: u64, clock: &Clock) -> Result<f64>;
+    /// Writes the logs and curves of `state` so far.
+    fn write_logs(&self, out: &Path, state: &Self::State) -> Result<()>;
+}
+
+/// A run trained to its last iteration; the folder stays locked while `lock` lives.
+#[derive(Debug)]
+pub struct Trained<S> {
+    /// The final learner state.
+    pub state: S,
+    /// Wall time over all sessions of the run, in seconds.
+    pub train_time_s: f64,
+    /// The run folder's lock.
+    pub lock: Lock,
+}
+
+/// Trains `method` into `out` (continuing from its checkpoint if `resume`), stopping as an
+/// interruption would once `stop_after` iterations are done (for tests of resumption).
+pub fn train<M: Method>(
+    out: &Path,
+    method: &M,
+    resume: bool,
+    stop_after: Option<u64>,
+) -> Result<Trained<M::State>> {
+    let (lock, restored): (_, Option<Checkpoint<M::Config, M::State>>) =
+        super::open(out, resume, method.config())?;
+    method.write_config(out)?;
+    let (mut it, mut state, before) = match restored {
+        // `open` has checked the state against the configuration (`Resumable`).
+        Some(c) => {
+            method.check_resumed(&c.state)?;
+            (c.iteration, c.state, c.elapsed_s)
+        }
+        None => (0, method.initial_state(), 0.0),
+    };
+    let clock = Clock::new(before);
+    let total = method.iterations();
+    let pb = super::progress(total, &method.label());
+    pb.set_position(it);
+    while it < total {
+        let mean = method.step(&mut state, it, &clock)?;
+        it += 1;
+        let checkpoint = Checkpoint {
+            config: method.config(),
+            iteration: it,
+            elapsed_s: clock.seconds(),
+            state: &state,
+        };
+        super::save(out, &checkpoint)?;
+        pb.set_position(it);
+        pb.set_message(format!("return {mean:.1}"));
+        let stop = super::interrupted() || stop_after.is_some_and(|k| it >= k);
+        if stop && it < total {
+            drop(pb);
+            method.write_logs(out, &state)?;
+            bail!("interrupted after iteration {it}; continue with --resume");
+        }
+    }
+    pb.finish_and_clear();
+    let train_time_s = clock.seconds();
+    method.write_logs(out, &state)?;
+    Ok(Trained {
+        state,
+        train_time_s,
+        lock,
+    })
+}
