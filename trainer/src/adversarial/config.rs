@@ -126,12 +126,7 @@ impl Default for TrainConfig {
 impl TrainConfig {
     /// Parses the environment and checks every setting.
     pub fn validate(&self) -> Result<EnvId> {
-        let Some(env) = EnvId::parse(&self.env) else {
-            bail!(
-                "unknown environment '{}' (expected cartpole-v0, cartpole-v1 or mountaincar-v0)",
-                self.env
-            );
-        };
+        let env = crate::env::parse(&self.env)?;
         if self.iterations == 0
             || self.batch_steps == 0
             || self.n_demos == 0

@@ -4,6 +4,7 @@
 use crate::bc::{self, BcConfig, BcLoss};
 use crate::data::demos::{self, Demos};
 use crate::data::eval;
+use crate::env::parse as parse_env;
 use crate::formats::fsio;
 use crate::formats::model;
 use crate::formats::outputs::Files;
@@ -155,14 +156,6 @@ fn overlay(base: &mut toml::Table, top: toml::Table) {
             }
         }
     }
-}
-
-fn parse_env(name: &str) -> Result<EnvId> {
-    EnvId::parse(name).with_context(|| {
-        format!(
-            "unknown environment '{name}' (expected cartpole-v0, cartpole-v1 or mountaincar-v0)"
-        )
-    })
 }
 
 /// `gairl expert`.

@@ -270,9 +270,7 @@ impl Demos {
                 f.version
             );
         }
-        let Some(env) = EnvId::parse(&f.env) else {
-            bail!("{}: unknown environment '{}'", path.display(), f.env);
-        };
+        let env = crate::env::parse(&f.env).with_context(|| path.display().to_string())?;
         if f.obs_dim != env.obs_dim() || f.n_actions != env.n_actions() {
             bail!(
                 "{}: obs_dim {} / n_actions {} do not fit {} ({} / {})",
@@ -326,8 +324,9 @@ impl Demos {
             .to_i64_vec()
             .map_err(|e| anyhow::anyhow!("{}: 'ep_lengths': {e}", path.display()))?;
         let env = match arrays.get("env_id").map(npz_string) {
-            Some(Some(name)) => EnvId::parse(&name)
-                .with_context(|| format!("{}: unknown environment '{name}'", path.display()))?,
+            Some(Some(name)) => {
+                crate::env::parse(&name).with_context(|| path.display().to_string())?
+            }
             Some(None) => bail!(
                 "{}: 'env_id' must be a uint8 array of the name's UTF-8 bytes",
                 path.display()
