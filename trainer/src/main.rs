@@ -2,7 +2,7 @@
 //! the commands; each has its own `--help`.
 
 use anyhow::{Context, Result};
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 use gairl_trainer::{cli, limits, par};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -75,7 +75,8 @@ fn exit_quietly_on_broken_pipe() {
 
 fn main() -> ExitCode {
     exit_quietly_on_broken_pipe();
-    let cli = Cli::parse();
+    let matches = cli::with_defaults(Cli::command()).get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let threads = limits::check_count("--threads", cli.threads, limits::MAX_THREADS);
     let result: Result<()> = threads.and_then(|()| {
         par::with_threads(cli.threads, || match cli.command {

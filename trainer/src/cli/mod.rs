@@ -20,6 +20,7 @@ use crate::formats::outputs::Files;
 use crate::limits;
 use crate::run;
 use anyhow::{Context, Result, bail};
+use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
 
@@ -122,6 +123,50 @@ fn validated<T, R>(
     })
 }
 
+/// The value of the dotted `key` in `table`, as `--help` shows it: a schedule by its kind.
+fn shown(table: &toml::Table, key: &str) -> Option<String> {
+    let v = match key.split_once('.') {
+        Some((head, rest)) => return shown(table.get(head)?.as_table()?, rest),
+        None => table.get(key)?,
+    };
+    Some(match v {
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Table(t) => t.get("kind")?.as_str()?.to_string(),
+        v => v.to_string(),
+    })
+}
+
+/// `cmd` with `[default: V]` after the help of each flag of `keys`, V from `defaults`.
+fn show_defaults(
+    mut cmd: clap::Command,
+    defaults: &impl Serialize,
+    keys: &[(&str, &str)],
+) -> clap::Command {
+    let Ok(table) = toml::Table::try_from(defaults) else {
+        return cmd;
+    };
+    for (flag, key) in keys {
+        if let Some(v) = shown(&table, key) {
+            cmd = cmd.mut_arg(*flag, |a| {
+                let help = a.get_help().map(ToString::to_string).unwrap_or_default();
+                a.help(format!("{help} [default: {v}]"))
+            });
+        }
+    }
+    cmd
+}
+
+/// The `gairl` command with the defaults of the commands whose flags overlay a config.
+pub fn with_defaults(cmd: clap::Command) -> clap::Command {
+    cmd.mut_subcommand("train", |c| {
+        show_defaults(
+            c,
+            &crate::adversarial::TrainConfig::default(),
+            TrainArgs::KEYS,
+        )
+    })
+}
+
 /// Lays `top` over `base`: tables merge key by key, anything else replaces.
 fn overlay(base: &mut toml::Table, top: toml::Table) {
     for (k, v) in top {
@@ -156,4 +201,50 @@ fn check_run_inputs(demos: &Path, out: &Path, models: &[&str]) -> Result<()> {
             f.output("--out", p)
         })
         .check()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every flag of `gairl train` but `--reward-form` (whose default depends on the
+    /// environment) names a key the default config has, so `--help` shows its default.
+    #[test]
+    fn train_help_shows_every_default() {
+        let table = toml::Table::try_from(crate::adversarial::TrainConfig::default()).unwrap();
+        for (flag, key) in TrainArgs::KEYS {
+            let v = shown(&table, key);
+            assert_eq!(
+                v.is_none(),
+                *flag == "reward_form",
+                "{flag} -> {key}: {v:?}"
+            );
+        }
+        let cmd = with_defaults(clap::Command::new("gairl").subcommand(
+            <TrainArgs as clap::Args>::augment_args(clap::Command::new("train")),
+        ));
+        let train = cmd.find_subcommand("train").unwrap();
+        let help = |id: &str| {
+            let a = train.get_arguments().find(|a| a.get_id() == id).unwrap();
+            a.get_help().unwrap().to_string()
+        };
+        let d = crate::adversarial::TrainConfig::default();
+        let iterations = format!("[default: {}]", d.iterations);
+        assert!(
+            help("iterations").ends_with(&iterations),
+            "{}",
+            help("iterations")
+        );
+        let importance = format!("[default: {:?}]", d.loss.importance_weight);
+        assert!(
+            help("importance").ends_with(&importance),
+            "{}",
+            help("importance")
+        );
+        assert!(
+            help("schedule").ends_with("[default: fixed]"),
+            "{}",
+            help("schedule")
+        );
+    }
 }

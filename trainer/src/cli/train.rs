@@ -1,12 +1,16 @@
 //! `gairl train`: GAIRL, MixGan or OptionGan from demonstrations.
 
 use super::{check_run_inputs, read_config, validated};
+use crate::adversarial::TrainConfig;
+use crate::adversarial::schedule::Schedule;
 use crate::data::demos::Demos;
 use anyhow::{Result, bail};
 use clap::Args;
+use gairl_core::reward::RewardForm;
 use std::path::PathBuf;
 
-/// `gairl train`.
+/// `gairl train`. Its settings are [`TrainConfig`]'s; [`TrainArgs::KEYS`] says which key
+/// each flag sets, for the defaults `--help` shows.
 #[derive(Args, Debug)]
 pub struct TrainArgs {
     /// Method.
@@ -44,11 +48,11 @@ pub struct TrainArgs {
     #[arg(long)]
     pub mi_weight: Option<f64>,
     /// Update schedule: fixed (3 epochs every 6 iterations) or adaptive (the paper's 3.3.3).
-    #[arg(long, value_parser = ["fixed", "adaptive"])]
-    pub schedule: Option<String>,
-    /// Reward form: d, d-minus-one, log-d or neg-log-one-minus-d.
-    #[arg(long, value_parser = ["d", "d-minus-one", "log-d", "neg-log-one-minus-d"])]
-    pub reward_form: Option<String>,
+    #[arg(long, value_enum)]
+    pub schedule: Option<ScheduleArg>,
+    /// Reward form [default: d; d-minus-one on MountainCar].
+    #[arg(long, value_enum)]
+    pub reward_form: Option<RewardFormArg>,
     /// Baseline of the policy's advantages: auto (MLP on MountainCar, linear otherwise),
     /// linear or mlp.
     #[arg(long, value_enum)]
@@ -67,65 +71,93 @@ pub struct TrainArgs {
     pub resume: bool,
 }
 
+/// `--schedule`: a schedule by name, with its default settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ScheduleArg {
+    /// 3 discriminator epochs every 6 iterations ([`Schedule::default`]).
+    Fixed,
+    /// The paper's 3.3.3 ([`Schedule::adaptive`]).
+    Adaptive,
+}
+
+impl ScheduleArg {
+    /// The schedule it names.
+    pub fn schedule(self) -> Schedule {
+        match self {
+            ScheduleArg::Fixed => Schedule::default(),
+            ScheduleArg::Adaptive => Schedule::adaptive(),
+        }
+    }
+}
+
+/// `--reward-form`: the core's [`RewardForm`], by the names of the config's `reward_form`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RewardFormArg {
+    /// `D`.
+    D,
+    /// `D - 1`.
+    DMinusOne,
+    /// `log D`.
+    LogD,
+    /// `-log(1 - D)`.
+    NegLogOneMinusD,
+}
+
+impl From<RewardFormArg> for RewardForm {
+    fn from(f: RewardFormArg) -> RewardForm {
+        match f {
+            RewardFormArg::D => RewardForm::D,
+            RewardFormArg::DMinusOne => RewardForm::DMinusOne,
+            RewardFormArg::LogD => RewardForm::LogD,
+            RewardFormArg::NegLogOneMinusD => RewardForm::NegLogOneMinusD,
+        }
+    }
+}
+
 impl TrainArgs {
-    /// The resolved configuration.
-    pub fn config(&self) -> Result<crate::adversarial::TrainConfig> {
-        use gairl_core::reward::RewardForm;
-        let file: crate::adversarial::TrainConfig = read_config(self.config.as_deref())?;
+    /// Each flag (by its field name) and the [`TrainConfig`] key it sets.
+    pub const KEYS: &[(&str, &str)] = &[
+        ("algo", "algo"),
+        ("env", "env"),
+        ("seed", "seed"),
+        ("iterations", "iterations"),
+        ("batch_steps", "batch_steps"),
+        ("n_demos", "n_demos"),
+        ("window", "window"),
+        ("options", "options"),
+        ("importance", "loss.importance-weight"),
+        ("mi_weight", "loss.mi-weight"),
+        ("schedule", "schedule"),
+        ("reward_form", "reward_form"),
+        ("baseline", "policy.baseline"),
+        ("entropy_coef", "policy.trpo.entropy_coef"),
+    ];
+
+    /// The resolved configuration: the file's (or the defaults) with the flags laid over
+    /// (field by field: a generic overlay through `toml::Value` would refuse seeds above
+    /// `i64::MAX`, which the flags accept).
+    pub fn config(&self) -> Result<TrainConfig> {
+        let file: TrainConfig = read_config(self.config.as_deref())?;
         let mut c = file.clone();
-        if let Some(v) = self.algo {
-            c.algo = v;
-        }
-        if let Some(v) = &self.env {
-            c.env = v.clone();
-        }
-        if let Some(v) = self.seed {
-            c.seed = v;
-        }
-        if let Some(v) = self.iterations {
-            c.iterations = v;
-        }
-        if let Some(v) = self.batch_steps {
-            c.batch_steps = v;
-        }
-        if let Some(v) = self.n_demos {
-            c.n_demos = v;
-        }
-        if let Some(v) = self.window {
-            c.window = v;
-        }
-        if let Some(v) = self.options {
-            c.options = v;
-        }
-        if let Some(v) = self.importance {
-            c.loss.importance_weight = v;
-        }
-        if let Some(v) = self.mi_weight {
-            c.loss.mi_weight = v;
-        }
-        if let Some(s) = &self.schedule {
-            c.schedule = if s == "adaptive" {
-                crate::adversarial::schedule::Schedule::adaptive()
-            } else {
-                crate::adversarial::schedule::Schedule::default()
-            };
-        }
-        if let Some(b) = self.baseline {
-            c.policy.baseline = b;
-        }
-        if let Some(v) = self.entropy_coef {
-            c.policy.trpo.entropy_coef = v;
-        }
-        if let Some(f) = &self.reward_form {
-            c.reward_form = Some(match f.as_str() {
-                "d" => RewardForm::D,
-                "d-minus-one" => RewardForm::DMinusOne,
-                "log-d" => RewardForm::LogD,
-                _ => RewardForm::NegLogOneMinusD,
-            });
-        }
+        let set = |to: &mut usize, v: Option<usize>| *to = v.unwrap_or(*to);
+        c.algo = self.algo.unwrap_or(c.algo);
+        c.env = self.env.clone().unwrap_or(c.env);
+        c.seed = self.seed.unwrap_or(c.seed);
+        c.iterations = self.iterations.unwrap_or(c.iterations);
+        set(&mut c.batch_steps, self.batch_steps);
+        set(&mut c.n_demos, self.n_demos);
+        set(&mut c.window, self.window);
+        set(&mut c.options, self.options);
+        let loss = &mut c.loss;
+        loss.importance_weight = self.importance.unwrap_or(loss.importance_weight);
+        loss.mi_weight = self.mi_weight.unwrap_or(loss.mi_weight);
+        c.schedule = self.schedule.map_or(c.schedule, ScheduleArg::schedule);
+        c.reward_form = self.reward_form.map(RewardForm::from).or(c.reward_form);
+        c.policy.baseline = self.baseline.unwrap_or(c.policy.baseline);
+        let trpo = &mut c.policy.trpo;
+        trpo.entropy_coef = self.entropy_coef.unwrap_or(trpo.entropy_coef);
         let file = self.config.as_deref().map(|p| (p, &file));
-        validated(&c, file, crate::adversarial::TrainConfig::validate)?;
+        validated(&c, file, TrainConfig::validate)?;
         Ok(c)
     }
 }
