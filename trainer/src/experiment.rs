@@ -91,6 +91,7 @@ pub struct ExperimentArgs {
     /// missing: lists them, writes no tables and exits 1.
     #[arg(long, conflicts_with = "plan")]
     pub report: bool,
+    /// The Slurm settings (`--slurm` and the flags after it).
     #[command(flatten)]
     pub slurm: slurm::SlurmArgs,
 }

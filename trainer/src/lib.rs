@@ -33,6 +33,7 @@
 //!   figures as many resumable runs, in process or on Slurm), [`fixtures`] (the golden
 //!   models and expected outputs of `fixtures/`).
 #![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
 pub mod adversarial;
 pub mod bc;

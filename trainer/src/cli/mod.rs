@@ -1,3 +1,9 @@
+//! The `gairl` command line: argument types and what each command does. `main.rs` only
+//! parses and dispatches, so tests can drive the same functions. One file per command;
+//! this one holds what they share: error lines, reading TOML settings, laying them over an
+//! environment's recipe, the defaults `--help` shows, and the check that a run does not
+//! overwrite its inputs.
+
 mod bc;
 mod demos;
 mod eval;

@@ -74,9 +74,9 @@ pub struct TrainArgs {
 /// `--schedule`: a schedule by name, with its default settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ScheduleArg {
-    /// 3 discriminator epochs every 6 iterations ([`Schedule::default`]).
+    /// 3 discriminator epochs every 6 iterations (`Schedule::default`).
     Fixed,
-    /// The paper's 3.3.3 ([`Schedule::adaptive`]).
+    /// The paper's 3.3.3: as long as the reward moves less than the budget (`Schedule::adaptive`).
     Adaptive,
 }
 
