@@ -10,6 +10,7 @@ use anyhow::{Context, Result};
 use gairl_core::env::EnvId;
 
 /// What the discriminator updates of one iteration did.
+#[derive(Default)]
 pub(super) struct DiscPhase {
     /// Epochs run (0 when the schedule asked for none).
     pub(super) epochs: usize,
@@ -35,49 +36,17 @@ pub(super) fn discriminator_phase(
     streams: &Streams,
 ) -> Result<DiscPhase> {
     let env = EnvId::parse(&config.env).context("environment")?;
-    let build = || {
-        let noise = rollout::collect(
-            env,
-            Actor::Uniform,
-            streams,
-            Purpose::Noise,
-            it,
-            BatchSize::Episodes(config.noise_paths),
-        );
-        let mut novice = path_windows(paths, env.obs_dim(), config.window);
-        novice.extend(path_windows(&noise, env.obs_dim(), config.window));
-        DiscData::new(
-            expert_windows,
-            &novice,
-            len,
-            config.class_weighting,
-            config.oversample,
-        )
+    let phase = Phase {
+        config,
+        paths,
+        expert_windows,
+        len,
+        it,
+        streams,
+        env,
     };
-    let rewards_now = |r: &RewardLearner| {
-        let (rw, _) = score_paths(&r.shape, &r.params, paths);
-        RewardDist::fit(&rw.into_iter().flatten().collect::<Vec<_>>())
-    };
-    let mut epochs = 0;
-    let mut loss_sum = 0.0;
-    let mut diag = None;
-    let mut policy_shift = 0.0;
-    let mut disc_shift = 0.0;
     match config.schedule {
-        Schedule::Fixed { epochs: k, every } => {
-            if it.is_multiple_of(every) {
-                let data = build();
-                let before = rewards_now(reward);
-                for _ in 0..k {
-                    loss_sum += reward
-                        .epoch(&data, &config.loss, config.minibatch, streams)?
-                        .loss;
-                    epochs += 1;
-                }
-                disc_shift = before.kl(&rewards_now(reward));
-                diag = Some(reward.diagnose(&data, &config.loss)?);
-            }
-        }
+        Schedule::Fixed { epochs, every } => phase.fixed(reward, epochs, every),
         Schedule::Adaptive {
             xi_policy,
             xi_disc,
@@ -86,52 +55,132 @@ pub(super) fn discriminator_phase(
             max_disc_epochs,
             max_policy_iters,
         } => {
-            let now = rewards_now(reward);
-            let st = &mut reward.adaptive;
-            let switch = match st.phase_start {
-                None => true,
+            let now = phase.rewards_now(reward);
+            let st = &reward.adaptive;
+            // The policy's phase ends when it moved the reward past its budget.
+            let (switch, policy_shift) = match st.phase_start {
+                None => (true, 0.0),
                 Some(start) => {
-                    policy_shift = start.kl(&now);
+                    let shift = start.kl(&now);
                     let budget = st
                         .last_disc_shift
                         .map_or(initial_policy_kl, |s| xi_policy * s);
-                    policy_shift > budget || st.policy_iters >= max_policy_iters
+                    (shift > budget || st.policy_iters >= max_policy_iters, shift)
                 }
             };
+            let mut out = DiscPhase {
+                policy_shift,
+                ..DiscPhase::default()
+            };
             if switch {
+                let st = &mut reward.adaptive;
                 if st.phase_start.is_some() {
                     st.last_policy_shift = Some(policy_shift);
                 }
                 let budget = st
                     .last_policy_shift
                     .map_or(initial_disc_kl, |s| xi_disc * s);
-                let data = build();
-                while epochs < max_disc_epochs {
-                    loss_sum += reward
-                        .epoch(&data, &config.loss, config.minibatch, streams)?
-                        .loss;
-                    epochs += 1;
-                    disc_shift = now.kl(&rewards_now(reward));
-                    if disc_shift > budget {
-                        break;
-                    }
-                }
-                diag = Some(reward.diagnose(&data, &config.loss)?);
-                let start = rewards_now(reward);
-                let st = &mut reward.adaptive;
-                st.last_disc_shift = Some(disc_shift.max(1e-9));
-                st.phase_start = Some(start);
-                st.policy_iters = 0;
+                phase.until_shift(reward, &now, budget, max_disc_epochs, &mut out)?;
             }
             reward.adaptive.policy_iters += 1;
+            Ok(out)
         }
     }
-    let loss = (epochs > 0).then(|| loss_sum / epochs as f64);
-    Ok(DiscPhase {
-        epochs,
-        loss,
-        diag,
-        policy_shift,
-        disc_shift,
-    })
+}
+
+/// One iteration's discriminator phase: its inputs.
+struct Phase<'a> {
+    config: &'a TrainConfig,
+    paths: &'a [Path],
+    expert_windows: &'a [f32],
+    len: usize,
+    it: u64,
+    streams: &'a Streams,
+    env: EnvId,
+}
+
+impl Phase<'_> {
+    /// The discriminator's data: the expert windows against the batch's and this
+    /// iteration's uniformly random noise paths'.
+    fn data(&self) -> DiscData {
+        let (config, env) = (self.config, self.env);
+        let noise = rollout::collect(
+            env,
+            Actor::Uniform,
+            self.streams,
+            Purpose::Noise,
+            self.it,
+            BatchSize::Episodes(config.noise_paths),
+        );
+        let mut novice = path_windows(self.paths, env.obs_dim(), config.window);
+        novice.extend(path_windows(&noise, env.obs_dim(), config.window));
+        DiscData::new(
+            self.expert_windows,
+            &novice,
+            self.len,
+            config.class_weighting,
+            config.oversample,
+        )
+    }
+
+    /// The distribution of the batch's rewards under `r` as it is now.
+    fn rewards_now(&self, r: &RewardLearner) -> RewardDist {
+        let (rw, _) = score_paths(&r.shape, &r.params, self.paths);
+        RewardDist::fit(&rw.into_iter().flatten().collect::<Vec<_>>())
+    }
+
+    /// One epoch's loss.
+    fn epoch(&self, reward: &mut RewardLearner, data: &DiscData) -> Result<f64> {
+        let c = self.config;
+        Ok(reward.epoch(data, &c.loss, c.minibatch, self.streams)?.loss)
+    }
+
+    /// The fixed schedule: `k` epochs every `every` iterations.
+    fn fixed(&self, reward: &mut RewardLearner, k: usize, every: u64) -> Result<DiscPhase> {
+        let mut out = DiscPhase::default();
+        if !self.it.is_multiple_of(every) {
+            return Ok(out);
+        }
+        let data = self.data();
+        let before = self.rewards_now(reward);
+        let mut loss_sum = 0.0;
+        for _ in 0..k {
+            loss_sum += self.epoch(reward, &data)?;
+            out.epochs += 1;
+        }
+        out.disc_shift = before.kl(&self.rewards_now(reward));
+        out.diag = Some(reward.diagnose(&data, &self.config.loss)?);
+        out.loss = (out.epochs > 0).then(|| loss_sum / out.epochs as f64);
+        Ok(out)
+    }
+
+    /// The adaptive schedule's discriminator phase: epochs until the reward moved past
+    /// `budget` from `now` (at most `max_epochs`); then a new policy phase starts.
+    fn until_shift(
+        &self,
+        reward: &mut RewardLearner,
+        now: &RewardDist,
+        budget: f64,
+        max_epochs: usize,
+        out: &mut DiscPhase,
+    ) -> Result<()> {
+        let data = self.data();
+        let mut loss_sum = 0.0;
+        while out.epochs < max_epochs {
+            loss_sum += self.epoch(reward, &data)?;
+            out.epochs += 1;
+            out.disc_shift = now.kl(&self.rewards_now(reward));
+            if out.disc_shift > budget {
+                break;
+            }
+        }
+        out.diag = Some(reward.diagnose(&data, &self.config.loss)?);
+        out.loss = (out.epochs > 0).then(|| loss_sum / out.epochs as f64);
+        let start = self.rewards_now(reward);
+        let st = &mut reward.adaptive;
+        st.last_disc_shift = Some(out.disc_shift.max(1e-9));
+        st.phase_start = Some(start);
+        st.policy_iters = 0;
+        Ok(())
+    }
 }

@@ -63,6 +63,23 @@ pub fn write_logs(
     title: &str,
     expert_level: Option<f64>,
 ) -> Result<()> {
+    let (csv, jsonl) = log_text(log)?;
+    fsio::write_atomic(&out.join("log.csv"), csv.as_bytes())?;
+    fsio::write_atomic(&out.join("log.jsonl"), jsonl.as_bytes())?;
+    let panels = curve_panels(log, title, expert_level);
+    plot::write_svg(
+        &out.join("curve.svg"),
+        &plot::Figure {
+            title: String::new(),
+            panels,
+            columns: 2,
+        },
+    )?;
+    Ok(())
+}
+
+/// The log as CSV (one `gate_k` column per reward option) and as JSON Lines.
+fn log_text(log: &[TrainLogRow]) -> Result<(String, String)> {
     let omega = log.first().map_or(0, |r| r.gate_load.len());
     let mut csv = String::from(
         "iteration,steps,episodes,return_mean,return_std,reward_mean,reward_std,disc_epochs,disc_loss,acc_expert,acc_novice,policy_shift,disc_shift,kl,surrogate_gain,accepted,entropy,wall_time_s",
@@ -102,8 +119,13 @@ pub fn write_logs(
         jsonl.push_str(&serde_json::to_string(r)?);
         jsonl.push('\n');
     }
-    fsio::write_atomic(&out.join("log.csv"), csv.as_bytes())?;
-    fsio::write_atomic(&out.join("log.jsonl"), jsonl.as_bytes())?;
+    Ok((csv, jsonl))
+}
+
+/// The curve's panels: the true return against the expert's level, and the learned reward
+/// with the gate's load per option.
+fn curve_panels(log: &[TrainLogRow], title: &str, expert_level: Option<f64>) -> Vec<plot::Panel> {
+    let omega = log.first().map_or(0, |r| r.gate_load.len());
     let x: Vec<f64> = log.iter().map(|r| r.iteration as f64).collect();
     let ret = plot::Series::new(
         "true return",
@@ -146,13 +168,5 @@ pub fn write_logs(
         hlines: Vec::new(),
         y_range: None,
     });
-    plot::write_svg(
-        &out.join("curve.svg"),
-        &plot::Figure {
-            title: String::new(),
-            panels,
-            columns: 2,
-        },
-    )?;
-    Ok(())
+    panels
 }
