@@ -12,7 +12,8 @@
 //! * **Foundations.** [`rng`]: every random draw comes from a [`rng::Streams`] stream named
 //!   by what it is for (seed, purpose, iteration, index). [`par`]: every parallel
 //!   reduction fixes the order of its sums whatever the thread count. [`limits`]: the
-//!   memory and size budgets checked before anything runs. [`env`]: environments by name.
+//!   memory and size budgets checked before anything runs. [`env`](mod@env): environments by
+//!   name.
 //! * **Gradients** ([`grad`]): hand-written backward passes of the core's policy,
 //!   discriminator and reward networks, the trainer's losses, the networks' initial
 //!   parameters and the fixed-order matrix products ([`grad::linalg`]) they use.

@@ -1,7 +1,7 @@
 //! Adversarial inverse RL from expert states: GAIRL, MixGan and OptionGan.
 //!
 //! Each iteration collects a batch with the current policy, runs the discriminator updates
-//! the [`Schedule`] asks for, scores every step with the reward model as it is at that
+//! the [`Schedule`](schedule::Schedule) asks for, scores every step with the reward model as it is at that
 //! point, and takes one TRPO step on those rewards.
 //!
 //! Windows: step `t` of a path (action `a_t` from `s_t` to `s_{t+1}`) is rewarded with the

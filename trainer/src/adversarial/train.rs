@@ -103,7 +103,7 @@ pub fn run(
     run_until(out, config, demos, resume, None)
 }
 
-/// [`run`], stopping as an interruption would after `stop_after` iterations (for tests).
+/// [`run()`], stopping as an interruption would after `stop_after` iterations (for tests).
 pub fn run_until(
     out: &FsPath,
     config: &TrainConfig,

@@ -19,7 +19,7 @@ fn read_expert_config(path: Option<&Path>, env_flag: Option<&str>) -> Result<Exp
     expert_config_from_bytes(&read_config_bytes(path)?, path, env_flag)
 }
 
-/// [`read_expert_config`] of a file held in `bytes`; `path` names it in errors.
+/// `read_expert_config` of a file held in `bytes`; `path` names it in errors.
 pub fn expert_config_from_bytes(
     bytes: &[u8],
     path: &Path,

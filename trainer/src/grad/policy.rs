@@ -445,8 +445,10 @@ impl BatchGrad {
 
     /// The logits' tangents `J v` of every sample, `[n][n_actions]`:
     ///
-    /// `t[s][c] = ((vb3[c] + sum_j h2[s][j] V3[j][c]) + sum_j q2[s][j] W3[j][c])
-    ///  + dot(gamma_c[s], p1[s])`
+    /// ```text
+    /// t[s][c] = ((vb3[c] + sum_j h2[s][j] V3[j][c]) + sum_j q2[s][j] W3[j][c])
+    ///  + dot(gamma_c[s], p1[s])
+    /// ```
     ///
     /// with `p1 = vb1 + obs V1`, `p2 = vb2 + h1 V2`, `q2 = act'(h2) * p2` (products in
     /// [`crate::grad::linalg`]'s order, `dot` the fixed-order [`dot`]).

@@ -311,7 +311,7 @@ pub fn run(out: &FsPath, config: &ExpertConfig, resume: bool) -> Result<ExpertSu
     run_until(out, config, resume, None)
 }
 
-/// [`run`], stopping as an interruption would once `stop_after` iterations are done (for
+/// [`run()`], stopping as an interruption would once `stop_after` iterations are done (for
 /// tests of resumption).
 pub fn run_until(
     out: &FsPath,
