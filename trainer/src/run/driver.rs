@@ -120,3 +120,77 @@ pub fn train<M: Method>(
         lock,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+
+    /// A toy method: iteration `it` logs `it * it`; its log is its whole state.
+    struct Squares(u64);
+
+    #[derive(Debug, PartialEq, Serialize, Deserialize)]
+    struct Log(Vec<u64>);
+
+    impl Resumable<u64> for Log {
+        fn check(&self, _: &u64, iteration: u64) -> Result<()> {
+            super::super::check_progress(iteration, u64::MAX, self.0.len())
+                .map_err(anyhow::Error::msg)
+        }
+    }
+
+    impl Method for Squares {
+        type Config = u64;
+        type State = Log;
+        fn config(&self) -> &u64 {
+            &self.0
+        }
+        fn iterations(&self) -> u64 {
+            self.0
+        }
+        fn label(&self) -> String {
+            "squares".into()
+        }
+        fn write_config(&self, out: &Path) -> Result<()> {
+            crate::formats::fsio::write_atomic(&out.join("config.toml"), b"n = 5\n")
+        }
+        fn initial_state(&self) -> Log {
+            Log(Vec::new())
+        }
+        fn step(&self, state: &mut Log, it: u64, _: &Clock) -> Result<f64> {
+            state.0.push(it * it);
+            Ok(it as f64)
+        }
+        fn write_logs(&self, out: &Path, state: &Log) -> Result<()> {
+            crate::formats::fsio::write_json(&out.join("log.json"), state)
+        }
+    }
+
+    /// Interrupted after 2 of 5 iterations and resumed, a run ends with the state and
+    /// checkpoint of an uninterrupted one; a second start into its folder is refused.
+    #[test]
+    fn an_interrupted_run_resumes_to_the_same_end() {
+        let tmp = std::env::temp_dir().join(format!("gairl-driver-{}", std::process::id()));
+        let (whole, cut) = (tmp.join("whole"), tmp.join("cut"));
+        let _ = std::fs::remove_dir_all(&tmp);
+        let end = train(&whole, &Squares(5), false, None).unwrap().state;
+        assert_eq!(end, Log(vec![0, 1, 4, 9, 16]));
+        let e = train(&cut, &Squares(5), false, Some(2)).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "interrupted after iteration 2; continue with --resume"
+        );
+        let logged: Log = crate::formats::fsio::read_json(&cut.join("log.json")).unwrap();
+        assert_eq!(logged, Log(vec![0, 1]));
+        assert!(train(&cut, &Squares(5), false, None).is_err());
+        let resumed = train(&cut, &Squares(5), true, None).unwrap().state;
+        assert_eq!(resumed, end);
+        let ckpt = |d: &Path| {
+            let c: Checkpoint<u64, Log> =
+                crate::formats::fsio::read_json(&d.join(super::super::CHECKPOINT)).unwrap();
+            (c.config, c.iteration, c.state)
+        };
+        assert_eq!(ckpt(&cut), ckpt(&whole));
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+}
