@@ -14,9 +14,9 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, SystemTime};
 
 use gairl_core::env::{EnvId, cartpole, mountaincar};
-use gairl_trainer::demos::{DemoEpisode, Demos};
-use gairl_trainer::expert::{self, ExpertConfig};
-use gairl_trainer::irl::{self, TrainConfig};
+use gairl_trainer::adversarial::{self, TrainConfig};
+use gairl_trainer::data::demos::{DemoEpisode, Demos};
+use gairl_trainer::rl::expert::{self, ExpertConfig};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -251,7 +251,7 @@ pub fn train_irl<'py>(
     }
     let mut progress = Progress::new(progress, &out);
     run_interruptibly(py, &mut progress, || {
-        irl::run(&out, &c, &demos, resume)?;
+        adversarial::run(&out, &c, &demos, resume)?;
         Ok(std::fs::read_to_string(out.join("summary.json"))?)
     })
 }

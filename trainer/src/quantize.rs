@@ -14,11 +14,13 @@ mod tensors;
 pub use compare::{episode, float_actor, pearson};
 pub use golden::golden;
 
-use crate::demos::Demos;
-use crate::model::{self, ModelSpec};
-use crate::outputs::Files;
+use crate::data::demos::Demos;
+use crate::data::eval;
+use crate::formats::fsio;
+use crate::formats::model::{self, ModelSpec};
+use crate::formats::outputs::Files;
+use crate::limits;
 use crate::rng::{Purpose, Streams};
-use crate::{eval, fsio, limits};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use compare::RewardAgreement;

@@ -158,5 +158,46 @@ pub struct QRewardWire<'a> {
 
 /// Whether `payload` is the canonical postcard encoding of `p`.
 pub(crate) fn is_canonical(p: &QPayload<'_>, payload: &[u8]) -> bool {
-    postcard::serialize_with_flavor(p, crate::wire::Compare::new(payload)).unwrap_or(false)
+    postcard::serialize_with_flavor(p, Compare::new(payload)).unwrap_or(false)
+}
+
+/// A postcard output that compares what it is given with existing bytes instead of
+/// storing them: re-encoding a decoded payload through it tells, without allocating,
+/// whether the file was in canonical form.
+pub(crate) struct Compare<'a> {
+    rest: &'a [u8],
+    same: bool,
+}
+
+impl<'a> Compare<'a> {
+    pub fn new(expected: &'a [u8]) -> Self {
+        Compare {
+            rest: expected,
+            same: true,
+        }
+    }
+}
+
+impl postcard::ser_flavors::Flavor for Compare<'_> {
+    /// `true` when the output equalled the expected bytes exactly.
+    type Output = bool;
+
+    fn try_extend(&mut self, data: &[u8]) -> postcard::Result<()> {
+        match self.rest.split_at_checked(data.len()) {
+            Some((head, tail)) if head == data => self.rest = tail,
+            _ => {
+                self.same = false;
+                self.rest = &[];
+            }
+        }
+        Ok(())
+    }
+
+    fn try_push(&mut self, data: u8) -> postcard::Result<()> {
+        self.try_extend(&[data])
+    }
+
+    fn finalize(self) -> postcard::Result<bool> {
+        Ok(self.same && self.rest.is_empty())
+    }
 }

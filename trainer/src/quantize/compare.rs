@@ -12,7 +12,7 @@ use serde::Serialize;
 use crate::rng::Rng32;
 
 /// One episode of `env` reset from `rng`, acting with `act`: its true return and its
-/// observations. The draws are [`crate::rollout::run_episode`]'s (the reset, then one
+/// observations. The draws are [`crate::data::rollout::run_episode`]'s (the reset, then one
 /// uniform per step), so float actions give `gairl eval --greedy`'s episodes.
 pub fn episode(
     env: EnvId,

@@ -20,10 +20,10 @@
 //!
 //! The adversarial methods use only `obs`; behavioural cloning uses `actions` too.
 
-use crate::fsio;
-use crate::npz::{self, NpyArray, NpyData};
+use crate::data::rollout::{self, Actor, BatchSize, Path};
+use crate::formats::fsio;
+use crate::formats::npz::{self, NpyArray, NpyData};
 use crate::rng::{Purpose, Streams};
-use crate::rollout::{self, Actor, BatchSize, Path};
 use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
 use gairl_core::policy::PolicyShape;
@@ -155,7 +155,7 @@ impl Demos {
     /// Mean and standard deviation of the returns.
     pub fn return_stats(&self) -> (f64, f64) {
         let r: Vec<f64> = self.episodes.iter().map(|e| e.ret).collect();
-        let (m, s, _, _) = crate::eval::stats(&r);
+        let (m, s, _, _) = crate::data::eval::stats(&r);
         (m, s)
     }
 
@@ -270,9 +270,7 @@ impl Demos {
                 f.version
             );
         }
-        let Some(env) = EnvId::parse(&f.env) else {
-            bail!("{}: unknown environment '{}'", path.display(), f.env);
-        };
+        let env = crate::env::parse(&f.env).with_context(|| path.display().to_string())?;
         if f.obs_dim != env.obs_dim() || f.n_actions != env.n_actions() {
             bail!(
                 "{}: obs_dim {} / n_actions {} do not fit {} ({} / {})",
@@ -326,8 +324,9 @@ impl Demos {
             .to_i64_vec()
             .map_err(|e| anyhow::anyhow!("{}: 'ep_lengths': {e}", path.display()))?;
         let env = match arrays.get("env_id").map(npz_string) {
-            Some(Some(name)) => EnvId::parse(&name)
-                .with_context(|| format!("{}: unknown environment '{name}'", path.display()))?,
+            Some(Some(name)) => {
+                crate::env::parse(&name).with_context(|| path.display().to_string())?
+            }
             Some(None) => bail!(
                 "{}: 'env_id' must be a uint8 array of the name's UTF-8 bytes",
                 path.display()
