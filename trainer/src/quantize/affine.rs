@@ -54,8 +54,9 @@ impl Affine {
 }
 
 /// Pre-activation range actually coded: tanh and sigmoid saturate, so their inputs are
-/// clipped where the table would give the same codes anyway (±3 for tanh, ±6 for
-/// sigmoid); ReLU needs no negative codes.
+/// clipped at ±3 (tanh) and ±6 (sigmoid), which keeps the input step fine where the curve
+/// bends; the cost is the last output step (127 tanh(3) = 126.4 codes to 126, one below
+/// full scale). ReLU needs no negative codes.
 pub fn coded_range(act: Activation, r: Range) -> Range {
     match act {
         Activation::Tanh => Range {
@@ -200,8 +201,10 @@ mod tests {
         assert_eq!(t.len(), 256);
         let v: Vec<i8> = t.iter().map(|&b| b as i8).collect();
         assert!(v.windows(2).all(|w| w[0] <= w[1]));
-        assert_eq!(v[0], -127);
-        assert_eq!(v[255], 127);
+        // The coded range ends near ±3, where 127 tanh(3) = 126.37: the ends round to ±126.
+        assert_eq!((v[0], v[255]), (-126, 126));
+        // The zero point's code is tanh(0) = 0.
+        assert_eq!(v[(i32::from(pre.zp) + 128) as usize], 0);
         assert!(table(Activation::Relu, pre).is_empty());
     }
 
