@@ -597,6 +597,58 @@ pub fn verify_with<
         }
         _ => return Err(GoldenError::ModelMismatch),
     };
+    Ok(replay(&golden, &mut pi, rr.as_mut()))
+}
+
+/// What a replay asks of a policy runner: the float one and the int8 one both answer.
+pub(crate) trait ReplayPolicy {
+    /// The action probabilities.
+    fn probs(&mut self, obs: &[f32]) -> Result<&[f32], EvalError>;
+    /// The greedy action.
+    fn act(&mut self, obs: &[f32]) -> Result<usize, EvalError>;
+    /// The action sampled with the uniform draw `u`.
+    fn act_sampled(&mut self, obs: &[f32], u: f32) -> Result<usize, EvalError>;
+}
+
+/// What a replay asks of a reward runner.
+pub(crate) trait ReplayReward {
+    /// Empties the window (every episode start).
+    fn reset(&mut self);
+    /// Observes `obs`, then the reward, top option and gate of the window.
+    fn observe_value(&mut self, obs: &[f32]) -> Result<(f32, usize, &[f32]), EvalError>;
+}
+
+impl<const S: usize> ReplayPolicy for PolicyRunner<'_, S> {
+    fn probs(&mut self, obs: &[f32]) -> Result<&[f32], EvalError> {
+        PolicyRunner::probs(self, obs)
+    }
+    fn act(&mut self, obs: &[f32]) -> Result<usize, EvalError> {
+        PolicyRunner::act(self, obs)
+    }
+    fn act_sampled(&mut self, obs: &[f32], u: f32) -> Result<usize, EvalError> {
+        PolicyRunner::act_sampled(self, obs, u)
+    }
+}
+
+impl<const W: usize, const S: usize> ReplayReward for RewardRunner<'_, W, S> {
+    fn reset(&mut self) {
+        RewardRunner::reset(self);
+    }
+    fn observe_value(&mut self, obs: &[f32]) -> Result<(f32, usize, &[f32]), EvalError> {
+        self.observe(obs)?;
+        let v = self.value()?;
+        Ok((v.reward, v.top_option, v.gate))
+    }
+}
+
+/// Replays every episode of `golden`: the dynamics from each initial state, stepped with
+/// the recorded sampled actions, then the policy's and the reward's outputs per record.
+pub(crate) fn replay<P: ReplayPolicy, R: ReplayReward>(
+    golden: &Golden<'_>,
+    pi: &mut P,
+    mut rr: Option<&mut R>,
+) -> Report {
+    let h = *golden.header();
     let d = h.obs_dim;
     let mut report = Report::default();
     let mut state = [0.0f64; MAX_OBS];
@@ -616,9 +668,6 @@ pub fn verify_with<
             .reset_to_state(state.get(..d).unwrap_or(&[]))
             .and_then(|()| env.observe(env_obs))
             .is_ok();
-        if let Some(rr) = rr.as_mut() {
-            rr.reset();
-        }
         let mut prev_action: Option<usize> = None;
         for (t, rec) in episode.records().enumerate() {
             let at = (e, sat32(t));
@@ -656,21 +705,20 @@ pub fn verify_with<
                 Err(_) => report.failed(at, 1),
             }
             // Reward.
-            if let (Some(rr), Some(want)) = (rr.as_mut(), rec.reward) {
+            if let (Some(rr), Some(want)) = (rr.as_deref_mut(), rec.reward) {
                 if t == 0 {
                     rr.reset();
                 }
-                let got = rr.observe(obs).and_then(|()| rr.value());
-                match got {
-                    Ok(v) => {
-                        report.compare_f32(at, Quantity::Reward, 0, want.reward, v.reward);
-                        report.compare(at, Quantity::TopOption, 0, want.top, sat32(v.top_option));
-                        report.compare_f32s(at, Quantity::Gate, want.gate, v.gate);
+                match rr.observe_value(obs) {
+                    Ok((reward, top, gate)) => {
+                        report.compare_f32(at, Quantity::Reward, 0, want.reward, reward);
+                        report.compare(at, Quantity::TopOption, 0, want.top, sat32(top));
+                        report.compare_f32s(at, Quantity::Gate, want.gate, gate);
                     }
                     Err(_) => report.failed(at, 2 + want.gate.len()),
                 }
             }
         }
     }
-    Ok(report)
+    report
 }
