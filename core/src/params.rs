@@ -116,6 +116,12 @@ impl Params for [f32] {
 // the overlapped lanes are thrown away. Fewer than 8 outputs (the logits, the
 // convolutions' 5 filters) use one pass of scalar sums, one per output.
 
+#[cfg(gairl_size_kernel)]
+mod size_kernel;
+#[cfg(gairl_size_kernel)]
+use size_kernel::blocked_gemv;
+
+#[cfg(not(gairl_size_kernel))]
 /// Where the kernels read weights from: a matrix of `x.len()` rows of `n` values.
 trait Source: Copy {
     /// One row of the matrix.
@@ -128,93 +134,68 @@ trait Source: Copy {
     /// calls `core::array::from_fn`'s closure out of line).
     #[cfg(feature = "narrow-kernel")]
     fn quad(row: Self::Row, j0: usize) -> Option<[f32; 4]>;
-    /// `a[c] + x[0] W[0][j0 + c] + x[1] W[1][j0 + c] + ...` for `c` in `0..4`, rows of `n`
-    /// values: one loop that steps a slice by a row (no iterator adaptors, whose code
-    /// opt-level "z" leaves out of line).
-    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
-    fn quad_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 4]) -> [f32; 4];
-    /// The same for 8 outputs `j0..j0 + 8` (half the loop overhead per product).
-    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
-    fn oct_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 8]) -> [f32; 8];
 }
 
-impl<'a> Source for &'a [f32] {
-    type Row = &'a [f32];
+/// A value as a slice source stores it: an `f32`, or (aligned weights read straight from a
+/// model file) the bits of a little-endian `f32` in a `u32` word.
+trait Value: Copy {
+    /// The `f32` it holds.
+    fn value(self) -> f32;
+}
+
+impl Value for f32 {
+    #[inline(always)]
+    fn value(self) -> f32 {
+        self
+    }
+}
+
+impl Value for u32 {
+    /// `from_le` is the identity on little-endian targets and a byte swap on big-endian ones.
+    #[inline(always)]
+    fn value(self) -> f32 {
+        f32::from_bits(u32::from_le(self))
+    }
+}
+
+#[cfg(not(gairl_size_kernel))]
+impl<'a, V: Value> Source for &'a [V] {
+    type Row = &'a [V];
 
     #[inline(always)]
-    fn rows(self, n: usize) -> impl Iterator<Item = &'a [f32]> {
+    fn rows(self, n: usize) -> impl Iterator<Item = &'a [V]> {
         self.chunks_exact(n)
     }
 
     #[inline(always)]
-    fn block<const W: usize>(row: &'a [f32], j0: usize) -> Option<[f32; W]> {
+    fn block<const W: usize>(row: &'a [V], j0: usize) -> Option<[f32; W]> {
         let b = row.get(j0..j0.checked_add(W)?)?;
-        <[f32; W]>::try_from(b).ok()
+        // An index loop, not `array::map`: opt-level "z" keeps `map` out of line.
+        let mut out = [0.0; W];
+        let mut j = 0;
+        while let (Some(o), Some(v)) = (out.get_mut(j), b.get(j)) {
+            *o = v.value();
+            j += 1;
+        }
+        Some(out)
     }
 
     #[cfg(feature = "narrow-kernel")]
     #[inline(always)]
-    fn quad(row: &'a [f32], j0: usize) -> Option<[f32; 4]> {
+    fn quad(row: &'a [V], j0: usize) -> Option<[f32; 4]> {
         match row.get(j0..j0.checked_add(4)?)? {
-            &[a, b, c, d] => Some([a, b, c, d]),
+            &[a, b, c, d] => Some([a.value(), b.value(), c.value(), d.value()]),
             _ => None,
         }
     }
-
-    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
-    #[inline(always)]
-    fn quad_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 4]) -> [f32; 4] {
-        let [mut a0, mut a1, mut a2, mut a3] = a;
-        let mut rest = self.get(j0..).unwrap_or(&[]);
-        for &xi in x {
-            let Some((&[w0, w1, w2, w3], _)) = rest.split_first_chunk::<4>() else {
-                break;
-            };
-            a0 += xi * w0;
-            a1 += xi * w1;
-            a2 += xi * w2;
-            a3 += xi * w3;
-            rest = rest.get(n..).unwrap_or(&[]);
-        }
-        [a0, a1, a2, a3]
-    }
-
-    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
-    #[inline(always)]
-    fn oct_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 8]) -> [f32; 8] {
-        let [
-            mut a0,
-            mut a1,
-            mut a2,
-            mut a3,
-            mut a4,
-            mut a5,
-            mut a6,
-            mut a7,
-        ] = a;
-        let mut rest = self.get(j0..).unwrap_or(&[]);
-        for &xi in x {
-            let Some((&[w0, w1, w2, w3, w4, w5, w6, w7], _)) = rest.split_first_chunk::<8>() else {
-                break;
-            };
-            a0 += xi * w0;
-            a1 += xi * w1;
-            a2 += xi * w2;
-            a3 += xi * w3;
-            a4 += xi * w4;
-            a5 += xi * w5;
-            a6 += xi * w6;
-            a7 += xi * w7;
-            rest = rest.get(n..).unwrap_or(&[]);
-        }
-        [a0, a1, a2, a3, a4, a5, a6, a7]
-    }
 }
 
+#[cfg(not(gairl_size_kernel))]
 /// Little-endian bytes, four per value.
 #[derive(Clone, Copy)]
 struct LeSource<'a>(&'a [u8]);
 
+#[cfg(not(gairl_size_kernel))]
 impl<'a> Source for LeSource<'a> {
     type Row = &'a [u8];
 
@@ -235,66 +216,10 @@ impl<'a> Source for LeSource<'a> {
         let b = row.get(4 * j0..4 * j0.checked_add(4)?)?;
         Some(quad_le(b.try_into().ok()?))
     }
-
-    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
-    #[inline(always)]
-    fn quad_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 4]) -> [f32; 4] {
-        let [mut a0, mut a1, mut a2, mut a3] = a;
-        let mut rest = self.0.get(4 * j0..).unwrap_or(&[]);
-        let stride = 4 * n;
-        for &xi in x {
-            let Some((q, _)) = rest.split_first_chunk::<16>() else {
-                break;
-            };
-            let [w0, w1, w2, w3] = quad_le(q);
-            a0 += xi * w0;
-            a1 += xi * w1;
-            a2 += xi * w2;
-            a3 += xi * w3;
-            rest = rest.get(stride..).unwrap_or(&[]);
-        }
-        [a0, a1, a2, a3]
-    }
-
-    #[cfg(all(feature = "narrow-kernel", gairl_opt_size))]
-    #[inline(always)]
-    fn oct_column(self, n: usize, j0: usize, x: &[f32], a: [f32; 8]) -> [f32; 8] {
-        let [
-            mut a0,
-            mut a1,
-            mut a2,
-            mut a3,
-            mut a4,
-            mut a5,
-            mut a6,
-            mut a7,
-        ] = a;
-        let mut rest = self.0.get(4 * j0..).unwrap_or(&[]);
-        let stride = 4 * n;
-        for &xi in x {
-            let Some((lo, tail)) = rest.split_first_chunk::<16>() else {
-                break;
-            };
-            let Some(hi) = tail.first_chunk::<16>() else {
-                break;
-            };
-            let ([w0, w1, w2, w3], [w4, w5, w6, w7]) = (quad_le(lo), quad_le(hi));
-            a0 += xi * w0;
-            a1 += xi * w1;
-            a2 += xi * w2;
-            a3 += xi * w3;
-            a4 += xi * w4;
-            a5 += xi * w5;
-            a6 += xi * w6;
-            a7 += xi * w7;
-            rest = rest.get(stride..).unwrap_or(&[]);
-        }
-        [a0, a1, a2, a3, a4, a5, a6, a7]
-    }
 }
 
 /// Four little-endian `f32`.
-#[cfg(feature = "narrow-kernel")]
+#[cfg(all(feature = "narrow-kernel", not(gairl_size_kernel)))]
 #[inline(always)]
 fn quad_le(q: &[u8; 16]) -> [f32; 4] {
     let &[
@@ -354,50 +279,39 @@ fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32
 }
 
 /// The kernel for cores without vector registers (feature `narrow-kernel`: Cortex-M,
-/// RISC-V): passes of 4 outputs held in four scalars (at opt-level "s"/"z" passes of 8
-/// first), then the last outputs one scalar sum each. Written out by hand so that
-/// opt-level "z", which unrolls nothing, still keeps the sums in registers; at opt-level 3
-/// it also beats the wide passes there, whose 8-32 sums spill (`docs/embedded.md`).
-#[cfg(feature = "narrow-kernel")]
+/// RISC-V) at opt-level 3: passes of 16 outputs held in sixteen scalars, then at most one
+/// pass each of 8, 4, 2 and 1. A Cortex-M4F has 32 single-precision registers: sixteen
+/// sums, the row's input and the loaded weights fit without spilling, and each input is
+/// loaded once per 16 products (measured per width in `docs/embedded.md`). The desktop
+/// kernel's 8-32 sums in vector registers would spill here.
+#[cfg(all(feature = "narrow-kernel", not(gairl_size_kernel)))]
 #[inline(never)]
 fn blocked_gemv<S: Source>(w: S, x: &[f32], init: Option<S::Row>, acc: &mut [f32]) {
     let n = acc.len();
     let mut j0 = 0;
-    #[cfg(gairl_opt_size)]
-    while j0 + 8 <= n {
-        oct_pass(w, x, init, j0, acc);
+    while j0 + 16 <= n {
+        pass::<S, 16>(w, x, init, j0, j0, acc);
+        j0 += 16;
+    }
+    if j0 + 8 <= n {
+        pass::<S, 8>(w, x, init, j0, j0, acc);
         j0 += 8;
     }
-    while j0 + 4 <= n {
+    if j0 + 4 <= n {
         quad_pass(w, x, init, j0, acc);
         j0 += 4;
     }
-    while j0 < n {
+    if j0 + 2 <= n {
+        pass::<S, 2>(w, x, init, j0, j0, acc);
+        j0 += 2;
+    }
+    if j0 < n {
         pass::<S, 1>(w, x, init, j0, j0, acc);
-        j0 += 1;
     }
 }
 
-/// Outputs `j0..j0 + 8` over all rows, in eight scalar sums (opt-level "s"/"z").
-#[cfg(gairl_opt_size)]
-#[inline(always)]
-fn oct_pass<S: Source>(w: S, x: &[f32], init: Option<S::Row>, j0: usize, acc: &mut [f32]) {
-    let n = acc.len();
-    let Some(Ok(dst)) = acc.get_mut(j0..j0 + 8).map(<&mut [f32; 8]>::try_from) else {
-        return;
-    };
-    let a = match init {
-        Some(b) => match (S::quad(b, j0), S::quad(b, j0 + 4)) {
-            (Some([b0, b1, b2, b3]), Some([b4, b5, b6, b7])) => [b0, b1, b2, b3, b4, b5, b6, b7],
-            _ => return,
-        },
-        None => *dst,
-    };
-    *dst = w.oct_column(n, j0, x, a);
-}
-
 /// Outputs `j0..j0 + 4` over all rows, in four scalar sums.
-#[cfg(feature = "narrow-kernel")]
+#[cfg(all(feature = "narrow-kernel", not(gairl_size_kernel)))]
 #[inline(always)]
 fn quad_pass<S: Source>(w: S, x: &[f32], init: Option<S::Row>, j0: usize, acc: &mut [f32]) {
     let n = acc.len();
@@ -407,26 +321,16 @@ fn quad_pass<S: Source>(w: S, x: &[f32], init: Option<S::Row>, j0: usize, acc: &
     let Some(a) = init.map_or(Some(*dst), |b| S::quad(b, j0)) else {
         return;
     };
-    // Two loops over the rows with the same sums: opt-level 3 unrolls `rows` and keeps
-    // four rows of loads in flight; opt-level "s"/"z" (build.rs sets `gairl_opt_size`)
-    // leaves iterator adaptors out of line, so there a slice steps by one row.
-    #[cfg(gairl_opt_size)]
-    {
-        *dst = w.quad_column(n, j0, x, a);
-    }
-    #[cfg(not(gairl_opt_size))]
-    {
-        let [mut a0, mut a1, mut a2, mut a3] = a;
-        for (row, &xi) in w.rows(n).zip(x) {
-            if let Some([w0, w1, w2, w3]) = S::quad(row, j0) {
-                a0 += xi * w0;
-                a1 += xi * w1;
-                a2 += xi * w2;
-                a3 += xi * w3;
-            }
+    let [mut a0, mut a1, mut a2, mut a3] = a;
+    for (row, &xi) in w.rows(n).zip(x) {
+        if let Some([w0, w1, w2, w3]) = S::quad(row, j0) {
+            a0 += xi * w0;
+            a1 += xi * w1;
+            a2 += xi * w2;
+            a3 += xi * w3;
         }
-        *dst = [a0, a1, a2, a3];
     }
+    *dst = [a0, a1, a2, a3];
 }
 
 #[cfg(not(feature = "narrow-kernel"))]
@@ -467,6 +371,7 @@ fn passes<S: Source, const W: usize>(w: S, x: &[f32], init: Option<S::Row>, acc:
     }
 }
 
+#[cfg(not(gairl_size_kernel))]
 /// Outputs `j0..j0 + W` over all rows; stores those from `store_from` on.
 #[inline(always)]
 fn pass<S: Source, const W: usize>(
@@ -593,8 +498,20 @@ impl Params for LeBytes<'_> {
         let Some(rows_n) = x.len().checked_mul(acc.len()) else {
             return;
         };
-        if let Some(w) = self.range(offset, rows_n) {
-            blocked_gemv(LeSource(w), x, None, acc);
+        let Some(w) = self.range(offset, rows_n) else {
+            return;
+        };
+        #[cfg(feature = "narrow-kernel")]
+        if let Some(w) = words(w) {
+            return blocked_gemv(w, x, None, acc);
+        }
+        #[cfg(not(gairl_size_kernel))]
+        blocked_gemv(LeSource(w), x, None, acc);
+        // The size kernel reads aligned words only: unaligned weights take one `axpy` per
+        // row (the same sums in the same order, with the least code).
+        #[cfg(gairl_size_kernel)]
+        for (i, &xi) in x.iter().enumerate() {
+            self.axpy(offset + i * acc.len(), xi, acc);
         }
     }
 
@@ -605,13 +522,37 @@ impl Params for LeBytes<'_> {
             .checked_mul(n)
             .and_then(|rows_n| self.range(offset, rows_n));
         match (w, self.range(bias, n)) {
-            (Some(w), Some(b)) => blocked_gemv(LeSource(w), x, Some(b), out),
+            (Some(w), Some(b)) => {
+                #[cfg(feature = "narrow-kernel")]
+                if let (Some(w), Some(b)) = (words(w), words(b)) {
+                    return blocked_gemv(w, x, Some(b), out);
+                }
+                #[cfg(not(gairl_size_kernel))]
+                blocked_gemv(LeSource(w), x, Some(b), out);
+                #[cfg(gairl_size_kernel)]
+                {
+                    self.copy_to(bias, out);
+                    self.gemv(offset, x, out);
+                }
+            }
             _ => {
                 self.copy_to(bias, out);
                 self.gemv(offset, x, out);
             }
         }
     }
+}
+
+/// The bytes as words when they start at a 4-byte boundary (and their length is a multiple
+/// of 4): then the narrow kernel reads each weight with one word load straight into a float
+/// register (`vldr` on a Cortex-M4F) instead of an integer load and a move, about a third
+/// of the instructions per product. A file embedded at the right address has its weights
+/// aligned (`FORMAT.md` section 10); at any other address the byte kernel gives the same
+/// bits.
+#[cfg(feature = "narrow-kernel")]
+#[inline(always)]
+fn words(bytes: &[u8]) -> Option<&[u32]> {
+    <[u32] as zerocopy::FromBytes>::ref_from_bytes(bytes).ok()
 }
 
 #[cfg(test)]
@@ -679,6 +620,40 @@ mod tests {
                 assert_eq!(b.map(f32::to_bits), a.map(f32::to_bits), "{n}");
             }
         }
+    }
+
+    #[test]
+    fn aligned_and_unaligned_bytes_agree_with_the_slice_bit_for_bit() {
+        // The same weights at the four byte offsets of a buffer: one of them is word-aligned
+        // (the narrow kernel's aligned-word path), three are not (its byte path). Output
+        // counts on both sides of every pass width (16, 8, 4, 2, 1).
+        let w: [f32; 1200] = core::array::from_fn(|i| {
+            libm::sinf(i as f32 * 0.61) * libm::expf(2.0 * libm::cosf(i as f32 * 1.7))
+        });
+        let x: [f32; 23] = core::array::from_fn(|i| libm::cosf(i as f32 * 2.3) * 40.0);
+        let mut buf = [0u8; 4 * 1200 + 3];
+        let mut aligned_seen = false;
+        for shift in 0..4 {
+            for (c, v) in buf[shift..].chunks_exact_mut(4).zip(w) {
+                c.copy_from_slice(&v.to_le_bytes());
+            }
+            let bytes = &buf[shift..shift + 4 * 1200];
+            aligned_seen |= bytes.as_ptr() as usize % 4 == 0;
+            let le = LeBytes::new(bytes).unwrap();
+            for n in [
+                1, 2, 3, 4, 5, 7, 8, 9, 12, 15, 16, 17, 24, 31, 32, 33, 40, 47,
+            ] {
+                let bias = 3 + 23 * n;
+                let (mut a, mut b) = ([0.5f32; 47], [0.5f32; 47]);
+                w[..].gemv_bias(3, bias, &x, &mut a[..n]);
+                le.gemv_bias(3, bias, &x, &mut b[..n]);
+                assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits), "{shift} {n}");
+                w[..].gemv(3, &x, &mut a[..n]);
+                le.gemv(3, &x, &mut b[..n]);
+                assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits), "{shift} {n} gemv");
+            }
+        }
+        assert!(aligned_seen);
     }
 
     #[test]

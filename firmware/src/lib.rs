@@ -16,6 +16,23 @@ use cortex_m_semihosting as sh;
 #[cfg(target_arch = "riscv32")]
 use riscv_semihosting as sh;
 
+/// A model file embedded in flash with its weights word-aligned: `aligned_model!("path")`
+/// is a `&'static [u8]` of the file, placed after
+/// [`gairl_runtime::placement::aligning_pad`] bytes of padding at a 4-byte boundary, so
+/// that the kernel reads its (larger) weights field with aligned loads. The bits are
+/// those of any other placement.
+#[macro_export]
+macro_rules! aligned_model {
+    ($path:literal) => {{
+        const FILE: &[u8] = include_bytes!($path);
+        const PAD: usize = gairl_runtime::placement::aligning_pad(FILE);
+        #[repr(C, align(4))]
+        struct Placed([u8; PAD], [u8; FILE.len()]);
+        static PLACED: Placed = Placed([0; PAD], *include_bytes!($path));
+        &PLACED.1
+    }};
+}
+
 /// The target triple this was built for.
 pub const TARGET: &str = env!("FW_TARGET");
 

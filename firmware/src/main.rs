@@ -12,54 +12,57 @@ use core::hint::black_box;
 use gairl_firmware::{Out, TARGET, check_fpu, exit};
 use gairl_runtime::golden::{GoldenError, Quantity, verify};
 
-/// `(name, model file, golden file)`, as selected by the `fx-*` features.
+/// `(name, model file, golden file)`, as selected by the `fx-*` features. Each model is
+/// placed so that its larger weights field is word-aligned (`aligned_model!`): the fixtures
+/// whose two fields differ modulo 4 then run one network through the kernel's aligned
+/// loads and the other through its byte loads, both replayed bit for bit.
 static FIXTURES: &[(&str, &[u8], &[u8])] = &[
     #[cfg(feature = "fx-expert")]
     (
         "cartpole-v0-expert",
-        include_bytes!("../../fixtures/cartpole-v0-expert.gairl"),
+        gairl_firmware::aligned_model!("../../fixtures/cartpole-v0-expert.gairl"),
         include_bytes!("../../fixtures/cartpole-v0-expert.golden"),
     ),
     #[cfg(feature = "fx-gairl-n4")]
     (
         "gairl-n4",
-        include_bytes!("../../fixtures/gairl-n4.gairl"),
+        gairl_firmware::aligned_model!("../../fixtures/gairl-n4.gairl"),
         include_bytes!("../../fixtures/gairl-n4.golden"),
     ),
     #[cfg(feature = "fx-mixgan")]
     (
         "mixgan",
-        include_bytes!("../../fixtures/mixgan.gairl"),
+        gairl_firmware::aligned_model!("../../fixtures/mixgan.gairl"),
         include_bytes!("../../fixtures/mixgan.golden"),
     ),
     #[cfg(feature = "fx-optiongan")]
     (
         "optiongan",
-        include_bytes!("../../fixtures/optiongan.gairl"),
+        gairl_firmware::aligned_model!("../../fixtures/optiongan.gairl"),
         include_bytes!("../../fixtures/optiongan.golden"),
     ),
     #[cfg(feature = "fx-mixed-logit")]
     (
         "mixed-logit-log-d",
-        include_bytes!("../../fixtures/mixed-logit-log-d.gairl"),
+        gairl_firmware::aligned_model!("../../fixtures/mixed-logit-log-d.gairl"),
         include_bytes!("../../fixtures/mixed-logit-log-d.golden"),
     ),
     #[cfg(feature = "fx-sigmoid")]
     (
         "sigmoid-neg-log",
-        include_bytes!("../../fixtures/sigmoid-neg-log.gairl"),
+        gairl_firmware::aligned_model!("../../fixtures/sigmoid-neg-log.gairl"),
         include_bytes!("../../fixtures/sigmoid-neg-log.golden"),
     ),
     #[cfg(feature = "fx-cartpole-v1")]
     (
         "cartpole-v1-gairl",
-        include_bytes!("../../fixtures/cartpole-v1-gairl.gairl"),
+        gairl_firmware::aligned_model!("../../fixtures/cartpole-v1-gairl.gairl"),
         include_bytes!("../../fixtures/cartpole-v1-gairl.golden"),
     ),
     #[cfg(feature = "fx-mountaincar")]
     (
         "mountaincar-gairl",
-        include_bytes!("../../fixtures/mountaincar-gairl.gairl"),
+        gairl_firmware::aligned_model!("../../fixtures/mountaincar-gairl.gairl"),
         include_bytes!("../../fixtures/mountaincar-gairl.golden"),
     ),
 ];

@@ -39,6 +39,8 @@
 //! * [`schema`]: magic, version, schema description and hash.
 //! * [`header`]: the 28-byte header. [`crc`]: its CRC-32.
 //! * [`model`]: [`load`] and the loaded [`Model`].
+//! * [`placement`]: where to embed a file so that its weights are word-aligned (faster
+//!   in firmware, same bits).
 //! * [`policy`], [`reward`]: evaluation and the runners. [`presets`]: buffer sizes for the
 //!   paper's networks.
 //! * [`error`]: [`LoadError`] and [`EvalError`].
@@ -66,6 +68,7 @@ pub mod golden;
 pub mod header;
 pub mod int8;
 pub mod model;
+pub mod placement;
 pub mod policy;
 pub mod presets;
 pub mod reward;

@@ -23,8 +23,9 @@ use gairl_runtime::{
     EvalError, LoadError, Model, PaperPolicyRunner, PaperRewardRunner, Policy, Reward, load,
 };
 
-/// The paper-sized model: policy 4-100-100-2 (tanh) and a GAIRL reward, window 4.
-static MODEL: &[u8] = include_bytes!("../../../fixtures/gairl-n4.gairl");
+/// The paper-sized model: policy 4-100-100-2 (tanh) and a GAIRL reward, window 4, placed so
+/// that both its weights fields are word-aligned (the kernel's aligned loads).
+static MODEL: &[u8] = gairl_firmware::aligned_model!("../../../fixtures/gairl-n4.gairl");
 
 /// First state of the fixture's episode 0 (any finite observation does).
 const OBS: [f32; 4] = [0.0273, -0.0061, 0.0318, 0.0176];
