@@ -477,11 +477,7 @@ impl Params for LeBytes<'_> {
 
     fn copy_to(&self, offset: usize, out: &mut [f32]) {
         match self.range(offset, out.len()) {
-            Some(w) => {
-                for (o, c) in out.iter_mut().zip(w.chunks_exact(4)) {
-                    *o = le(c);
-                }
-            }
+            Some(w) => le_into(w, out),
             None => out.fill(0.0),
         }
     }
@@ -507,12 +503,8 @@ impl Params for LeBytes<'_> {
         }
         #[cfg(not(gairl_size_kernel))]
         blocked_gemv(LeSource(w), x, None, acc);
-        // The size kernel reads aligned words only: unaligned weights take one `axpy` per
-        // row (the same sums in the same order, with the least code).
         #[cfg(gairl_size_kernel)]
-        for (i, &xi) in x.iter().enumerate() {
-            self.axpy(offset + i * acc.len(), xi, acc);
-        }
+        rowwise(w, x, acc);
     }
 
     fn gemv_bias(&self, offset: usize, bias: usize, x: &[f32], out: &mut [f32]) {
@@ -531,14 +523,46 @@ impl Params for LeBytes<'_> {
                 blocked_gemv(LeSource(w), x, Some(b), out);
                 #[cfg(gairl_size_kernel)]
                 {
-                    self.copy_to(bias, out);
-                    self.gemv(offset, x, out);
+                    le_into(b, out);
+                    rowwise(w, x, out);
                 }
             }
             _ => {
                 self.copy_to(bias, out);
                 self.gemv(offset, x, out);
             }
+        }
+    }
+}
+
+/// `out[j] = w[j]` from little-endian bytes (`4 * out.len()` of them): a loop that steps a
+/// slice, which opt-level "z" keeps small (no iterator adaptors).
+#[inline(always)]
+fn le_into(w: &[u8], out: &mut [f32]) {
+    let mut rest = w;
+    for o in out {
+        let Some((c, r)) = rest.split_first_chunk::<4>() else {
+            return;
+        };
+        *o = f32::from_le_bytes(*c);
+        rest = r;
+    }
+}
+
+/// The size kernel's product for weights that are not word-aligned: row after row,
+/// `acc[j] += x[i] W[i][j]`, every output's sum in row order as in the kernels, with the
+/// least code (the size kernel itself reads aligned words only).
+#[cfg(gairl_size_kernel)]
+#[inline(never)]
+fn rowwise(w: &[u8], x: &[f32], acc: &mut [f32]) {
+    let mut rest = w;
+    for &xi in x {
+        for a in acc.iter_mut() {
+            let Some((c, r)) = rest.split_first_chunk::<4>() else {
+                return;
+            };
+            *a += xi * f32::from_le_bytes(*c);
+            rest = r;
         }
     }
 }
