@@ -16,7 +16,7 @@ use gairl_core::policy::PolicyShape;
 use serde::{Deserialize, Serialize};
 
 /// The loss between the policy and the demonstrated action.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum BcLoss {
     /// `-log pi(a | s)`.

@@ -35,82 +35,119 @@ pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
         bail!("a golden file needs a model with a policy")
     };
     let env_id = spec.env;
-    let d = env_id.obs_dim();
     let options = spec.reward.as_ref().map_or(0, |r| r.shape.options);
     let mut out = Vec::new();
-    let put = |out: &mut Vec<u8>, v: u32| out.extend_from_slice(&v.to_le_bytes());
     out.extend_from_slice(GOLDEN_MAGIC);
     for v in [
         1,
         gairl_runtime::schema::env_tag(env_id) as u32,
-        d as u32,
+        env_id.obs_dim() as u32,
         env_id.n_actions() as u32,
         options as u32,
         episodes as u32,
     ] {
-        put(&mut out, v);
+        out.extend_from_slice(&v.to_le_bytes());
     }
     let streams = Streams::new(seed);
-    let mut ps = vec![0.0f32; p.shape.scratch_len()];
-    let mut rs = vec![0.0f32; spec.reward.as_ref().map_or(0, |r| r.shape.scratch_len())];
+    let mut scratch = GoldenScratch {
+        policy: vec![0.0f32; p.shape.scratch_len()],
+        reward: vec![0.0f32; spec.reward.as_ref().map_or(0, |r| r.shape.scratch_len())],
+    };
     for k in 0..episodes {
         let mut rng = streams.get(Purpose::Eval, 0, k as u64);
-        let mut env = Env::new(env_id);
-        env.reset_with(&mut || rng.uniform_f64());
-        let state: Vec<f64> = env.state().to_vec();
-        let mut obs = vec![0.0f32; d];
-        env.observe(&mut obs)?;
-        let mut window = spec
-            .reward
-            .as_ref()
-            .map(|r| StateWindow::<64>::new(r.shape.disc.window, d))
-            .transpose()
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-        let mut records = Vec::new();
-        let mut steps = 0u32;
-        loop {
-            let u = rng.uniform_f32();
-            let probs = p
-                .shape
-                .forward(&p.weights[..], &obs, &mut ps)
-                .map_err(|e| anyhow::anyhow!("{e}"))?
-                .to_vec();
-            let greedy = policy::greedy(&probs);
-            let sampled = policy::sample(&probs, u);
-            obs.iter()
-                .for_each(|v| records.extend_from_slice(&v.to_le_bytes()));
-            records.extend_from_slice(&u.to_le_bytes());
-            probs
-                .iter()
-                .for_each(|v| records.extend_from_slice(&v.to_le_bytes()));
-            records.extend_from_slice(&(greedy as u32).to_le_bytes());
-            records.extend_from_slice(&(sampled as u32).to_le_bytes());
-            if let (Some(r), Some(w)) = (&spec.reward, window.as_mut()) {
-                w.push(&obs).map_err(|e| anyhow::anyhow!("{e}"))?;
-                let win = w.window().unwrap_or(&[]);
-                let v = r
-                    .shape
-                    .forward(&r.weights[..], win, &mut rs)
-                    .map_err(|e| anyhow::anyhow!("{e}"))?;
-                let (_, g) = r.shape.logits_and_gate(&rs).unwrap_or((&[], &[]));
-                records.extend_from_slice(&v.reward.to_le_bytes());
-                records.extend_from_slice(&(v.top_option as u32).to_le_bytes());
-                g.iter()
-                    .for_each(|x| records.extend_from_slice(&x.to_le_bytes()));
-            }
-            if env.episode_over() {
-                break;
-            }
-            env.step(Action::Discrete(sampled), &mut obs)?;
-            steps += 1;
-        }
-        put(&mut out, steps);
-        state
-            .iter()
-            .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
-        out.extend_from_slice(&records);
+        golden_episode(spec, p, &mut rng, &mut scratch, &mut out)?;
     }
     Ok(out)
+}
+
+/// The forward passes' scratch buffers, reused across episodes.
+struct GoldenScratch {
+    policy: Vec<f32>,
+    reward: Vec<f32>,
+}
+
+/// Appends one episode drawn from `rng`: its step count, its initial state, then a record
+/// per observation (the policy's outputs and, with a reward model, the reward's).
+fn golden_episode(
+    spec: &ModelSpec,
+    p: &model::PolicySpec,
+    rng: &mut crate::rng::Rng32,
+    scratch: &mut GoldenScratch,
+    out: &mut Vec<u8>,
+) -> Result<()> {
+    let d = spec.env.obs_dim();
+    let mut env = Env::new(spec.env);
+    env.reset_with(&mut || rng.uniform_f64());
+    let state: Vec<f64> = env.state().to_vec();
+    let mut obs = vec![0.0f32; d];
+    env.observe(&mut obs)?;
+    let mut window = spec
+        .reward
+        .as_ref()
+        .map(|r| StateWindow::<64>::new(r.shape.disc.window, d))
+        .transpose()
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut records = Vec::new();
+    let mut steps = 0u32;
+    loop {
+        let u = rng.uniform_f32();
+        let sampled = golden_policy_record(p, &obs, u, &mut scratch.policy, &mut records)?;
+        if let (Some(r), Some(w)) = (&spec.reward, window.as_mut()) {
+            w.push(&obs).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let win = w.window().unwrap_or(&[]);
+            let v = r
+                .shape
+                .forward(&r.weights[..], win, &mut scratch.reward)
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            let (_, g) = r
+                .shape
+                .logits_and_gate(&scratch.reward)
+                .unwrap_or((&[], &[]));
+            records.extend_from_slice(&v.reward.to_le_bytes());
+            records.extend_from_slice(&(v.top_option as u32).to_le_bytes());
+            g.iter()
+                .for_each(|x| records.extend_from_slice(&x.to_le_bytes()));
+        }
+        if env.episode_over() {
+            break;
+        }
+        env.step(Action::Discrete(sampled), &mut obs)?;
+        steps += 1;
+    }
+    out.extend_from_slice(&steps.to_le_bytes());
+    state
+        .iter()
+        .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+    out.extend_from_slice(&records);
+    Ok(())
+}
+
+/// Appends the policy's part of a record on `obs` with the uniform draw `u` (the
+/// observation, `u`, the probabilities, the greedy and the sampled action); returns the
+/// sampled action.
+fn golden_policy_record(
+    p: &model::PolicySpec,
+    obs: &[f32],
+    u: f32,
+    scratch: &mut [f32],
+    records: &mut Vec<u8>,
+) -> Result<usize> {
+    let probs = p
+        .shape
+        .forward(&p.weights[..], obs, scratch)
+        .map_err(|e| anyhow::anyhow!("{e}"))?
+        .to_vec();
+    let greedy = policy::greedy(&probs);
+    let sampled = policy::sample(&probs, u);
+    obs.iter()
+        .for_each(|v| records.extend_from_slice(&v.to_le_bytes()));
+    records.extend_from_slice(&u.to_le_bytes());
+    probs
+        .iter()
+        .for_each(|v| records.extend_from_slice(&v.to_le_bytes()));
+    records.extend_from_slice(&(greedy as u32).to_le_bytes());
+    records.extend_from_slice(&(sampled as u32).to_le_bytes());
+    Ok(sampled)
 }
 
 /// The expert of the fixtures: a solved CartPole-v0 (its demonstrations feed the tests of

@@ -38,7 +38,7 @@ enum Command {
     /// Run one of the paper's experiments (or all): many runs, resumable, with tables and plots.
     Experiment(gairl_trainer::experiment::ExperimentArgs),
     /// An int8 model from a float one, calibrated on demonstrations, and what it costs.
-    Quantize(gairl_trainer::quantize::QuantizeArgs),
+    Quantize(cli::QuantizeArgs),
     /// Regenerate the golden fixtures (models and expected outputs) deterministically.
     Fixtures(FixturesArgs),
 }
@@ -89,7 +89,7 @@ fn main() -> ExitCode {
             Command::Eval(a) => cli::eval(a),
             Command::Train(a) => cli::train(a),
             Command::Export(a) => cli::export(a),
-            Command::Quantize(a) => gairl_trainer::quantize::run(a),
+            Command::Quantize(a) => cli::quantize(a),
             Command::Experiment(a) => gairl_trainer::experiment::run_cli(a),
             Command::Inspect(a) => cli::inspect(&a.file).context("inspect"),
             Command::Fixtures(a) => gairl_trainer::fixtures::generate(&a.out).map(|files| {

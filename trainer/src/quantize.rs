@@ -16,44 +16,25 @@ pub use golden::golden;
 
 use crate::data::demos::Demos;
 use crate::data::eval;
-use crate::formats::fsio;
 use crate::formats::model::{self, ModelSpec};
-use crate::formats::outputs::Files;
-use crate::limits;
 use crate::rng::{Purpose, Streams};
-use anyhow::{Context, Result, bail};
-use clap::Args;
+use anyhow::Result;
 use compare::RewardAgreement;
 use gairl_runtime::int8::wire::{QMeta, QPayload};
 use gairl_runtime::int8::{self, PaperQPolicyRunner};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
 
-/// `gairl quantize`.
-#[derive(Args, Debug)]
-pub struct QuantizeArgs {
-    /// The float model (policy, reward model or both).
-    #[arg(long)]
-    pub model: PathBuf,
-    /// Demonstrations whose states calibrate the activation ranges (.json or .npz).
-    #[arg(long)]
-    pub demos: PathBuf,
-    /// The int8 model to write; the report goes next to it with the extension `.json`.
-    #[arg(long)]
-    pub out: PathBuf,
+/// What a quantisation is evaluated on.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// The float model's name in the report.
+    pub model: String,
     /// Evaluation episodes for the float and int8 policies (the same episodes).
-    #[arg(long, default_value_t = 100)]
     pub episodes: usize,
     /// Seed of the evaluation episodes (`gairl eval --seed`).
-    #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Float-policy episodes whose states join the calibration.
-    #[arg(long, default_value_t = 10)]
     pub calibration_episodes: usize,
-    /// Also write a `.golden` file of the int8 model (3 episodes, seed 11, as the float
-    /// fixtures) for the runtime's and the firmware's bit-exact replay.
-    #[arg(long)]
-    pub golden: Option<PathBuf>,
 }
 
 /// True returns of the same greedy episodes.
@@ -94,86 +75,8 @@ pub struct Report {
     pub reward_policy_states: Option<RewardAgreement>,
 }
 
-/// Runs `gairl quantize`.
-pub fn run(a: QuantizeArgs) -> Result<()> {
-    let report_path = a.out.with_extension("json");
-    let files = Files::new()
-        .input("--model", &a.model)
-        .input("--demos", &a.demos)
-        .output("--out", &a.out)
-        .output("--out (report)", &report_path);
-    let files = match &a.golden {
-        Some(g) => files.output("--golden", g),
-        None => files,
-    };
-    files.check()?;
-    if a.episodes == 0 {
-        bail!("--episodes must be at least 1");
-    }
-    limits::check_count("--episodes", a.episodes, limits::MAX_EVAL_EPISODES)?;
-    limits::check_count(
-        "--calibration-episodes",
-        a.calibration_episodes,
-        limits::MAX_EVAL_EPISODES,
-    )?;
-    let spec = model::load(&a.model)?;
-    let demos = Demos::load(&a.demos)?;
-    if demos.env != spec.env {
-        bail!(
-            "{}: demonstrations of {}, the model is for {}",
-            a.demos.display(),
-            demos.env.name(),
-            spec.env.name()
-        );
-    }
-    let (bytes, report) =
-        quantize(&spec, &demos, &a).with_context(|| a.model.display().to_string())?;
-    let golden = match &a.golden {
-        Some(_) => {
-            let q = int8::load(&bytes).map_err(|e| anyhow::anyhow!("int8 model refused: {e}"))?;
-            Some(golden::golden(&q, crate::fixtures::GOLDEN_EPISODES, 11)?)
-        }
-        None => None,
-    };
-    fsio::write_atomic(&a.out, &bytes)?;
-    if let (Some(path), Some(g)) = (&a.golden, &golden) {
-        fsio::write_atomic(path, g)?;
-    }
-    fsio::write_json(&report_path, &report)?;
-    print(&report, &a.out);
-    Ok(())
-}
-
-fn print(r: &Report, out: &Path) {
-    println!(
-        "wrote {} ({} bytes; int8 tensors {} bytes, float weights {} bytes: {:.2}x smaller)",
-        out.display(),
-        r.int8_file_bytes,
-        r.int8_tensor_bytes,
-        r.float_weight_bytes,
-        r.float_weight_bytes as f64 / r.int8_tensor_bytes.max(1) as f64
-    );
-    if let Some(p) = &r.policy {
-        println!(
-            "policy: greedy return over {} episodes (seed {}): float {:.2}, int8 {:.2} (min {}); {} episodes differ",
-            r.episodes, r.seed, p.float_mean, p.int8_mean, p.int8_min, p.episodes_differing
-        );
-    }
-    for (what, a) in [
-        ("demonstration", &r.reward_demo_states),
-        ("policy", &r.reward_policy_states),
-    ] {
-        if let Some(a) = a {
-            println!(
-                "reward on {what} states ({} windows): Pearson {:.5}, max abs error {:.5} (float reward in [{:.4}, {:.4}])",
-                a.windows, a.pearson, a.max_abs_error, a.float_range[0], a.float_range[1]
-            );
-        }
-    }
-}
-
 /// The int8 file and its report.
-pub fn quantize(spec: &ModelSpec, demos: &Demos, a: &QuantizeArgs) -> Result<(Vec<u8>, Report)> {
+pub fn quantize(spec: &ModelSpec, demos: &Demos, a: &Settings) -> Result<(Vec<u8>, Report)> {
     let env = spec.env;
     let streams = Streams::new(a.seed);
     // Calibration: demonstration states, then the float policy's own.
@@ -268,7 +171,7 @@ fn hidden_bytes(h: &gairl_runtime::int8::wire::QHiddenWire<'_>) -> u64 {
 fn report(
     spec: &ModelSpec,
     demos: &Demos,
-    a: &QuantizeArgs,
+    a: &Settings,
     q: &int8::QModel<'_>,
     payload: &QPayload<'_>,
     file_len: usize,
@@ -311,7 +214,7 @@ fn report(
         * (spec.policy.as_ref().map_or(0, |p| p.weights.len())
             + spec.reward.as_ref().map_or(0, |r| r.weights.len())) as u64;
     Ok(Report {
-        model: a.model.display().to_string(),
+        model: a.model.clone(),
         env: env.name().into(),
         episodes: a.episodes,
         seed: a.seed,

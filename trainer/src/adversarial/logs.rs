@@ -1,14 +1,14 @@
 //! The per-iteration log of an adversarial run, written as CSV, JSON Lines and a curve.
 
+use crate::formats::csvlog;
 use crate::formats::fsio;
 use crate::formats::plot;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
 use std::path::Path as FsPath;
 
 /// One line of the per-iteration log.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrainLogRow {
     /// Iteration (0-based).
     pub iteration: u64,
@@ -51,11 +51,6 @@ pub struct TrainLogRow {
     pub wall_time_s: f64,
 }
 
-/// A CSV cell: the number, or empty.
-fn opt(v: Option<f64>) -> String {
-    v.map(|x| x.to_string()).unwrap_or_default()
-}
-
 /// Writes the log as CSV and JSON Lines and plots the true return and the learned reward.
 pub fn write_logs(
     out: &FsPath,
@@ -78,44 +73,84 @@ pub fn write_logs(
     Ok(())
 }
 
+/// A line of `log.csv`: a [`TrainLogRow`]'s scalar fields, floats as `Display` writes
+/// them and the wall time to the millisecond, then one `gate_k` column per reward option.
+#[derive(Serialize)]
+struct TrainCsvRow {
+    iteration: u64,
+    steps: usize,
+    episodes: usize,
+    #[serde(serialize_with = "csvlog::display")]
+    return_mean: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    return_std: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    reward_mean: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    reward_std: f64,
+    disc_epochs: usize,
+    #[serde(serialize_with = "csvlog::display_or_empty")]
+    disc_loss: Option<f64>,
+    #[serde(serialize_with = "csvlog::display_or_empty")]
+    acc_expert: Option<f64>,
+    #[serde(serialize_with = "csvlog::display_or_empty")]
+    acc_novice: Option<f64>,
+    #[serde(serialize_with = "csvlog::display")]
+    policy_shift: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    disc_shift: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    kl: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    surrogate_gain: f64,
+    accepted: bool,
+    #[serde(serialize_with = "csvlog::display")]
+    entropy: f64,
+    #[serde(serialize_with = "csvlog::millis")]
+    wall_time_s: f64,
+}
+
+impl From<&TrainLogRow> for TrainCsvRow {
+    fn from(r: &TrainLogRow) -> Self {
+        TrainCsvRow {
+            iteration: r.iteration,
+            steps: r.steps,
+            episodes: r.episodes,
+            return_mean: r.return_mean,
+            return_std: r.return_std,
+            reward_mean: r.reward_mean,
+            reward_std: r.reward_std,
+            disc_epochs: r.disc_epochs,
+            disc_loss: r.disc_loss,
+            acc_expert: r.acc_expert,
+            acc_novice: r.acc_novice,
+            policy_shift: r.policy_shift,
+            disc_shift: r.disc_shift,
+            kl: r.kl,
+            surrogate_gain: r.surrogate_gain,
+            accepted: r.accepted,
+            entropy: r.entropy,
+            wall_time_s: r.wall_time_s,
+        }
+    }
+}
+
+/// A [`TrainLogRow`] as a CSV line: its scalars, then its gate loads.
+fn csv_row(r: &TrainLogRow) -> (TrainCsvRow, csvlog::Numbered<'_>) {
+    let gates = csvlog::Numbered {
+        prefix: "gate",
+        values: &r.gate_load,
+    };
+    (TrainCsvRow::from(r), gates)
+}
+
 /// The log as CSV (one `gate_k` column per reward option) and as JSON Lines.
 fn log_text(log: &[TrainLogRow]) -> Result<(String, String)> {
-    let omega = log.first().map_or(0, |r| r.gate_load.len());
-    let mut csv = String::from(
-        "iteration,steps,episodes,return_mean,return_std,reward_mean,reward_std,disc_epochs,disc_loss,acc_expert,acc_novice,policy_shift,disc_shift,kl,surrogate_gain,accepted,entropy,wall_time_s",
-    );
-    for k in 0..omega {
-        let _ = write!(csv, ",gate_{k}");
-    }
-    csv.push('\n');
+    let rows: Vec<_> = log.iter().map(csv_row).collect();
+    let blank = TrainLogRow::default();
+    let csv = csvlog::to_csv(&rows, &csv_row(&blank))?;
     let mut jsonl = String::new();
     for r in log {
-        let _ = write!(
-            csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}",
-            r.iteration,
-            r.steps,
-            r.episodes,
-            r.return_mean,
-            r.return_std,
-            r.reward_mean,
-            r.reward_std,
-            r.disc_epochs,
-            opt(r.disc_loss),
-            opt(r.acc_expert),
-            opt(r.acc_novice),
-            r.policy_shift,
-            r.disc_shift,
-            r.kl,
-            r.surrogate_gain,
-            r.accepted,
-            r.entropy,
-            r.wall_time_s
-        );
-        for g in &r.gate_load {
-            let _ = write!(csv, ",{g}");
-        }
-        csv.push('\n');
         jsonl.push_str(&serde_json::to_string(r)?);
         jsonl.push('\n');
     }
@@ -169,4 +204,38 @@ fn curve_panels(log: &[TrainLogRow], title: &str, expert_level: Option<f64>) -> 
         y_range: None,
     });
     panels
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `log.csv` and `log.jsonl` hold the same rows: each column its field's value.
+    #[test]
+    fn csv_columns_hold_the_fields_they_name() {
+        let row = |i: u64, disc: Option<f64>| TrainLogRow {
+            iteration: i,
+            steps: 4000 + i as usize,
+            episodes: 20,
+            return_mean: 0.1 + 0.2,
+            return_std: 1.0 / 3.0,
+            reward_mean: -2.5e-10,
+            reward_std: 7.0,
+            disc_epochs: usize::from(disc.is_some()),
+            disc_loss: disc,
+            acc_expert: disc.map(|d| d / 2.0),
+            acc_novice: None,
+            gate_load: vec![0.25, 0.75 + i as f64],
+            policy_shift: 1e-300,
+            disc_shift: 3.5,
+            kl: 0.01,
+            surrogate_gain: -0.125,
+            accepted: i.is_multiple_of(2),
+            entropy: 0.693,
+            wall_time_s: 12.34567,
+        };
+        let (csv, jsonl) = log_text(&[row(0, Some(0.69)), row(1, None)]).unwrap();
+        assert!(csv.starts_with("iteration,steps,"), "{csv}");
+        csvlog::assert_same_records(&csv, &jsonl, Some(("gate_", "gate_load")));
+    }
 }

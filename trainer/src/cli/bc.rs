@@ -1,18 +1,20 @@
 //! `gairl bc`: behavioural cloning from demonstrations.
 
+use super::flags::{self, Overlay, flag_fields};
 use super::{check_run_inputs, read_config, validated};
 use crate::bc::{self, BcConfig, BcLoss};
 use crate::data::demos::Demos;
-use crate::data::eval;
+use crate::data::eval::{self, EvalResult};
 use crate::env::parse as parse_env;
+use crate::formats::csvlog;
 use crate::formats::fsio;
 use crate::formats::model;
 use crate::limits;
 use crate::run;
 use anyhow::{Result, bail};
 use clap::Args;
-use std::fmt::Write as _;
-use std::path::PathBuf;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
 
 /// `gairl bc`.
 #[derive(Args, Debug)]
@@ -33,8 +35,8 @@ pub struct BcArgs {
     #[arg(long)]
     pub steps: Option<usize>,
     /// Loss: cross-entropy or mse-one-hot (the authors').
-    #[arg(long, value_parser = ["cross-entropy", "mse-one-hot"])]
-    pub loss: Option<String>,
+    #[arg(long, value_enum)]
+    pub loss: Option<BcLoss>,
     /// Evaluation episodes (at most 1000000).
     #[arg(long, default_value_t = 20)]
     pub eval_episodes: usize,
@@ -46,34 +48,77 @@ pub struct BcArgs {
     pub out: PathBuf,
 }
 
+flag_fields!(BcArgs => BcConfig {
+    seed => seed,
+    steps => steps,
+    loss => loss,
+});
+
+impl BcArgs {
+    /// The resolved configuration: the file's (or the defaults) with the flags laid over.
+    pub fn config(&self) -> Result<BcConfig> {
+        let path = self.config.as_deref();
+        let file: BcConfig = read_config(path)?;
+        let mut c = file.clone();
+        self.overlay(&mut c);
+        validated(&c, path.map(|p| (p, &file)), BcConfig::validate)?;
+        Ok(c)
+    }
+
+    /// Each flag's default as `--help` shows it.
+    pub(crate) fn defaults() -> Vec<(&'static str, String)> {
+        flags::defaults::<BcArgs, _>(&[("", BcConfig::default())], "")
+    }
+}
+
+/// One line of `log.csv`: the training loss after a step.
+#[derive(Serialize)]
+struct BcLogRow {
+    step: usize,
+    #[serde(serialize_with = "csvlog::display")]
+    loss: f64,
+}
+
 /// Runs `gairl bc`.
 pub fn bc(a: BcArgs) -> Result<()> {
-    let file: BcConfig = read_config(a.config.as_deref())?;
-    let mut c = file.clone();
-    if let Some(v) = a.seed {
-        c.seed = v;
-    }
-    if let Some(v) = a.steps {
-        c.steps = v;
-    }
-    if let Some(l) = &a.loss {
-        c.loss = if l == "mse-one-hot" {
-            BcLoss::MseOneHot
-        } else {
-            BcLoss::CrossEntropy
-        };
-    }
-    validated(
-        &c,
-        a.config.as_deref().map(|p| (p, &file)),
-        BcConfig::validate,
-    )?;
+    let c = a.config()?;
     limits::check_count(
         "--eval-episodes",
         a.eval_episodes,
         limits::MAX_EVAL_EPISODES,
     )?;
     check_run_inputs(&a.demos, &a.out, &["policy.gairl"])?;
+    let d = demos_for(&a, c.seed)?;
+    let _lock = run::lock(&a.out)?;
+    if ["config.toml", "policy.gairl"]
+        .iter()
+        .any(|f| a.out.join(f).exists())
+    {
+        return Err(run::holds_a_run(&a.out, false));
+    }
+    let r = bc::train(&d, &c)?;
+    let ev = eval::evaluate(
+        d.env,
+        &r.shape,
+        &r.params,
+        a.eval_episodes.max(1),
+        c.seed,
+        true,
+    )?;
+    write_run(&a.out, &c, &d, &r, &ev)?;
+    println!("{ev}");
+    println!(
+        "train accuracy {:.4} on {} demonstrations; wrote {}/policy.gairl",
+        r.train_accuracy,
+        d.episodes.len(),
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// The demonstrations of `--demos` on the environment of `--env` (which must fit them),
+/// `--n-demos` of them chosen with `seed`.
+fn demos_for(a: &BcArgs, seed: u64) -> Result<Demos> {
     let mut d = Demos::load(&a.demos)?;
     let env = match &a.env {
         Some(e) => parse_env(e)?,
@@ -89,47 +134,32 @@ pub fn bc(a: BcArgs) -> Result<()> {
     }
     d.env = env;
     if let Some(n) = a.n_demos {
-        d = d.choose(n, c.seed)?.0;
+        d = d.choose(n, seed)?.0;
     }
-    let _lock = run::lock(&a.out)?;
-    if ["config.toml", "policy.gairl"]
-        .iter()
-        .any(|f| a.out.join(f).exists())
-    {
-        return Err(run::holds_a_run(&a.out, false));
-    }
-    let r = bc::train(&d, &c)?;
-    let ev = eval::evaluate(
-        env,
-        &r.shape,
-        &r.params,
-        a.eval_episodes.max(1),
-        c.seed,
-        true,
-    )?;
+    Ok(d)
+}
+
+/// Writes the run into `out`: the policy, the config, the loss curve and the summary.
+fn write_run(out: &Path, c: &BcConfig, d: &Demos, r: &bc::BcResult, ev: &EvalResult) -> Result<()> {
     model::save_policy(
-        &a.out.join("policy.gairl"),
-        env,
+        &out.join("policy.gairl"),
+        d.env,
         r.shape,
         &r.params,
         model::meta("bc", c.seed, c.steps as u64),
     )?;
-    fsio::write_atomic(&a.out.join("config.toml"), toml::to_string(&c)?.as_bytes())?;
-    let mut csv = String::from("step,loss\n");
-    for (s, l) in &r.curve {
-        let _ = writeln!(csv, "{s},{l}");
-    }
-    fsio::write_atomic(&a.out.join("log.csv"), csv.as_bytes())?;
+    fsio::write_atomic(&out.join("config.toml"), toml::to_string(c)?.as_bytes())?;
+    let rows: Vec<BcLogRow> = r
+        .curve
+        .iter()
+        .map(|&(step, loss)| BcLogRow { step, loss })
+        .collect();
+    let blank = BcLogRow { step: 0, loss: 0.0 };
+    let csv = csvlog::to_csv(&rows, &blank)?;
+    fsio::write_atomic(&out.join("log.csv"), csv.as_bytes())?;
     fsio::write_json(
-        &a.out.join("summary.json"),
+        &out.join("summary.json"),
         &serde_json::json!({ "eval": ev, "train_accuracy": r.train_accuracy, "demos": d.episodes.len() }),
     )?;
-    println!("{ev}");
-    println!(
-        "train accuracy {:.4} on {} demonstrations; wrote {}/policy.gairl",
-        r.train_accuracy,
-        d.episodes.len(),
-        a.out.display()
-    );
     Ok(())
 }

@@ -1,11 +1,13 @@
 //! `gairl expert`: its flags, its settings (the environment's recipe under the file), the run.
 
+use super::flags::{self, Overlay, flag_fields};
+use super::run_flags::RunFlags;
 use super::{config_from_bytes, overlay, read_config_bytes, validated};
 use crate::rl::expert::{self, ExpertConfig};
 use anyhow::Result;
 use clap::Args;
 use gairl_core::env::EnvId;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The expert's settings: the defaults of its environment ([`ExpertConfig::for_env`]; the
 /// environment from `env_flag`, else the file's `env`, else CartPole-v0) with the TOML file
@@ -39,77 +41,44 @@ pub fn expert_config_from_bytes(
 /// `gairl expert`.
 #[derive(Args, Debug)]
 pub struct ExpertArgs {
-    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0. Settings not given default
-    /// to the environment's recipe (MountainCar: 200 iterations of 10000 steps, entropy
-    /// bonus 0.01).
-    #[arg(long)]
-    pub env: Option<String>,
-    /// Run seed.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// TRPO iterations (default 60; 200 on MountainCar).
-    #[arg(long)]
-    pub iterations: Option<u64>,
-    /// Minimum steps per batch, whole episodes (default 4000; 10000 on MountainCar). A
-    /// batch must fit a 4 GiB memory budget: about 870000 steps with the default network.
-    #[arg(long)]
-    pub batch_steps: Option<usize>,
+    /// The flags every TRPO run has.
+    #[command(flatten)]
+    pub run: RunFlags,
     /// Episodes of the final evaluation (at most 1000000).
     #[arg(long)]
     pub eval_episodes: Option<usize>,
-    /// Baseline of the advantages: auto (= linear for experts), linear or mlp.
-    #[arg(long, value_enum)]
-    pub baseline: Option<crate::rl::pg::BaselineKind>,
-    /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).
-    #[arg(long)]
-    pub entropy_coef: Option<f64>,
-    /// TOML file with any of the settings (flags override it).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Output folder.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Continue an interrupted run in --out.
-    #[arg(long)]
-    pub resume: bool,
 }
+
+flag_fields!(ExpertArgs => ExpertConfig {
+    eval_episodes => eval_episodes,
+} + run: RunFlags);
 
 impl ExpertArgs {
     /// The resolved configuration.
     pub fn config(&self) -> Result<ExpertConfig> {
-        let file = read_expert_config(self.config.as_deref(), self.env.as_deref())?;
+        let path = self.run.config.as_deref();
+        let file = read_expert_config(path, self.run.env.as_deref())?;
         let mut c = file.clone();
-        if let Some(v) = &self.env {
-            c.env = v.clone();
-        }
-        if let Some(v) = self.seed {
-            c.seed = v;
-        }
-        if let Some(v) = self.iterations {
-            c.iterations = v;
-        }
-        if let Some(v) = self.batch_steps {
-            c.batch_steps = v;
-        }
-        if let Some(v) = self.eval_episodes {
-            c.eval_episodes = v;
-        }
-        if let Some(b) = self.baseline {
-            c.policy.baseline = b;
-        }
-        if let Some(v) = self.entropy_coef {
-            c.policy.trpo.entropy_coef = v;
-        }
-        let file = self.config.as_deref().map(|p| (p, &file));
-        validated(&c, file, ExpertConfig::validate)?;
+        self.overlay(&mut c);
+        validated(&c, path.map(|p| (p, &file)), ExpertConfig::validate)?;
         Ok(c)
+    }
+
+    /// Each flag's default as `--help` shows it: the default recipe's, and each other
+    /// environment's where it differs.
+    pub(crate) fn defaults() -> Vec<(&'static str, String)> {
+        let recipes: Vec<(&str, ExpertConfig)> = EnvId::ALL
+            .iter()
+            .map(|&e| (e.name(), ExpertConfig::for_env(e)))
+            .collect();
+        flags::defaults::<ExpertArgs, _>(&recipes, "env")
     }
 }
 
 /// Runs `gairl expert`.
 pub fn expert(a: ExpertArgs) -> Result<()> {
     let c = a.config()?;
-    let s = expert::run(&a.out, &c, a.resume)?;
+    let s = expert::run(&a.run.out, &c, a.run.resume)?;
     println!("{}", s.eval);
     println!(
         "kept the policy of iteration {} (see `keep` in the config)",
@@ -119,7 +88,7 @@ pub fn expert(a: ExpertArgs) -> Result<()> {
         "trained {} iterations in {:.1} s; wrote {}/policy.gairl, log.csv, log.jsonl, curve.svg, summary.json",
         s.iterations,
         s.train_time_s,
-        a.out.display()
+        a.run.out.display()
     );
     Ok(())
 }

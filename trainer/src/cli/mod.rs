@@ -2,15 +2,19 @@
 //! parses and dispatches, so tests can drive the same functions. One file per command;
 //! this one holds what they share: error lines, reading TOML settings, laying them over an
 //! environment's recipe, the defaults `--help` shows, and the check that a run does not
-//! overwrite its inputs.
+//! overwrite its inputs. [`flags`] lays flags over a config; [`run_flags`] holds the flags
+//! of every TRPO run.
 
 mod bc;
 mod demos;
 mod eval;
 mod expert;
 mod export;
+mod flags;
 mod inspect;
+mod quantize;
 mod quickstart;
+mod run_flags;
 mod train;
 
 pub use bc::{BcArgs, bc};
@@ -19,14 +23,15 @@ pub use eval::{EvalArgs, eval};
 pub use expert::{ExpertArgs, expert, expert_config_from_bytes};
 pub use export::{ExportArgs, export};
 pub use inspect::inspect;
+pub use quantize::{QuantizeArgs, quantize};
 pub use quickstart::{QuickstartArgs, quickstart};
-pub use train::{TrainArgs, train};
+pub use run_flags::RunFlags;
+pub use train::{RewardFormArg, ScheduleArg, TrainArgs, train};
 
 use crate::formats::outputs::Files;
 use crate::limits;
 use crate::run;
 use anyhow::{Context, Result, bail};
-use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
 
@@ -129,48 +134,14 @@ fn validated<T, R>(
     })
 }
 
-/// The value of the dotted `key` in `table`, as `--help` shows it: a schedule by its kind.
-fn shown(table: &toml::Table, key: &str) -> Option<String> {
-    let v = match key.split_once('.') {
-        Some((head, rest)) => return shown(table.get(head)?.as_table()?, rest),
-        None => table.get(key)?,
-    };
-    Some(match v {
-        toml::Value::String(s) => s.clone(),
-        toml::Value::Table(t) => t.get("kind")?.as_str()?.to_string(),
-        v => v.to_string(),
-    })
-}
-
-/// `cmd` with `[default: V]` after the help of each flag of `keys`, V from `defaults`.
-fn show_defaults(
-    mut cmd: clap::Command,
-    defaults: &impl Serialize,
-    keys: &[(&str, &str)],
-) -> clap::Command {
-    let Ok(table) = toml::Table::try_from(defaults) else {
-        return cmd;
-    };
-    for (flag, key) in keys {
-        if let Some(v) = shown(&table, key) {
-            cmd = cmd.mut_arg(*flag, |a| {
-                let help = a.get_help().map(ToString::to_string).unwrap_or_default();
-                a.help(format!("{help} [default: {v}]"))
-            });
-        }
-    }
-    cmd
-}
-
-/// The `gairl` command with the defaults of the commands whose flags overlay a config.
+/// The `gairl` command with the defaults of the commands whose flags overlay a config
+/// shown in their `--help` (the other commands' defaults are clap's own).
 pub fn with_defaults(cmd: clap::Command) -> clap::Command {
-    cmd.mut_subcommand("train", |c| {
-        show_defaults(
-            c,
-            &crate::adversarial::TrainConfig::default(),
-            TrainArgs::KEYS,
-        )
-    })
+    cmd.mut_subcommand("train", |c| flags::show_defaults(c, &TrainArgs::defaults()))
+        .mut_subcommand("expert", |c| {
+            flags::show_defaults(c, &ExpertArgs::defaults())
+        })
+        .mut_subcommand("bc", |c| flags::show_defaults(c, &BcArgs::defaults()))
 }
 
 /// Lays `top` over `base`: tables merge key by key, anything else replaces.
@@ -212,45 +183,185 @@ fn check_run_inputs(demos: &Path, out: &Path, models: &[&str]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::adversarial::TrainConfig;
+    use crate::bc::BcConfig;
+    use crate::rl::expert::ExpertConfig;
+    use clap::Args;
+    use gairl_core::env::EnvId;
 
-    /// Every flag of `gairl train` but `--reward-form` (whose default depends on the
-    /// environment) names a key the default config has, so `--help` shows its default.
-    #[test]
-    fn train_help_shows_every_default() {
-        let table = toml::Table::try_from(crate::adversarial::TrainConfig::default()).unwrap();
-        for (flag, key) in TrainArgs::KEYS {
-            let v = shown(&table, key);
-            assert_eq!(
-                v.is_none(),
-                *flag == "reward_form",
-                "{flag} -> {key}: {v:?}"
-            );
-        }
-        let cmd = with_defaults(clap::Command::new("gairl").subcommand(
-            <TrainArgs as clap::Args>::augment_args(clap::Command::new("train")),
-        ));
-        let train = cmd.find_subcommand("train").unwrap();
-        let help = |id: &str| {
-            let a = train.get_arguments().find(|a| a.get_id() == id).unwrap();
-            a.get_help().unwrap().to_string()
+    /// The `gairl` commands whose flags these tests read, with the defaults `main` shows.
+    fn gairl() -> clap::Command {
+        let sub = |name: &'static str, augment: fn(clap::Command) -> clap::Command| {
+            augment(clap::Command::new(name))
         };
-        let d = crate::adversarial::TrainConfig::default();
-        let iterations = format!("[default: {}]", d.iterations);
-        assert!(
-            help("iterations").ends_with(&iterations),
-            "{}",
-            help("iterations")
+        with_defaults(clap::Command::new("gairl").subcommands([
+            sub("quickstart", QuickstartArgs::augment_args),
+            sub("expert", ExpertArgs::augment_args),
+            sub("demos", DemosArgs::augment_args),
+            sub("bc", BcArgs::augment_args),
+            sub("eval", EvalArgs::augment_args),
+            sub("train", TrainArgs::augment_args),
+            sub("export", ExportArgs::augment_args),
+            sub("quantize", QuantizeArgs::augment_args),
+            sub(
+                "experiment",
+                crate::experiment::ExperimentArgs::augment_args,
+            ),
+        ]))
+    }
+
+    /// The help of flag `id` of `gairl cmd`.
+    fn help(cmd: &str, id: &str) -> String {
+        let app = gairl();
+        let sub = app.find_subcommand(cmd).unwrap();
+        let a = sub.get_arguments().find(|a| a.get_id() == id).unwrap();
+        a.get_help().map(ToString::to_string).unwrap_or_default()
+    }
+
+    /// Options that take a value and have no default value: absent means "none" or "from
+    /// the input", as their help says.
+    const NO_DEFAULT: &[(&str, &str)] = &[
+        ("expert", "config"),
+        ("train", "config"),
+        ("bc", "config"),
+        ("bc", "env"),
+        ("bc", "n_demos"),
+        ("demos", "model"),
+        ("demos", "from"),
+        ("demos", "env"),
+        ("eval", "env"),
+        ("export", "c_header"),
+        ("export", "rust"),
+        ("quantize", "golden"),
+        ("experiment", "run"),
+        ("experiment", "slurm_config"),
+        ("experiment", "extra"),
+    ];
+
+    /// Every option of every command that takes a value and may be left out shows its
+    /// default (clap's, or ours from the config types), or is listed in [`NO_DEFAULT`].
+    #[test]
+    fn every_command_shows_every_default() {
+        for sub in gairl().get_subcommands() {
+            let name = sub.get_name();
+            for a in sub.get_arguments() {
+                let id = a.get_id().as_str();
+                let takes_value = a.get_action().takes_values() && a.get_long().is_some();
+                if !takes_value || a.is_required_set() || id == "help" {
+                    continue;
+                }
+                let help = a.get_help().map(ToString::to_string).unwrap_or_default();
+                // "[default: V]", or "default V" in the text (not "defaults to the input's").
+                let shown = !a.get_default_values().is_empty()
+                    || help.contains("default ")
+                    || help.contains("[default:");
+                let listed = NO_DEFAULT.contains(&(name, id));
+                assert!(shown != listed, "gairl {name} --{id}: {help:?}");
+            }
+        }
+    }
+
+    /// `gairl train --help` shows [`TrainConfig::default`]'s values.
+    #[test]
+    fn train_help_shows_the_config_defaults() {
+        let d = TrainConfig::default();
+        let ends = |id: &str, v: String| {
+            let h = help("train", id);
+            assert!(h.ends_with(&format!("[default: {v}]")), "{id}: {h}");
+        };
+        ends("iterations", d.iterations.to_string());
+        ends("seed", d.seed.to_string());
+        ends("importance", format!("{:?}", d.loss.importance_weight));
+        ends("entropy_coef", format!("{:?}", d.policy.trpo.entropy_coef));
+        ends("schedule", "fixed".into());
+        ends("env", d.env.clone());
+        let mc = flags::shown(&d.effective_form(EnvId::MountainCarV0)).unwrap();
+        let cp = flags::shown(&d.effective_form(EnvId::CartPoleV0)).unwrap();
+        ends("reward_form", format!("{cp}; mountaincar-v0: {mc}"));
+    }
+
+    /// `gairl expert --help` shows the default recipe and MountainCar's where it differs.
+    #[test]
+    fn expert_help_shows_each_environments_recipe() {
+        let (d, mc) = (
+            ExpertConfig::default(),
+            ExpertConfig::for_env(EnvId::MountainCarV0),
         );
-        let importance = format!("[default: {:?}]", d.loss.importance_weight);
-        assert!(
-            help("importance").ends_with(&importance),
-            "{}",
-            help("importance")
+        let it = help("expert", "iterations");
+        let want = format!(
+            "[default: {}; mountaincar-v0: {}]",
+            d.iterations, mc.iterations
         );
+        assert!(it.ends_with(&want), "{it}");
+        let seed = help("expert", "seed");
+        assert!(seed.ends_with(&format!("[default: {}]", d.seed)), "{seed}");
+        let env = help("expert", "env");
+        assert!(env.ends_with(&format!("[default: {}]", d.env)), "{env}");
+        let ev = help("expert", "eval_episodes");
         assert!(
-            help("schedule").ends_with("[default: fixed]"),
-            "{}",
-            help("schedule")
+            ev.ends_with(&format!("[default: {}]", d.eval_episodes)),
+            "{ev}"
         );
+    }
+
+    /// `gairl bc --help` shows [`BcConfig::default`]'s values.
+    #[test]
+    fn bc_help_shows_the_config_defaults() {
+        let d = BcConfig::default();
+        let steps = help("bc", "steps");
+        assert!(
+            steps.ends_with(&format!("[default: {}]", d.steps)),
+            "{steps}"
+        );
+        let loss = help("bc", "loss");
+        let name = flags::shown(&d.loss).unwrap();
+        assert!(loss.ends_with(&format!("[default: {name}]")), "{loss}");
+    }
+
+    /// A flag given overrides the file, one not given keeps the file's value, and a seed
+    /// above `i64::MAX` (which TOML cannot hold) is accepted.
+    #[test]
+    fn flags_overlay_the_config_field_by_field() {
+        use clap::FromArgMatches;
+        let parse = |args: &[&str]| {
+            let cmd = TrainArgs::augment_args(clap::Command::new("train"));
+            let m = cmd.try_get_matches_from(args).unwrap();
+            TrainArgs::from_arg_matches(&m).unwrap()
+        };
+        let a = parse(&[
+            "train",
+            "--demos",
+            "d.json",
+            "--out",
+            "o",
+            "--seed",
+            "18446744073709551615",
+            "--importance",
+            "0.5",
+            "--reward-form",
+            "log-d",
+            "--schedule",
+            "adaptive",
+        ]);
+        let mut c = TrainConfig {
+            iterations: 7,
+            ..TrainConfig::default()
+        };
+        flags::Overlay::overlay(&a, &mut c);
+        assert_eq!(c.seed, u64::MAX);
+        assert_eq!(c.iterations, 7);
+        assert_eq!(c.loss.importance_weight, 0.5);
+        assert_eq!(c.reward_form, Some(gairl_core::reward::RewardForm::LogD));
+        assert_eq!(
+            c.schedule,
+            crate::adversarial::schedule::Schedule::adaptive()
+        );
+        let unchanged = TrainConfig {
+            iterations: 7,
+            ..TrainConfig::default()
+        };
+        let mut c = unchanged.clone();
+        flags::Overlay::overlay(&parse(&["train", "--demos", "d", "--out", "o"]), &mut c);
+        assert_eq!(c, unchanged);
     }
 }

@@ -1,37 +1,29 @@
 //! `gairl train`: GAIRL, MixGan or OptionGan from demonstrations.
 
+use super::flags::{self, Overlay, flag_fields};
+use super::run_flags::RunFlags;
 use super::{check_run_inputs, read_config, validated};
 use crate::adversarial::TrainConfig;
 use crate::adversarial::schedule::Schedule;
 use crate::data::demos::Demos;
 use anyhow::{Result, bail};
 use clap::Args;
+use gairl_core::env::EnvId;
 use gairl_core::reward::RewardForm;
 use std::path::PathBuf;
 
-/// `gairl train`. Its settings are [`TrainConfig`]'s; [`TrainArgs::KEYS`] says which key
-/// each flag sets, for the defaults `--help` shows.
+/// `gairl train`. Its settings are [`TrainConfig`]'s.
 #[derive(Args, Debug)]
 pub struct TrainArgs {
     /// Method.
     #[arg(long, value_enum)]
     pub algo: Option<crate::adversarial::Algo>,
-    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0.
-    #[arg(long)]
-    pub env: Option<String>,
     /// Expert demonstrations (.json or .npz); only their observations are used.
     #[arg(long)]
     pub demos: PathBuf,
-    /// Run seed.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// TRPO iterations.
-    #[arg(long)]
-    pub iterations: Option<u64>,
-    /// Minimum steps per batch (whole episodes). The batch and the noise paths must fit a
-    /// 4 GiB memory budget: about 800000 steps with the default networks.
-    #[arg(long)]
-    pub batch_steps: Option<usize>,
+    /// The flags every TRPO run has.
+    #[command(flatten)]
+    pub run: RunFlags,
     /// Demonstrations to use, chosen at random with the seed.
     #[arg(long)]
     pub n_demos: Option<usize>,
@@ -50,26 +42,21 @@ pub struct TrainArgs {
     /// Update schedule: fixed (3 epochs every 6 iterations) or adaptive (the paper's 3.3.3).
     #[arg(long, value_enum)]
     pub schedule: Option<ScheduleArg>,
-    /// Reward form [default: d; d-minus-one on MountainCar].
+    /// Reward form.
     #[arg(long, value_enum)]
     pub reward_form: Option<RewardFormArg>,
-    /// Baseline of the policy's advantages: auto (MLP on MountainCar, linear otherwise),
-    /// linear or mlp.
-    #[arg(long, value_enum)]
-    pub baseline: Option<crate::rl::pg::BaselineKind>,
-    /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).
-    #[arg(long)]
-    pub entropy_coef: Option<f64>,
-    /// TOML file with any of the settings (flags override it).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Output folder.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Continue an interrupted run in --out.
-    #[arg(long)]
-    pub resume: bool,
 }
+
+flag_fields!(TrainArgs => TrainConfig {
+    algo => algo,
+    n_demos => n_demos,
+    window => window,
+    options => options,
+    importance => loss.importance_weight,
+    mi_weight => loss.mi_weight,
+    schedule => schedule with ScheduleArg::schedule,
+    reward_form => reward_form with |f| Some(RewardForm::from(f)),
+} + run: RunFlags);
 
 /// `--schedule`: a schedule by name, with its default settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -115,57 +102,34 @@ impl From<RewardFormArg> for RewardForm {
 }
 
 impl TrainArgs {
-    /// Each flag (by its field name) and the [`TrainConfig`] key it sets.
-    pub const KEYS: &[(&str, &str)] = &[
-        ("algo", "algo"),
-        ("env", "env"),
-        ("seed", "seed"),
-        ("iterations", "iterations"),
-        ("batch_steps", "batch_steps"),
-        ("n_demos", "n_demos"),
-        ("window", "window"),
-        ("options", "options"),
-        ("importance", "loss.importance-weight"),
-        ("mi_weight", "loss.mi-weight"),
-        ("schedule", "schedule"),
-        ("reward_form", "reward_form"),
-        ("baseline", "policy.baseline"),
-        ("entropy_coef", "policy.trpo.entropy_coef"),
-    ];
-
-    /// The resolved configuration: the file's (or the defaults) with the flags laid over
-    /// (field by field: a generic overlay through `toml::Value` would refuse seeds above
-    /// `i64::MAX`, which the flags accept).
+    /// The resolved configuration: the file's (or the defaults) with the flags laid over.
     pub fn config(&self) -> Result<TrainConfig> {
-        let file: TrainConfig = read_config(self.config.as_deref())?;
+        let path = self.run.config.as_deref();
+        let file: TrainConfig = read_config(path)?;
         let mut c = file.clone();
-        let set = |to: &mut usize, v: Option<usize>| *to = v.unwrap_or(*to);
-        c.algo = self.algo.unwrap_or(c.algo);
-        c.env = self.env.clone().unwrap_or(c.env);
-        c.seed = self.seed.unwrap_or(c.seed);
-        c.iterations = self.iterations.unwrap_or(c.iterations);
-        set(&mut c.batch_steps, self.batch_steps);
-        set(&mut c.n_demos, self.n_demos);
-        set(&mut c.window, self.window);
-        set(&mut c.options, self.options);
-        let loss = &mut c.loss;
-        loss.importance_weight = self.importance.unwrap_or(loss.importance_weight);
-        loss.mi_weight = self.mi_weight.unwrap_or(loss.mi_weight);
-        c.schedule = self.schedule.map_or(c.schedule, ScheduleArg::schedule);
-        c.reward_form = self.reward_form.map(RewardForm::from).or(c.reward_form);
-        c.policy.baseline = self.baseline.unwrap_or(c.policy.baseline);
-        let trpo = &mut c.policy.trpo;
-        trpo.entropy_coef = self.entropy_coef.unwrap_or(trpo.entropy_coef);
-        let file = self.config.as_deref().map(|p| (p, &file));
-        validated(&c, file, TrainConfig::validate)?;
+        self.overlay(&mut c);
+        validated(&c, path.map(|p| (p, &file)), TrainConfig::validate)?;
         Ok(c)
+    }
+
+    /// Each flag's default as `--help` shows it; the reward form's, which the config
+    /// leaves to the environment, for each environment where it differs.
+    pub(crate) fn defaults() -> Vec<(&'static str, String)> {
+        let d = TrainConfig::default();
+        let mut shown = flags::defaults::<TrainArgs, _>(&[("", d.clone())], "env");
+        let forms: Vec<(&str, Option<String>)> = EnvId::ALL
+            .iter()
+            .map(|&e| (e.name(), flags::shown(&d.effective_form(e))))
+            .collect();
+        shown.extend(flags::default_text(&forms).map(|t| ("reward_form", t)));
+        shown
     }
 }
 
 /// Runs `gairl train`.
 pub fn train(a: TrainArgs) -> Result<()> {
     let c = a.config()?;
-    check_run_inputs(&a.demos, &a.out, &["model.gairl"])?;
+    check_run_inputs(&a.demos, &a.run.out, &["model.gairl"])?;
     let mut demos = Demos::load(&a.demos)?;
     // Where they came from, for the record at the top of config.toml.
     demos.source = match demos.source.as_str() {
@@ -182,7 +146,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
             env.name()
         );
     }
-    let s = crate::adversarial::run(&a.out, &c, &demos, a.resume)?;
+    let s = crate::adversarial::run(&a.run.out, &c, &demos, a.run.resume)?;
     println!("{}", s.eval);
     println!(
         "{} trained {} iterations in {:.1} s from {} demonstrations; wrote {}/model.gairl (policy + reward), log.csv, log.jsonl, curve.svg, summary.json",
@@ -190,7 +154,7 @@ pub fn train(a: TrainArgs) -> Result<()> {
         c.iterations,
         s.train_time_s,
         c.n_demos,
-        a.out.display()
+        a.run.out.display()
     );
     Ok(())
 }

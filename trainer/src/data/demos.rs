@@ -302,6 +302,7 @@ impl Demos {
         Ok(demos)
     }
 
+    /// The episodes of the `.npz` arrays in `bytes`, each array checked in turn.
     fn npz_episodes(bytes: &[u8], path: &FsPath) -> Result<Demos> {
         let arrays = npz::parse_npz(bytes, path).with_context(|| path.display().to_string())?;
         let get = |name: &str| {
@@ -323,33 +324,7 @@ impl Demos {
         let lens = lens
             .to_i64_vec()
             .map_err(|e| anyhow::anyhow!("{}: 'ep_lengths': {e}", path.display()))?;
-        let env = match arrays.get("env_id").map(npz_string) {
-            Some(Some(name)) => {
-                crate::env::parse(&name).with_context(|| path.display().to_string())?
-            }
-            Some(None) => bail!(
-                "{}: 'env_id' must be a uint8 array of the name's UTF-8 bytes",
-                path.display()
-            ),
-            // Without a name, the observation size tells the task (and the lengths the limit).
-            None => match d {
-                2 => EnvId::MountainCarV0,
-                4 if lens.iter().any(|&l| l > 200) => EnvId::CartPoleV1,
-                4 => EnvId::CartPoleV0,
-                _ => bail!(
-                    "{}: observations of {d} values fit no supported environment",
-                    path.display()
-                ),
-            },
-        };
-        if d != env.obs_dim() {
-            bail!(
-                "{}: observations have {d} values but {} has {}",
-                path.display(),
-                env.name(),
-                env.obs_dim()
-            );
-        }
+        let env = npz_env(&arrays, d, &lens, path)?;
         if !matches!(obs.data, NpyData::F32(_) | NpyData::F64(_)) {
             bail!(
                 "{}: 'obs' must be float32 or float64, is {}",
@@ -361,61 +336,15 @@ impl Demos {
         let acts = acts
             .to_i64_vec()
             .map_err(|e| anyhow::anyhow!("{}: 'acts': {e}", path.display()))?;
-        let returns = arrays.get("returns").map(|a| a.to_f64_vec());
-        let terminated = match arrays.get("terminated").map(|a| &a.data) {
-            Some(NpyData::Bool(b)) => Some(b.clone()),
-            Some(_) => bail!("{}: 'terminated' must be a bool array", path.display()),
-            None => None,
-        };
-        let n_eps = lens.len();
-        for (name, len) in [
-            ("returns", returns.as_ref().map(Vec::len)),
-            ("terminated", terminated.as_ref().map(Vec::len)),
-        ] {
-            if let Some(len) = len.filter(|&l| l != n_eps) {
-                bail!(
-                    "{}: '{name}' has {len} entries but 'ep_lengths' has {n_eps} episodes",
-                    path.display()
-                );
-            }
-        }
-        // Checked: crafted lengths must not overflow into a sum that looks right.
-        let total_steps = lens
-            .iter()
-            .try_fold(0usize, |acc, &l| {
-                usize::try_from(l).ok().filter(|&l| l > 0)?.checked_add(acc)
-            })
-            .filter(|&t| t == acts.len());
-        let Some(total_steps) = total_steps else {
-            bail!(
-                "{}: 'ep_lengths' must be positive and sum to len(acts) = {}",
-                path.display(),
-                acts.len()
-            );
-        };
-        let want_rows = total_steps + n_eps;
-        if Some(obs.len()) != want_rows.checked_mul(d) {
-            bail!(
-                "{}: 'obs' has {} rows; expected sum(ep_lengths + 1) = {want_rows} (every step's observation plus each episode's final one)",
-                path.display(),
-                obs.len() / d
-            );
-        }
-        let (mut o, mut a) = (0, 0);
+        let (returns, terminated) = npz_episode_records(&arrays, lens.len(), path)?;
+        npz_check_steps(&lens, acts.len(), obs.len(), d, path)?;
         let mut episodes = Vec::with_capacity(lens.len());
+        let (mut o, mut a) = (0, 0);
         for (k, &l) in lens.iter().enumerate() {
             let l = l as usize;
-            let ep_obs = obs[o * d..(o + l + 1) * d].to_vec();
-            let mut ep_acts = Vec::with_capacity(l);
-            for &v in &acts[a..a + l] {
-                if v < 0 || v as usize >= env.n_actions() {
-                    bail!("{}: episode {k}: action {v} out of range", path.display());
-                }
-                ep_acts.push(v as u32);
-            }
             episodes.push(DemoEpisode {
-                obs: ep_obs,
-                actions: ep_acts,
+                obs: obs[o * d..(o + l + 1) * d].to_vec(),
+                actions: npz_actions(&acts[a..a + l], env, k, path)?,
                 // Without stored returns, the dynamics' reward per step gives them.
                 ret: returns
                     .as_ref()
@@ -488,6 +417,116 @@ impl Demos {
         let refs: Vec<(&str, &NpyArray)> = arrays.iter().map(|(n, a)| (*n, a)).collect();
         npz::write_npz(path, &refs).with_context(|| path.display().to_string())
     }
+}
+
+/// The environment of `.npz` arrays whose observations have `d` values: the one `env_id`
+/// names, else the one the size (and the episode lengths `lens`) tell.
+fn npz_env(
+    arrays: &std::collections::BTreeMap<String, NpyArray>,
+    d: usize,
+    lens: &[i64],
+    path: &FsPath,
+) -> Result<EnvId> {
+    let env = match arrays.get("env_id").map(npz_string) {
+        Some(Some(name)) => crate::env::parse(&name).with_context(|| path.display().to_string())?,
+        Some(None) => bail!(
+            "{}: 'env_id' must be a uint8 array of the name's UTF-8 bytes",
+            path.display()
+        ),
+        // Without a name, the observation size tells the task (and the lengths the limit).
+        None => match d {
+            2 => EnvId::MountainCarV0,
+            4 if lens.iter().any(|&l| l > 200) => EnvId::CartPoleV1,
+            4 => EnvId::CartPoleV0,
+            _ => bail!(
+                "{}: observations of {d} values fit no supported environment",
+                path.display()
+            ),
+        },
+    };
+    if d != env.obs_dim() {
+        bail!(
+            "{}: observations have {d} values but {} has {}",
+            path.display(),
+            env.name(),
+            env.obs_dim()
+        );
+    }
+    Ok(env)
+}
+
+/// The optional per-episode `returns` and `terminated` of a `.npz` file.
+type EpisodeRecords = (Option<Vec<f64>>, Option<Vec<bool>>);
+
+/// The optional per-episode `returns` and `terminated` arrays, one entry per episode.
+fn npz_episode_records(
+    arrays: &std::collections::BTreeMap<String, NpyArray>,
+    n_eps: usize,
+    path: &FsPath,
+) -> Result<EpisodeRecords> {
+    let returns = arrays.get("returns").map(|a| a.to_f64_vec());
+    let terminated = match arrays.get("terminated").map(|a| &a.data) {
+        Some(NpyData::Bool(b)) => Some(b.clone()),
+        Some(_) => bail!("{}: 'terminated' must be a bool array", path.display()),
+        None => None,
+    };
+    for (name, len) in [
+        ("returns", returns.as_ref().map(Vec::len)),
+        ("terminated", terminated.as_ref().map(Vec::len)),
+    ] {
+        if let Some(len) = len.filter(|&l| l != n_eps) {
+            bail!(
+                "{}: '{name}' has {len} entries but 'ep_lengths' has {n_eps} episodes",
+                path.display()
+            );
+        }
+    }
+    Ok((returns, terminated))
+}
+
+/// Checks that the episode lengths `lens` are positive and cover the `n_acts` actions,
+/// and that `obs_len` values are each step's `d` observations plus each episode's final.
+fn npz_check_steps(
+    lens: &[i64],
+    n_acts: usize,
+    obs_len: usize,
+    d: usize,
+    path: &FsPath,
+) -> Result<()> {
+    // Checked: crafted lengths must not overflow into a sum that looks right.
+    let total_steps = lens
+        .iter()
+        .try_fold(0usize, |acc, &l| {
+            usize::try_from(l).ok().filter(|&l| l > 0)?.checked_add(acc)
+        })
+        .filter(|&t| t == n_acts);
+    let Some(total_steps) = total_steps else {
+        bail!(
+            "{}: 'ep_lengths' must be positive and sum to len(acts) = {n_acts}",
+            path.display(),
+        );
+    };
+    let want_rows = total_steps + lens.len();
+    if Some(obs_len) != want_rows.checked_mul(d) {
+        bail!(
+            "{}: 'obs' has {} rows; expected sum(ep_lengths + 1) = {want_rows} (every step's observation plus each episode's final one)",
+            path.display(),
+            obs_len / d
+        );
+    }
+    Ok(())
+}
+
+/// Episode `k`'s actions, each checked against `env`'s.
+fn npz_actions(acts: &[i64], env: EnvId, k: usize, path: &FsPath) -> Result<Vec<u32>> {
+    let mut out = Vec::with_capacity(acts.len());
+    for &v in acts {
+        if v < 0 || v as usize >= env.n_actions() {
+            bail!("{}: episode {k}: action {v} out of range", path.display());
+        }
+        out.push(v as u32);
+    }
+    Ok(out)
 }
 
 /// The reward every step of `env` pays (both tasks pay a constant per step).

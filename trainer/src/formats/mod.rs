@@ -4,6 +4,7 @@
 //!
 //! Depends on nothing else in the trainer but [`crate::limits`] (how far a file is read).
 
+pub(crate) mod csvlog;
 pub mod fsio;
 pub mod model;
 pub mod npz;

@@ -262,8 +262,8 @@ fn coefficients(
     // dLoss/dg before the softmax backward.
     let mut dg = vec![0.0f64; n * omega];
     let mut data = 0.0;
-    let mut expert = (0usize, 0usize, 0.0f64); // (count, correct, sum of D)
-    let mut novice = (0usize, 0usize, 0.0f64);
+    let mut expert = ClassTally::default();
+    let mut novice = ClassTally::default();
     let mut g32 = vec![1.0f32; omega];
 
     for s in 0..n {
@@ -278,43 +278,15 @@ fn coefficients(
         for (di, &zi) in ds.iter_mut().zip(z) {
             *di = sigmoid(f64::from(zi));
         }
-        let (dzs, dgs) = (&mut dz[at.clone()], &mut dg[at.clone()]);
-        match cfg.kind {
-            LossKind::MixtureOfExperts => {
-                let mut l = 0.0;
-                for i in 0..omega {
-                    let ce = cross_entropy(f64::from(z[i]), p);
-                    l += gs[i] * ce;
-                    dzs[i] = w * gs[i] * (ds[i] - p) * inv_n;
-                    dgs[i] = w * ce * inv_n;
-                }
-                data += w * l;
-            }
-            LossKind::MixedLogit => {
-                let zeta = z
-                    .iter()
-                    .zip(gs)
-                    .fold(0.0, |a, (&zi, &gi)| a + gi * f64::from(zi));
-                let r = sigmoid(zeta) - p;
-                for i in 0..omega {
-                    dzs[i] = w * gs[i] * r * inv_n;
-                    dgs[i] = w * f64::from(z[i]) * r * inv_n;
-                }
-                data += w * cross_entropy(zeta, p);
-            }
-        }
+        let out = (&mut dz[at.clone()], &mut dg[at.clone()]);
+        data += sample_gradients(cfg.kind, z, (gs, ds), (p, w, inv_n), out);
         // The combined D exactly as the runtime computes it (f32, the core's softmax).
         if gated {
             math::softmax(u, &mut g32);
         }
         let combined = f64::from(shape.combine.reward(RewardForm::D, z, &g32));
         let class = if p > 0.5 { &mut expert } else { &mut novice };
-        let correct = (combined > 0.5) == (p > 0.5);
-        *class = (
-            class.0 + 1,
-            class.1 + usize::from(correct),
-            class.2 + combined,
-        );
+        class.add(combined, (combined > 0.5) == (p > 0.5));
     }
     let data = data * inv_n;
 
@@ -323,23 +295,11 @@ fn coefficients(
         .collect();
     let (cv, importance) = importance_term(cfg, gated, &g, &gate_load, n, &mut dg);
     let (mean_sq_corr, mutual_info) = mi_term(cfg, &d, omega, n, &mut dz);
-
-    // Back through the softmax: du_k = g_k (dg_k - sum_ω g_ω dg_ω).
-    let mut du = Vec::new();
-    if gated {
-        du = vec![0.0f64; n * omega];
-        for s in 0..n {
-            let at = s * omega..(s + 1) * omega;
-            let (gs, dgs) = (&g[at.clone()], &dg[at.clone()]);
-            let mean = gs.iter().zip(dgs).fold(0.0, |a, (&gi, &di)| a + gi * di);
-            for ((o, &gi), &di) in du[at].iter_mut().zip(gs).zip(dgs) {
-                *o = gi * (di - mean);
-            }
-        }
-    }
-
-    let rate = |c: (usize, usize, f64)| (c.0 > 0).then(|| c.1 as f64 / c.0 as f64);
-    let mean_d = |c: (usize, usize, f64)| (c.0 > 0).then(|| c.2 / c.0 as f64);
+    let du = if gated {
+        softmax_backward(&g, &dg, n, omega)
+    } else {
+        Vec::new()
+    };
     Coefficients {
         diag: Diagnostics {
             cross_entropy: data,
@@ -347,15 +307,94 @@ fn coefficients(
             importance_cv: cv,
             mutual_info,
             mean_sq_correlation: mean_sq_corr,
-            accuracy_expert: rate(expert),
-            accuracy_novice: rate(novice),
-            mean_d_expert: mean_d(expert),
-            mean_d_novice: mean_d(novice),
+            accuracy_expert: expert.rate(),
+            accuracy_novice: novice.rate(),
+            mean_d_expert: expert.mean_d(),
+            mean_d_novice: novice.mean_d(),
             gate_load,
         },
         dz,
         du,
     }
+}
+
+/// One class's samples in the diagnostics: how many, how many classified right, the sum
+/// of their combined `D`.
+#[derive(Default)]
+struct ClassTally {
+    count: usize,
+    correct: usize,
+    sum_d: f64,
+}
+
+impl ClassTally {
+    /// Counts a sample whose combined output is `d`.
+    fn add(&mut self, d: f64, correct: bool) {
+        self.count += 1;
+        self.correct += usize::from(correct);
+        self.sum_d += d;
+    }
+
+    /// The share classified right (none without samples).
+    fn rate(&self) -> Option<f64> {
+        (self.count > 0).then(|| self.correct as f64 / self.count as f64)
+    }
+
+    /// The mean combined `D` (none without samples).
+    fn mean_d(&self) -> Option<f64> {
+        (self.count > 0).then(|| self.sum_d / self.count as f64)
+    }
+}
+
+/// One sample's data-loss gradients: with option logits `z`, gate `gs`, option outputs
+/// `ds`, label `p`, weight `w` and `inv_n = 1/N`, writes dLoss/dz and dLoss/dg into `out` and returns the sample's
+/// weighted loss term.
+fn sample_gradients(
+    kind: LossKind,
+    z: &[f32],
+    (gs, ds): (&[f64], &[f64]),
+    (p, w, inv_n): (f64, f64, f64),
+    (dzs, dgs): (&mut [f64], &mut [f64]),
+) -> f64 {
+    let omega = z.len();
+    match kind {
+        LossKind::MixtureOfExperts => {
+            let mut l = 0.0;
+            for i in 0..omega {
+                let ce = cross_entropy(f64::from(z[i]), p);
+                l += gs[i] * ce;
+                dzs[i] = w * gs[i] * (ds[i] - p) * inv_n;
+                dgs[i] = w * ce * inv_n;
+            }
+            w * l
+        }
+        LossKind::MixedLogit => {
+            let zeta = z
+                .iter()
+                .zip(gs)
+                .fold(0.0, |a, (&zi, &gi)| a + gi * f64::from(zi));
+            let r = sigmoid(zeta) - p;
+            for i in 0..omega {
+                dzs[i] = w * gs[i] * r * inv_n;
+                dgs[i] = w * f64::from(z[i]) * r * inv_n;
+            }
+            w * cross_entropy(zeta, p)
+        }
+    }
+}
+
+/// Back through each sample's gate softmax: `du_k = g_k (dg_k - sum_ω g_ω dg_ω)`.
+fn softmax_backward(g: &[f64], dg: &[f64], n: usize, omega: usize) -> Vec<f64> {
+    let mut du = vec![0.0f64; n * omega];
+    for s in 0..n {
+        let at = s * omega..(s + 1) * omega;
+        let (gs, dgs) = (&g[at.clone()], &dg[at.clone()]);
+        let mean = gs.iter().zip(dgs).fold(0.0, |a, (&gi, &di)| a + gi * di);
+        for ((o, &gi), &di) in du[at].iter_mut().zip(gs).zip(dgs) {
+            *o = gi * (di - mean);
+        }
+    }
+    du
 }
 
 /// `CV(imp)` and `importance_weight * CV(imp)^2`, adding its gradient into `dg`.

@@ -9,6 +9,7 @@
 
 use crate::data::eval::{self, EvalResult};
 use crate::data::rollout::{self, Actor, BatchSize, Path};
+use crate::formats::csvlog;
 use crate::formats::fsio;
 use crate::formats::model;
 use crate::formats::plot;
@@ -165,7 +166,7 @@ pub fn training_rewards(path: &Path, env: EnvId, shaping: Shaping, gamma: f64) -
 }
 
 /// One line of the per-iteration log.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ExpertLogRow {
     /// Iteration (0-based).
     pub iteration: u64,
@@ -245,6 +246,51 @@ pub struct ExpertSummary {
     pub kept_iteration: u64,
 }
 
+/// A line of `log.csv`: an [`ExpertLogRow`]'s fields in its order, floats as `Display`
+/// writes them and the wall time to the millisecond.
+#[derive(Serialize)]
+struct ExpertCsvRow {
+    iteration: u64,
+    steps: usize,
+    episodes: usize,
+    #[serde(serialize_with = "csvlog::display")]
+    return_mean: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    return_std: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    return_min: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    return_max: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    kl: f64,
+    #[serde(serialize_with = "csvlog::display")]
+    surrogate_gain: f64,
+    accepted: bool,
+    #[serde(serialize_with = "csvlog::display")]
+    entropy: f64,
+    #[serde(serialize_with = "csvlog::millis")]
+    wall_time_s: f64,
+}
+
+impl From<&ExpertLogRow> for ExpertCsvRow {
+    fn from(r: &ExpertLogRow) -> Self {
+        ExpertCsvRow {
+            iteration: r.iteration,
+            steps: r.steps,
+            episodes: r.episodes,
+            return_mean: r.return_mean,
+            return_std: r.return_std,
+            return_min: r.return_min,
+            return_max: r.return_max,
+            kl: r.kl,
+            surrogate_gain: r.surrogate_gain,
+            accepted: r.accepted,
+            entropy: r.entropy,
+            wall_time_s: r.wall_time_s,
+        }
+    }
+}
+
 /// Writes the per-iteration log as CSV and JSON Lines, and the learning curve as SVG.
 pub fn write_logs(
     out: &FsPath,
@@ -252,26 +298,11 @@ pub fn write_logs(
     title: &str,
     reference: Option<f64>,
 ) -> Result<()> {
-    let mut csv = String::from(
-        "iteration,steps,episodes,return_mean,return_std,return_min,return_max,kl,surrogate_gain,accepted,entropy,wall_time_s\n",
-    );
+    let rows: Vec<ExpertCsvRow> = log.iter().map(ExpertCsvRow::from).collect();
+    let blank = ExpertLogRow::default();
+    let csv = csvlog::to_csv(&rows, &ExpertCsvRow::from(&blank))?;
     let mut jsonl = String::new();
     for r in log {
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
-            r.iteration,
-            r.steps,
-            r.episodes,
-            r.return_mean,
-            r.return_std,
-            r.return_min,
-            r.return_max,
-            r.kl,
-            r.surrogate_gain,
-            r.accepted,
-            r.entropy,
-            r.wall_time_s
-        ));
         jsonl.push_str(&serde_json::to_string(r)?);
         jsonl.push('\n');
     }
@@ -454,5 +485,37 @@ impl driver::Method for Expert<'_> {
     fn write_logs(&self, out: &FsPath, state: &ExpertState) -> Result<()> {
         let title = format!("expert on {}", self.env.name());
         write_logs(out, &state.log, &title, Some(self.env.reward_threshold()))
+    }
+}
+
+#[cfg(test)]
+mod log_tests {
+    use super::*;
+
+    /// `log.csv` and `log.jsonl` hold the same rows: each column its field's value.
+    #[test]
+    fn csv_columns_hold_the_fields_they_name() {
+        let dir = std::env::temp_dir().join(format!("gairl-expert-log-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let log: Vec<ExpertLogRow> = (0..3)
+            .map(|i| ExpertLogRow {
+                iteration: i,
+                steps: 4000,
+                episodes: 21,
+                return_mean: 0.1 + 0.2 * i as f64,
+                return_std: 1.0 / 3.0,
+                return_min: -200.0,
+                return_max: 1e300,
+                kl: 0.01,
+                surrogate_gain: -2.5e-10,
+                accepted: i != 1,
+                entropy: 0.5,
+                wall_time_s: 0.0005 + i as f64,
+            })
+            .collect();
+        write_logs(&dir, &log, "t", None).unwrap();
+        let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+        csvlog::assert_same_records(&read("log.csv"), &read("log.jsonl"), None);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
