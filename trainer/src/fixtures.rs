@@ -152,7 +152,7 @@ fn golden_policy_record(
 
 /// The expert of the fixtures: a solved CartPole-v0 (its demonstrations feed the tests of
 /// behavioural cloning and the adversarial methods), trained in seconds.
-pub fn expert_config() -> ExpertConfig {
+pub(crate) fn expert_config() -> ExpertConfig {
     ExpertConfig {
         env: "cartpole-v0".into(),
         seed: 1,
@@ -164,7 +164,7 @@ pub fn expert_config() -> ExpertConfig {
 }
 
 /// The three adversarial fixtures: (file stem, configuration).
-pub fn irl_configs() -> Vec<(&'static str, TrainConfig)> {
+pub(crate) fn irl_configs() -> Vec<(&'static str, TrainConfig)> {
     let base = TrainConfig {
         env: "cartpole-v0".into(),
         seed: 7,
@@ -215,7 +215,7 @@ pub fn irl_configs() -> Vec<(&'static str, TrainConfig)> {
 /// discriminator units), so that they train in a second and fit the 256 KiB flash parts.
 /// The CartPole-v1 run learns from demonstrations recorded in CartPole-v1, the MountainCar
 /// run from those of [`mountaincar_expert_config`]'s expert.
-pub fn coverage_configs() -> Vec<(&'static str, TrainConfig)> {
+pub(crate) fn coverage_configs() -> Vec<(&'static str, TrainConfig)> {
     let mut base = TrainConfig {
         env: "cartpole-v0".into(),
         seed: 13,

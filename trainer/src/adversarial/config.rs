@@ -177,7 +177,7 @@ impl TrainConfig {
     }
 
     /// The reward form in force.
-    pub fn effective_form(&self, env: EnvId) -> RewardForm {
+    pub(crate) fn effective_form(&self, env: EnvId) -> RewardForm {
         self.reward_form.unwrap_or(match env {
             EnvId::MountainCarV0 => RewardForm::DMinusOne,
             _ => RewardForm::D,

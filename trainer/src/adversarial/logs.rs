@@ -52,7 +52,7 @@ pub struct TrainLogRow {
 }
 
 /// Writes the log as CSV and JSON Lines and plots the true return and the learned reward.
-pub fn write_logs(
+pub(crate) fn write_logs(
     out: &FsPath,
     log: &[TrainLogRow],
     title: &str,

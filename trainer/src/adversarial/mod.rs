@@ -24,6 +24,8 @@ pub mod schedule;
 mod train;
 
 pub use config::{Algo, TrainConfig};
-pub use logs::{TrainLogRow, write_logs};
-pub use reward::{DiscData, EpochStats, RewardLearner, path_windows, score_paths};
+pub use logs::TrainLogRow;
+pub(crate) use logs::write_logs;
+pub use reward::{DiscData, EpochStats, RewardLearner};
+pub(crate) use reward::{path_windows, score_paths};
 pub use train::{TrainState, TrainSummary, run, run_until};

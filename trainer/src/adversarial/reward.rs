@@ -14,7 +14,7 @@ use gairl_core::window::path_window;
 use serde::{Deserialize, Serialize};
 
 /// Every window ending at `s_1 .. s_T` of each path, concatenated.
-pub fn path_windows(paths: &[Path], obs_dim: usize, n: usize) -> Vec<f32> {
+pub(crate) fn path_windows(paths: &[Path], obs_dim: usize, n: usize) -> Vec<f32> {
     let len = n * obs_dim;
     let mut out = Vec::new();
     for p in paths {
@@ -30,7 +30,7 @@ pub fn path_windows(paths: &[Path], obs_dim: usize, n: usize) -> Vec<f32> {
 
 /// Rewards of every step of every path under the reward model, and the gate's mean load
 /// per option over all steps (`[1.0]` without a gate).
-pub fn score_paths(
+pub(crate) fn score_paths(
     shape: &RewardShape,
     params: &[f32],
     paths: &[Path],
@@ -216,7 +216,7 @@ impl RewardLearner {
     }
 
     /// Diagnostics (accuracies, mean D, gate load) of the model on `data`, no update.
-    pub fn diagnose(&self, data: &DiscData, loss: &RewardLoss) -> Result<Diagnostics> {
+    pub(crate) fn diagnose(&self, data: &DiscData, loss: &RewardLoss) -> Result<Diagnostics> {
         let out = reward_loss::reward_loss(
             &self.shape,
             &self.params,

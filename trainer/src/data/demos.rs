@@ -208,7 +208,7 @@ impl Demos {
     }
 
     /// The episodes as rollout paths (rewards are unknown to the learner: zeros).
-    pub fn to_paths(&self) -> Vec<Path> {
+    pub(crate) fn to_paths(&self) -> Vec<Path> {
         self.episodes
             .iter()
             .map(|e| Path {
@@ -254,7 +254,7 @@ impl Demos {
     }
 
     /// Parses and validates the JSON format held in memory; `path` names it in errors.
-    pub fn from_json_bytes(bytes: &[u8], path: &FsPath) -> Result<Demos> {
+    pub(crate) fn from_json_bytes(bytes: &[u8], path: &FsPath) -> Result<Demos> {
         let f: DemoFile = fsio::parse_json(bytes, path)?;
         if f.format != FORMAT {
             bail!(
@@ -294,7 +294,7 @@ impl Demos {
     }
 
     /// Parses and validates the `.npz` layout held in memory; `path` names it in errors.
-    pub fn from_npz_bytes(bytes: &[u8], path: &FsPath) -> Result<Demos> {
+    pub(crate) fn from_npz_bytes(bytes: &[u8], path: &FsPath) -> Result<Demos> {
         let demos = Self::npz_episodes(bytes, path)?;
         demos
             .validate()

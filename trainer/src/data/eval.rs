@@ -33,7 +33,7 @@ pub struct EvalResult {
 }
 
 /// Summary statistics `(mean, population std, min, max)` of `v` (zeros when empty).
-pub fn stats(v: &[f64]) -> (f64, f64, f64, f64) {
+pub(crate) fn stats(v: &[f64]) -> (f64, f64, f64, f64) {
     if v.is_empty() {
         return (0.0, 0.0, 0.0, 0.0);
     }

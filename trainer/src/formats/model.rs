@@ -51,7 +51,7 @@ pub fn save_policy(
 /// Reads a model file's bytes, no more than its header justifies: the 28-byte header,
 /// then `payload_len` bytes (at most `u32::MAX`, the format's maximum) and one more, so the
 /// loader can tell a longer file. `/dev/zero` or a huge file costs at most that much.
-pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     let read = || -> std::io::Result<Vec<u8>> {
         let mut file = std::fs::File::open(path)?;
         let mut bytes = Vec::new();

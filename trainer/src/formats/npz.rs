@@ -51,7 +51,7 @@ impl NpyData {
     }
 
     /// NumPy's name for the element type (`float32`, `int64`, ...).
-    pub fn dtype_name(&self) -> &'static str {
+    pub(crate) fn dtype_name(&self) -> &'static str {
         match self {
             NpyData::F32(_) => "float32",
             NpyData::F64(_) => "float64",
@@ -107,7 +107,7 @@ impl NpyArray {
 
     /// The elements as `f32`. Float64 is rounded to nearest; integers and bools are
     /// converted (large integers lose precision, as in NumPy's `astype`).
-    pub fn to_f32_vec(&self) -> Vec<f32> {
+    pub(crate) fn to_f32_vec(&self) -> Vec<f32> {
         match &self.data {
             NpyData::F32(v) => v.clone(),
             NpyData::F64(v) => v.iter().map(|&x| x as f32).collect(),
@@ -119,7 +119,7 @@ impl NpyArray {
     }
 
     /// The elements as `f64` (exact for every type but very large int64).
-    pub fn to_f64_vec(&self) -> Vec<f64> {
+    pub(crate) fn to_f64_vec(&self) -> Vec<f64> {
         match &self.data {
             NpyData::F32(v) => v.iter().map(|&x| f64::from(x)).collect(),
             NpyData::F64(v) => v.clone(),
@@ -132,7 +132,7 @@ impl NpyArray {
 
     /// The elements as `i64`. Integer and bool types convert exactly; floats are refused
     /// (silently truncating an action index would hide a wrong file).
-    pub fn to_i64_vec(&self) -> Result<Vec<i64>, NpyProblem> {
+    pub(crate) fn to_i64_vec(&self) -> Result<Vec<i64>, NpyProblem> {
         match &self.data {
             NpyData::I64(v) => Ok(v.clone()),
             NpyData::I32(v) => Ok(v.iter().map(|&x| i64::from(x)).collect()),
@@ -316,7 +316,7 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray, NpyProblem> {
 }
 
 /// Encodes `array` as a `.npy` file: version 1.0, or 2.0 if the header is too long for 1.0.
-pub fn npy_bytes(array: &NpyArray) -> Result<Vec<u8>, NpyProblem> {
+pub(crate) fn npy_bytes(array: &NpyArray) -> Result<Vec<u8>, NpyProblem> {
     array.check()?;
     let shape = match array.shape.as_slice() {
         [n] => format!("({n},)"),
@@ -389,7 +389,7 @@ pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, NpzError> {
 }
 
 /// [`read_npz`] of an archive held in memory; `path` only names it in errors.
-pub fn parse_npz(bytes: &[u8], path: &Path) -> Result<BTreeMap<String, NpyArray>, NpzError> {
+pub(crate) fn parse_npz(bytes: &[u8], path: &Path) -> Result<BTreeMap<String, NpyArray>, NpzError> {
     read_archive(Cursor::new(bytes), path, crate::limits::MAX_DATA_BYTES)
 }
 

@@ -45,7 +45,7 @@ use crate::par;
 /// Variance floor `EPS`, in units of `D^2`, in the correlation
 /// `cov / sqrt((var_a + EPS) (var_b + EPS))`. An option whose outputs vary by less than `sqrt(EPS) = 1e-4` over a batch is
 /// treated as constant: its correlations go smoothly to 0 instead of to 0/0.
-pub const CORR_EPS: f64 = 1e-8;
+pub(crate) const CORR_EPS: f64 = 1e-8;
 
 /// The data term's form for a gated model (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -436,7 +436,7 @@ fn importance_term(
 /// The mean over option pairs of the squared correlation of their outputs
 /// `D = sigmoid(z)` over the samples of `logits` (`[n][omega]`): what the
 /// mutual-information penalty minimises, computed as in training.
-pub fn options_mean_sq_correlation(logits: &[f32], omega: usize) -> f64 {
+pub(crate) fn options_mean_sq_correlation(logits: &[f32], omega: usize) -> f64 {
     let n = logits.len() / omega.max(1);
     let d: Vec<f64> = logits[..n * omega]
         .iter()

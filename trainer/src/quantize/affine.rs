@@ -57,7 +57,7 @@ impl Affine {
 /// clipped at ±3 (tanh) and ±6 (sigmoid), which keeps the input step fine where the curve
 /// bends; the cost is the last output step (127 tanh(3) = 126.4 codes to 126, one below
 /// full scale). ReLU needs no negative codes.
-pub fn coded_range(act: Activation, r: Range) -> Range {
+pub(crate) fn coded_range(act: Activation, r: Range) -> Range {
     match act {
         Activation::Tanh => Range {
             lo: r.lo.max(-3.0),

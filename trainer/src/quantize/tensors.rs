@@ -206,7 +206,7 @@ pub fn policy(shape: &PolicyShape, w: &[f32], states: &[f32]) -> Result<Policy> 
 
 impl Policy {
     /// The section as it goes into the file.
-    pub fn wire(&self) -> QPolicyWire<'_> {
+    pub(crate) fn wire(&self) -> QPolicyWire<'_> {
         QPolicyWire {
             hidden: self.shape.hidden.map(|h| h as u32),
             activation: self.shape.activation.tag(),
@@ -278,7 +278,7 @@ pub fn reward(shape: &RewardShape, w: &[f32], windows: &[f32]) -> Result<Reward>
 
 impl Reward {
     /// The section as it goes into the file.
-    pub fn wire(&self) -> QRewardWire<'_> {
+    pub(crate) fn wire(&self) -> QRewardWire<'_> {
         let d = &self.shape.disc;
         QRewardWire {
             window: d.window as u32,

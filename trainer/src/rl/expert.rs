@@ -133,7 +133,7 @@ impl ExpertConfig {
     }
 
     /// The shaping in force: the configured one, or the environment's default.
-    pub fn effective_shaping(&self, env: EnvId) -> Shaping {
+    pub(crate) fn effective_shaping(&self, env: EnvId) -> Shaping {
         match (self.shaping, env) {
             (Some(s), _) => s,
             (None, EnvId::MountainCarV0) => Shaping::Energy { scale: 1e4 },
@@ -149,7 +149,7 @@ fn energy(obs: &[f32]) -> f64 {
 }
 
 /// Per-step training rewards of `path`: true reward plus shaping.
-pub fn training_rewards(path: &Path, env: EnvId, shaping: Shaping, gamma: f64) -> Vec<f64> {
+pub(crate) fn training_rewards(path: &Path, env: EnvId, shaping: Shaping, gamma: f64) -> Vec<f64> {
     match shaping {
         Shaping::None => path.rewards.clone(),
         Shaping::Energy { scale } => {
@@ -292,7 +292,7 @@ impl From<&ExpertLogRow> for ExpertCsvRow {
 }
 
 /// Writes the per-iteration log as CSV and JSON Lines, and the learning curve as SVG.
-pub fn write_logs(
+pub(crate) fn write_logs(
     out: &FsPath,
     log: &[ExpertLogRow],
     title: &str,
