@@ -1,6 +1,7 @@
 //! Records the git commit the trainer is built from (`GAIRL_BUILD_COMMIT`, with `-dirty`
 //! when tracked files differ from it), so experiments can say which code made them
-//! without anyone setting a variable. Outside a git checkout it records nothing.
+//! without anyone setting a variable. Outside a git checkout (or without git) it records
+//! "unknown".
 
 use std::path::Path;
 use std::process::Command;
@@ -25,6 +26,7 @@ fn main() {
         println!("cargo:rerun-if-changed={}", dir.join(src).display());
     }
     let Some(commit) = git(dir, &["rev-parse", "HEAD"]) else {
+        println!("cargo:rustc-env=GAIRL_BUILD_COMMIT=unknown");
         return;
     };
     for flag in ["--git-dir", "--git-common-dir"] {

@@ -41,9 +41,9 @@ use crate::run;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use gairl_core::env::EnvId;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -435,31 +435,16 @@ fn check_plan(exp_dir: &Path, scale: &Scale) -> Result<()> {
     Ok(())
 }
 
-/// Trains (or reuses) the experts of `name`, several at a time.
+/// Trains (or reuses) the experts of `name`, several at a time (each is seeded by its own
+/// configuration; the list is in `name.envs()` order).
 fn train_experts(name: Name, opts: &Options) -> Result<Vec<Expert>> {
     let envs = name.envs();
-    let n = envs.len();
-    let next = AtomicUsize::new(0);
-    let slots: Mutex<Vec<Option<Result<Expert>>>> = Mutex::new((0..n).map(|_| None).collect());
-    par::map_indexed(jobs_for(opts, n), |_| {
-        loop {
-            let k = next.fetch_add(1, Ordering::SeqCst);
-            if k >= n {
-                break;
-            }
-            let r = ensure_expert(&opts.out, envs[k], &opts.scale);
-            if let Ok(mut s) = slots.lock() {
-                s[k] = Some(r);
-            }
-        }
-    });
-    let slots = slots
-        .into_inner()
-        .map_err(|_| anyhow::anyhow!("expert worker panicked"))?;
-    slots
-        .into_iter()
-        .map(|s| s.unwrap_or_else(|| bail!("expert not trained")))
-        .collect()
+    on_runs_pool(opts, envs.len(), || {
+        envs.par_iter()
+            .with_max_len(1)
+            .map(|&env| ensure_expert(&opts.out, env, &opts.scale))
+            .collect()
+    })
 }
 
 /// The experts of `name`, which must be finished already (tasks never train them: two
@@ -709,48 +694,17 @@ fn queue(name: Name, opts: &Options) -> Result<ExperimentReport> {
             scale.mode
         )
     });
-    let next = AtomicUsize::new(0);
-    let failures: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    let finished = AtomicUsize::new(0);
-    par::map_indexed(jobs_for(opts, todo.len()), |_| {
-        loop {
-            if run::interrupted() {
-                break;
-            }
-            let k = next.fetch_add(1, Ordering::SeqCst);
-            let Some(&idx) = todo.get(k) else { break };
-            let job = &jobs[idx];
-            let dir = exp_dir.join(&job.name);
-            let t = Instant::now();
-            let r = match experts.iter().find(|e| e.env == job.env()) {
-                Some(e) => execute(&dir, job, &e.demos, statuses[idx] == Status::Partial),
-                None => Err(anyhow::anyhow!("no expert for {}", job.env().name())),
-            };
-            let done = finished.fetch_add(1, Ordering::SeqCst) + 1;
-            match r {
-                Ok(ev) => pb.suspend(|| {
-                    eprintln!(
-                        "[{done}/{}] {}: return {:.1} +/- {:.1} ({:.0} s)",
-                        todo.len(),
-                        job.name,
-                        ev.mean,
-                        ev.std,
-                        t.elapsed().as_secs_f64()
-                    )
-                }),
-                Err(e) => {
-                    let msg = format!("{}: {}", job.name, crate::cli::one_line(&e));
-                    pb.suspend(|| eprintln!("[{done}/{}] FAILED {msg}", todo.len()));
-                    if let Ok(mut f) = failures.lock() {
-                        f.push(msg);
-                    }
-                }
-            }
-            pb.inc(1);
-        }
-    });
+    let pending = Pending {
+        jobs: &jobs,
+        statuses: &statuses,
+        experts: &experts,
+        exp_dir: &exp_dir,
+        pb: &pb,
+        todo: todo.len(),
+        finished: AtomicUsize::new(0),
+    };
+    let failures = on_runs_pool(opts, todo.len(), || pending.train(&todo));
     pb.finish_and_clear();
-    let failures = failures.into_inner().unwrap_or_default();
     if !failures.is_empty() {
         bail!(
             "{} run(s) failed (finished runs are kept; run the command again to retry): {}",
@@ -770,6 +724,85 @@ fn queue(name: Name, opts: &Options) -> Result<ExperimentReport> {
         t0,
         [todo.len(), skipped, reused],
     )
+}
+
+/// Runs `f` where the runs train: the current rayon pool (`--threads`), or with `--jobs J`
+/// below that, a pool of `J` threads (so at most `J` runs at once; their own parallel work
+/// shares those threads).
+fn on_runs_pool<T: Send>(opts: &Options, planned: usize, f: impl FnOnce() -> T + Send) -> T {
+    let jobs = jobs_for(opts, planned);
+    if jobs < rayon::current_num_threads() {
+        par::with_threads(jobs, f)
+    } else {
+        f()
+    }
+}
+
+/// The runs an experiment still has to train, and where their progress goes.
+struct Pending<'a> {
+    jobs: &'a [Job],
+    statuses: &'a [Status],
+    experts: &'a [Expert],
+    exp_dir: &'a Path,
+    pb: &'a run::Bar,
+    /// Runs to train, and runs finished so far (for the `[k/N]` messages only).
+    todo: usize,
+    finished: AtomicUsize,
+}
+
+impl Pending<'_> {
+    /// Trains the runs `todo` (indices into `jobs`) on rayon, one task per run so the pool
+    /// balances long and short runs; returns the failures in `todo`'s order. Each run is
+    /// seeded by its own configuration and writes only its own folder, so neither the
+    /// thread count nor the order of completion changes a bit. After Ctrl-C, runs not yet
+    /// started are skipped.
+    fn train(&self, todo: &[usize]) -> Vec<String> {
+        let outcomes: Vec<Option<String>> = todo
+            .par_iter()
+            .with_max_len(1)
+            .map(|&idx| {
+                if run::interrupted() {
+                    return None;
+                }
+                self.train_one(idx).err()
+            })
+            .collect();
+        outcomes.into_iter().flatten().collect()
+    }
+
+    /// Trains run `idx` and reports it on the progress bar; the error is one line.
+    fn train_one(&self, idx: usize) -> Result<(), String> {
+        let job = &self.jobs[idx];
+        let dir = self.exp_dir.join(&job.name);
+        let t = Instant::now();
+        let r = match self.experts.iter().find(|e| e.env == job.env()) {
+            Some(e) => execute(&dir, job, &e.demos, self.statuses[idx] == Status::Partial),
+            None => Err(anyhow::anyhow!("no expert for {}", job.env().name())),
+        };
+        let done = self.finished.fetch_add(1, Ordering::SeqCst) + 1;
+        self.pb.inc(1);
+        match r {
+            Ok(ev) => {
+                self.pb.suspend(|| {
+                    eprintln!(
+                        "[{done}/{}] {}: return {:.1} +/- {:.1} ({:.0} s)",
+                        self.todo,
+                        job.name,
+                        ev.mean,
+                        ev.std,
+                        t.elapsed().as_secs_f64()
+                    )
+                });
+                Ok(())
+            }
+            Err(e) => {
+                let msg = format!("{}: {}", job.name, crate::cli::one_line(&e));
+                self.pb
+                    .suspend(|| eprintln!("[{done}/{}] FAILED {msg}", self.todo));
+                Err(msg)
+            }
+        }
+    }
 }
 
 /// Tables, plots, `runs.json` and `meta.json` from the finished runs; `counts` are the
@@ -830,12 +863,10 @@ fn aggregate(
     Ok(rep)
 }
 
-/// The commit the trainer was built from (`-dirty` if tracked files differed), or the
-/// `GAIRL_COMMIT` environment variable where set (e.g. for a build outside git).
-fn commit() -> Option<String> {
-    std::env::var("GAIRL_COMMIT")
-        .ok()
-        .or_else(|| option_env!("GAIRL_BUILD_COMMIT").map(str::to_string))
+/// The commit the trainer was built from (`-dirty` if tracked files differed), as the
+/// build script found it; "unknown" for a build outside a git checkout.
+fn commit() -> &'static str {
+    env!("GAIRL_BUILD_COMMIT")
 }
 
 /// Where `job` stands: done in its folder, finished elsewhere, interrupted or new.

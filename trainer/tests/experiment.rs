@@ -15,6 +15,18 @@ fn tmp(name: &str) -> PathBuf {
     p
 }
 
+/// The checkout's commit, as `git rev-parse HEAD` says; "unknown" without git.
+fn git_head() -> String {
+    Command::new("git")
+        .args(["-C", env!("CARGO_MANIFEST_DIR"), "rev-parse", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map_or("unknown".into(), |o| {
+            String::from_utf8_lossy(&o.stdout).trim().to_string()
+        })
+}
+
 fn quick(out: &Path) -> Options {
     Options {
         out: out.to_path_buf(),
@@ -185,14 +197,15 @@ fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
             assert!(r["demo_indices"].is_array(), "{r}");
         }
         assert!(!manifest["experts"].as_array().unwrap().is_empty());
-        // The commit comes from the build, in a git checkout, without GAIRL_COMMIT.
+        // The commit comes from the build: the checkout's HEAD, or "unknown" outside git.
         let meta: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("meta.json")).unwrap()).unwrap();
-        if std::env::var_os("GAIRL_COMMIT").is_none() && option_env!("GAIRL_BUILD_COMMIT").is_some()
-        {
-            let commit = meta["commit"].as_str().unwrap_or_default();
-            assert!(commit.len() >= 40, "{name}: meta.json commit {commit:?}");
-        }
+        let commit = meta["commit"].as_str().unwrap_or_default();
+        let expected = git_head();
+        assert!(
+            commit.trim_end_matches("-dirty") == expected,
+            "{name}: meta.json commit {commit:?}, checkout at {expected:?}"
+        );
     }
     // Table 1 has a row per task next to the paper's.
     let t1 = std::fs::read_to_string(root.join("table1/table1.md")).unwrap();
