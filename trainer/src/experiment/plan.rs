@@ -279,110 +279,98 @@ pub fn importance_group(algo: Algo, w: f64) -> String {
 
 /// Every run of experiment `name` at `scale`, in a fixed order.
 pub fn jobs(name: Name, scale: &Scale) -> Vec<Job> {
+    match name {
+        Name::All => Name::EVERY.iter().flat_map(|&n| jobs(n, scale)).collect(),
+        Name::Table1 => table1_jobs(scale),
+        Name::Mountaincar => settings(&ALGOS, &[()], scale, |algo, (), seed| {
+            let c = scale.irl(EnvId::MountainCarV0, algo, seed);
+            irl(format!("{}-s{seed}", algo.name()), algo.name().into(), c)
+        }),
+        Name::Frames => settings(&ALGOS, &WINDOWS, scale, |algo, n, seed| {
+            let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
+            c.window = n;
+            c.iterations = scale.curve_iterations;
+            c.n_demos = scale.curve_demos;
+            let name = format!("{}-n{n}-s{seed}", algo.name());
+            irl(name, frames_group(algo, n), c)
+        }),
+        Name::Importance => settings(&GATED, &IMPORTANCE, scale, |algo, w, seed| {
+            let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
+            c.window = 4;
+            c.iterations = scale.curve_iterations;
+            c.n_demos = scale.curve_demos;
+            c.loss.importance_weight = w;
+            let name = format!("{}-imp{w}-s{seed}", algo.name());
+            irl(name, importance_group(algo, w), c)
+        }),
+        Name::Options => settings(&GATED, &[()], scale, |algo, (), seed| {
+            let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
+            c.window = 1;
+            irl(format!("{}-n1-s{seed}", algo.name()), algo.name().into(), c)
+        }),
+        Name::Schedule => settings(&[()], &SCHEDULES, scale, |(), variant, seed| {
+            let (name, algo, adaptive, mi) = variant;
+            let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
+            c.iterations = scale.schedule_iterations;
+            if adaptive {
+                c.schedule = Schedule::adaptive();
+            }
+            if mi {
+                c.loss.mi_weight = scale.mi_weight;
+            }
+            irl(format!("{name}-s{seed}"), name.into(), c)
+        }),
+    }
+}
+
+/// The methods with a reward gate (MixGan and OptionGan).
+const GATED: [Algo; 2] = [Algo::Mixgan, Algo::Optiongan];
+
+/// One run per method, setting value and seed (in that nesting order), made by `job`.
+fn settings<A: Copy, V: Copy>(
+    methods: &[A],
+    values: &[V],
+    scale: &Scale,
+    job: impl Fn(A, V, u64) -> Job,
+) -> Vec<Job> {
     let mut out = Vec::new();
-    let irl = |name: String, group: String, c: TrainConfig| Job {
+    for &a in methods {
+        for &v in values {
+            for &seed in &scale.seeds {
+                out.push(job(a, v, seed));
+            }
+        }
+    }
+    out
+}
+
+/// An adversarial run.
+fn irl(name: String, group: String, c: TrainConfig) -> Job {
+    Job {
         name,
         group,
         seed: c.seed,
         kind: JobKind::Irl(c),
-    };
-    match name {
-        Name::All => {
-            for n in Name::EVERY {
-                out.extend(jobs(n, scale));
-            }
-        }
-        Name::Table1 => {
-            for env in [EnvId::CartPoleV0, EnvId::MountainCarV0] {
-                for &seed in &scale.seeds {
-                    out.push(Job {
-                        name: format!("{}-bc-s{seed}", short(env)),
-                        group: table1_group(env, "bc"),
-                        seed,
-                        kind: JobKind::Bc(scale.bc(env, seed)),
-                    });
-                    for algo in ALGOS {
-                        out.push(irl(
-                            format!("{}-{}-s{seed}", short(env), algo.name()),
-                            table1_group(env, algo.name()),
-                            scale.irl(env, algo, seed),
-                        ));
-                    }
-                }
-            }
-        }
-        Name::Mountaincar => {
+    }
+}
+
+/// Table 1: per task and seed, BC then each adversarial method.
+fn table1_jobs(scale: &Scale) -> Vec<Job> {
+    let mut out = Vec::new();
+    for env in [EnvId::CartPoleV0, EnvId::MountainCarV0] {
+        for &seed in &scale.seeds {
+            out.push(Job {
+                name: format!("{}-bc-s{seed}", short(env)),
+                group: table1_group(env, "bc"),
+                seed,
+                kind: JobKind::Bc(scale.bc(env, seed)),
+            });
             for algo in ALGOS {
-                for &seed in &scale.seeds {
-                    out.push(irl(
-                        format!("{}-s{seed}", algo.name()),
-                        algo.name().into(),
-                        scale.irl(EnvId::MountainCarV0, algo, seed),
-                    ));
-                }
-            }
-        }
-        Name::Frames => {
-            for algo in ALGOS {
-                for n in WINDOWS {
-                    for &seed in &scale.seeds {
-                        let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
-                        c.window = n;
-                        c.iterations = scale.curve_iterations;
-                        c.n_demos = scale.curve_demos;
-                        out.push(irl(
-                            format!("{}-n{n}-s{seed}", algo.name()),
-                            frames_group(algo, n),
-                            c,
-                        ));
-                    }
-                }
-            }
-        }
-        Name::Importance => {
-            for algo in [Algo::Mixgan, Algo::Optiongan] {
-                for w in IMPORTANCE {
-                    for &seed in &scale.seeds {
-                        let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
-                        c.window = 4;
-                        c.iterations = scale.curve_iterations;
-                        c.n_demos = scale.curve_demos;
-                        c.loss.importance_weight = w;
-                        out.push(irl(
-                            format!("{}-imp{w}-s{seed}", algo.name()),
-                            importance_group(algo, w),
-                            c,
-                        ));
-                    }
-                }
-            }
-        }
-        Name::Options => {
-            for algo in [Algo::Mixgan, Algo::Optiongan] {
-                for &seed in &scale.seeds {
-                    let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
-                    c.window = 1;
-                    out.push(irl(
-                        format!("{}-n1-s{seed}", algo.name()),
-                        algo.name().into(),
-                        c,
-                    ));
-                }
-            }
-        }
-        Name::Schedule => {
-            for (variant, algo, adaptive, mi) in SCHEDULES {
-                for &seed in &scale.seeds {
-                    let mut c = scale.irl(EnvId::CartPoleV0, algo, seed);
-                    c.iterations = scale.schedule_iterations;
-                    if adaptive {
-                        c.schedule = Schedule::adaptive();
-                    }
-                    if mi {
-                        c.loss.mi_weight = scale.mi_weight;
-                    }
-                    out.push(irl(format!("{variant}-s{seed}"), variant.into(), c));
-                }
+                out.push(irl(
+                    format!("{}-{}-s{seed}", short(env), algo.name()),
+                    table1_group(env, algo.name()),
+                    scale.irl(env, algo, seed),
+                ));
             }
         }
     }

@@ -253,114 +253,187 @@ impl Panel {
     }
 }
 
-fn draw_panel(svg: &mut String, panel: &Panel, index: usize, x0: f64, y0: f64, legend: bool) {
-    let (px, py) = (x0 + MARGIN_L, y0 + MARGIN_T);
-    let (pw, ph) = (PANEL_W - MARGIN_L - MARGIN_R, PANEL_H - MARGIN_T - MARGIN_B);
-    let (x_lo, x_hi) = panel.x_data_range().unwrap_or((0.0, 1.0));
-    let (y_lo, y_hi) = panel.y_data_range().unwrap_or((0.0, 1.0));
-    let xa = Axis::fit(x_lo, x_hi, None);
-    let ya = Axis::fit(y_lo, y_hi, panel.y_range);
-    let to_px = |x: f64| px + (x - xa.lo) / (xa.hi - xa.lo) * pw;
-    let to_py = |y: f64| py + ph - (y - ya.lo) / (ya.hi - ya.lo) * ph;
+/// Where a panel's plot area is and how data maps onto it.
+struct Frame {
+    /// Left and top edges of the plot area.
+    px: f64,
+    py: f64,
+    /// Width and height of the plot area.
+    pw: f64,
+    ph: f64,
+    xa: Axis,
+    ya: Axis,
+}
 
+impl Frame {
+    /// The plot area of the panel at (`x0`, `y0`), with axes fitted to its data.
+    fn of(panel: &Panel, x0: f64, y0: f64) -> Frame {
+        let (x_lo, x_hi) = panel.x_data_range().unwrap_or((0.0, 1.0));
+        let (y_lo, y_hi) = panel.y_data_range().unwrap_or((0.0, 1.0));
+        Frame {
+            px: x0 + MARGIN_L,
+            py: y0 + MARGIN_T,
+            pw: PANEL_W - MARGIN_L - MARGIN_R,
+            ph: PANEL_H - MARGIN_T - MARGIN_B,
+            xa: Axis::fit(x_lo, x_hi, None),
+            ya: Axis::fit(y_lo, y_hi, panel.y_range),
+        }
+    }
+
+    fn to_px(&self, x: f64) -> f64 {
+        self.px + (x - self.xa.lo) / (self.xa.hi - self.xa.lo) * self.pw
+    }
+
+    fn to_py(&self, y: f64) -> f64 {
+        self.py + self.ph - (y - self.ya.lo) / (self.ya.hi - self.ya.lo) * self.ph
+    }
+}
+
+fn draw_panel(svg: &mut String, panel: &Panel, index: usize, x0: f64, y0: f64, legend: bool) {
+    let f = Frame::of(panel, x0, y0);
     let _ = writeln!(svg, "<g>");
     if !panel.title.is_empty() {
         let _ = writeln!(
             svg,
             r#"<text x="{}" y="{}" font-size="13" font-weight="bold" text-anchor="middle">{}</text>"#,
-            num(px + pw / 2.0),
+            num(f.px + f.pw / 2.0),
             num(y0 + 22.0),
             escape(&panel.title)
         );
     }
-    // Grid and tick labels.
-    for &t in &xa.ticks {
-        let x = num(to_px(t));
+    draw_grid(svg, &f);
+    draw_axis_labels(svg, panel, &f, x0);
+    // Data, clipped to the plot area (a fixed y range may cut it).
+    let clip = format!("clip{index}");
+    let _ = writeln!(
+        svg,
+        r#"<clipPath id="{clip}"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath>"#,
+        num(f.px),
+        num(f.py),
+        num(f.pw),
+        num(f.ph)
+    );
+    let _ = writeln!(svg, r#"<g clip-path="url(#{clip})">"#);
+    draw_bands(svg, panel, &f);
+    draw_hlines(svg, panel, &f);
+    draw_lines(svg, panel, &f);
+    let _ = writeln!(svg, "</g>");
+    if panel.x_data_range().is_none() {
+        let _ = writeln!(
+            svg,
+            r##"<text x="{}" y="{}" font-size="12" fill="#777777" text-anchor="middle">no data</text>"##,
+            num(f.px + f.pw / 2.0),
+            num(f.py + f.ph / 2.0)
+        );
+    }
+    let _ = writeln!(
+        svg,
+        r##"<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="#333333" stroke-width="1"/>"##,
+        num(f.px),
+        num(f.py),
+        num(f.pw),
+        num(f.ph)
+    );
+    if legend {
+        let entries = legend_entries(panel);
+        let (places, _) = legend_layout(&entries, f.pw);
+        draw_legend(svg, &entries, &places, f.px, y0 + PANEL_H);
+    }
+    let _ = writeln!(svg, "</g>");
+}
+
+/// Grid lines and tick labels of both axes.
+fn draw_grid(svg: &mut String, f: &Frame) {
+    for &t in &f.xa.ticks {
+        let x = num(f.to_px(t));
         let _ = writeln!(
             svg,
             r##"<line x1="{x}" y1="{}" x2="{x}" y2="{}" stroke="#e3e3e3" stroke-width="1"/>"##,
-            num(py),
-            num(py + ph)
+            num(f.py),
+            num(f.py + f.ph)
         );
         let _ = writeln!(
             svg,
             r#"<text x="{x}" y="{}" font-size="{TICK_FONT}" text-anchor="middle">{}</text>"#,
-            num(py + ph + 16.0),
-            escape(&xa.label(t))
+            num(f.py + f.ph + 16.0),
+            escape(&f.xa.label(t))
         );
     }
-    for &t in &ya.ticks {
-        let y = num(to_py(t));
+    for &t in &f.ya.ticks {
+        let y = num(f.to_py(t));
         let _ = writeln!(
             svg,
             r##"<line x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="#e3e3e3" stroke-width="1"/>"##,
-            num(px),
-            num(px + pw)
+            num(f.px),
+            num(f.px + f.pw)
         );
         let _ = writeln!(
             svg,
             r#"<text x="{}" y="{}" font-size="{TICK_FONT}" text-anchor="end">{}</text>"#,
-            num(px - 6.0),
-            num(to_py(t) + 4.0),
-            escape(&ya.label(t))
+            num(f.px - 6.0),
+            num(f.to_py(t) + 4.0),
+            escape(&f.ya.label(t))
         );
     }
+}
+
+/// The axis labels: under the plot area, and turned along its left side.
+fn draw_axis_labels(svg: &mut String, panel: &Panel, f: &Frame, x0: f64) {
     if !panel.x_label.is_empty() {
         let _ = writeln!(
             svg,
             r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">{}</text>"#,
-            num(px + pw / 2.0),
-            num(py + ph + 36.0),
+            num(f.px + f.pw / 2.0),
+            num(f.py + f.ph + 36.0),
             escape(&panel.x_label)
         );
     }
     if !panel.y_label.is_empty() {
-        let (lx, ly) = (num(x0 + 16.0), num(py + ph / 2.0));
+        let (lx, ly) = (num(x0 + 16.0), num(f.py + f.ph / 2.0));
         let _ = writeln!(
             svg,
             r#"<text x="{lx}" y="{ly}" font-size="12" text-anchor="middle" transform="rotate(-90 {lx} {ly})">{}</text>"#,
             escape(&panel.y_label)
         );
     }
+}
 
-    // Data, clipped to the plot area (a fixed y range may cut it).
-    let clip = format!("clip{index}");
-    let _ = writeln!(
-        svg,
-        r#"<clipPath id="{clip}"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath>"#,
-        num(px),
-        num(py),
-        num(pw),
-        num(ph)
-    );
-    let _ = writeln!(svg, r#"<g clip-path="url(#{clip})">"#);
+/// The shaded bands, behind everything else.
+fn draw_bands(svg: &mut String, panel: &Panel, f: &Frame) {
     for (k, s) in panel.series.iter().enumerate() {
-        if let Some((lo, hi)) = &s.band {
-            for run in runs(gapped_band(&s.x, lo, hi)) {
-                let upper = run.iter().map(|&(x, _, h)| (to_px(x), to_py(h)));
-                let lower = run.iter().rev().map(|&(x, l, _)| (to_px(x), to_py(l)));
-                let _ = writeln!(
-                    svg,
-                    r#"<polygon points="{}" fill="{}" fill-opacity="0.2" stroke="none"/>"#,
-                    point_list(upper.chain(lower)),
-                    series_colour(k)
-                );
-            }
+        let Some((lo, hi)) = &s.band else { continue };
+        for run in runs(gapped_band(&s.x, lo, hi)) {
+            let upper = run.iter().map(|&(x, _, h)| (f.to_px(x), f.to_py(h)));
+            let lower = run.iter().rev().map(|&(x, l, _)| (f.to_px(x), f.to_py(l)));
+            let _ = writeln!(
+                svg,
+                r#"<polygon points="{}" fill="{}" fill-opacity="0.2" stroke="none"/>"#,
+                point_list(upper.chain(lower)),
+                series_colour(k)
+            );
         }
     }
+}
+
+/// The dashed reference lines, across the whole plot area.
+fn draw_hlines(svg: &mut String, panel: &Panel, f: &Frame) {
     for (k, (name, y)) in panel.hlines.iter().enumerate() {
         if usable(*y) {
-            let yy = num(to_py(*y));
+            let yy = num(f.to_py(*y));
             let _ = writeln!(
                 svg,
                 r#"<line x1="{}" y1="{yy}" x2="{}" y2="{yy}" stroke="{}" stroke-width="1.5" stroke-dasharray="7 4"><title>{}</title></line>"#,
-                num(px),
-                num(px + pw),
+                num(f.px),
+                num(f.px + f.pw),
                 hline_colour(k),
                 escape(name)
             );
         }
     }
+}
+
+/// The series' lines, on top; a lone point between gaps is drawn as a dot.
+fn draw_lines(svg: &mut String, panel: &Panel, f: &Frame) {
     for (k, s) in panel.series.iter().enumerate() {
         let colour = series_colour(k);
         let dash = if s.dashed {
@@ -371,23 +444,17 @@ fn draw_panel(svg: &mut String, panel: &Panel, index: usize, x0: f64, y0: f64, l
         let mut d = String::new();
         for run in runs(gapped_points(&s.x, &s.y)) {
             if let [(x, y)] = run.as_slice() {
-                // A lone point between gaps would draw nothing as a path: mark it.
                 let _ = writeln!(
                     svg,
                     r#"<circle cx="{}" cy="{}" r="2" fill="{colour}"/>"#,
-                    num(to_px(*x)),
-                    num(to_py(*y))
+                    num(f.to_px(*x)),
+                    num(f.to_py(*y))
                 );
                 continue;
             }
             for (j, &(x, y)) in run.iter().enumerate() {
-                let _ = write!(
-                    d,
-                    "{}{},{} ",
-                    if j == 0 { "M" } else { "L" },
-                    num(to_px(x)),
-                    num(to_py(y))
-                );
+                let (cmd, px, py) = (if j == 0 { "M" } else { "L" }, f.to_px(x), f.to_py(y));
+                let _ = write!(d, "{cmd}{},{} ", num(px), num(py));
             }
         }
         if !d.is_empty() {
@@ -399,29 +466,6 @@ fn draw_panel(svg: &mut String, panel: &Panel, index: usize, x0: f64, y0: f64, l
             );
         }
     }
-    let _ = writeln!(svg, "</g>");
-    if panel.x_data_range().is_none() {
-        let _ = writeln!(
-            svg,
-            r##"<text x="{}" y="{}" font-size="12" fill="#777777" text-anchor="middle">no data</text>"##,
-            num(px + pw / 2.0),
-            num(py + ph / 2.0)
-        );
-    }
-    let _ = writeln!(
-        svg,
-        r##"<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="#333333" stroke-width="1"/>"##,
-        num(px),
-        num(py),
-        num(pw),
-        num(ph)
-    );
-    if legend {
-        let entries = legend_entries(panel);
-        let (places, _) = legend_layout(&entries, pw);
-        draw_legend(svg, &entries, &places, px, y0 + PANEL_H);
-    }
-    let _ = writeln!(svg, "</g>");
 }
 
 /// One legend entry: name, colour, dashed, with band sample.
@@ -542,18 +586,25 @@ struct Axis {
 }
 
 impl Axis {
-    /// An axis covering `min..=max` (widened to whole steps), or exactly `fixed` if that is
-    /// a finite, increasing range.
+    /// An axis covering `min..=max` (widened to whole steps), or `fixed` if that is a
+    /// finite, increasing range; either way with headroom where the data reaches an end.
     fn fit(min: f64, max: f64, fixed: Option<(f64, f64)>) -> Axis {
         if let Some((lo, hi)) = fixed.filter(|&(lo, hi)| usable(lo) && usable(hi) && lo < hi) {
             // Up to 9 intervals, so a range from an automatic fit (up to 7 intervals plus
             // the rounded ends) usually keeps its step.
             let step = nice_step((hi - lo) / 9.0);
+            // A probability of exactly 0 or 1 would hide under the frame, as in the auto
+            // fit; a range from an auto fit already has its headroom and keeps it.
+            let (frame_lo, frame_hi) = if usable(min) && usable(max) && min <= max {
+                headroom(lo, hi, min, max)
+            } else {
+                (lo, hi)
+            };
             return Axis {
-                lo,
-                hi,
+                lo: frame_lo,
+                hi: frame_hi,
                 step,
-                ticks: ticks_within(lo, hi, step),
+                ticks: ticks_within(frame_lo, frame_hi, step),
             };
         }
         let (min, max) = if usable(min) && usable(max) && min <= max {
@@ -572,12 +623,7 @@ impl Axis {
         let step = nice_step((max - min) / 7.0);
         let lo = (min / step).floor() * step;
         let hi = (max / step).ceil() * step;
-        // Data on the frame (CartPole's 200 at a tick) hides under it: leave headroom, and
-        // keep the ticks where they were.
-        let near = HEADROOM_NEAR * (hi - lo);
-        let pad = HEADROOM * (hi - lo);
-        let frame_lo = if min - lo < near { lo - pad } else { lo };
-        let frame_hi = if hi - max < near { hi + pad } else { hi };
+        let (frame_lo, frame_hi) = headroom(lo, hi, min, max);
         Axis {
             lo: frame_lo,
             hi: frame_hi,
@@ -616,6 +662,17 @@ impl Axis {
             text
         }
     }
+}
+
+/// The frame of an axis from `lo` to `hi` showing data `min..=max`: data on the frame
+/// (CartPole's 200 at a tick) hides under it, so an end the data comes that close to moves
+/// out by `HEADROOM` of the range; the ticks stay where they were.
+fn headroom(lo: f64, hi: f64, min: f64, max: f64) -> (f64, f64) {
+    let near = HEADROOM_NEAR * (hi - lo);
+    let pad = HEADROOM * (hi - lo);
+    let frame_lo = if min - lo < near { lo - pad } else { lo };
+    let frame_hi = if hi - max < near { hi + pad } else { hi };
+    (frame_lo, frame_hi)
 }
 
 /// The nice step (1, 2 or 5 times a power of ten) nearest above `raw`.
@@ -1011,9 +1068,19 @@ mod tests {
         let unit = Axis::fit(0.0, 1.0, None);
         let labels: Vec<String> = unit.ticks.iter().map(|&t| unit.label(t)).collect();
         assert_eq!(labels, ["0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
-        let fixed = Axis::fit(3.0, 4.0, Some((0.0, 500.0)));
+        let fixed = Axis::fit(30.0, 400.0, Some((0.0, 500.0)));
         assert_eq!((fixed.lo, fixed.hi), (0.0, 500.0));
         assert_eq!(fixed.ticks, [0.0, 100.0, 200.0, 300.0, 400.0, 500.0]);
+        // Probabilities of exactly 0 and 1 on a fixed 0..1 get headroom at both ends,
+        // and keep the ticks of 0..1.
+        let unit_data = Axis::fit(0.0, 1.0, Some((0.0, 1.0)));
+        assert!(unit_data.lo < 0.0 && unit_data.hi > 1.0, "{unit_data:?}");
+        let labels: Vec<String> = unit_data
+            .ticks
+            .iter()
+            .map(|&t| unit_data.label(t))
+            .collect();
+        assert_eq!(labels, ["0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
         let constant = Axis::fit(5.0, 5.0, None);
         assert!(constant.lo < 5.0 && constant.hi > 5.0);
         let big = Axis::fit(0.0, 3e6, None);
