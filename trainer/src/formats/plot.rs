@@ -586,25 +586,18 @@ struct Axis {
 }
 
 impl Axis {
-    /// An axis covering `min..=max` (widened to whole steps), or `fixed` if that is a
-    /// finite, increasing range; either way with headroom where the data reaches an end.
+    /// An axis covering `min..=max` (widened to whole steps, with headroom where the data
+    /// reaches an end), or exactly `fixed` if that is a finite, increasing range.
     fn fit(min: f64, max: f64, fixed: Option<(f64, f64)>) -> Axis {
         if let Some((lo, hi)) = fixed.filter(|&(lo, hi)| usable(lo) && usable(hi) && lo < hi) {
             // Up to 9 intervals, so a range from an automatic fit (up to 7 intervals plus
             // the rounded ends) usually keeps its step.
             let step = nice_step((hi - lo) / 9.0);
-            // A probability of exactly 0 or 1 would hide under the frame, as in the auto
-            // fit; a range from an auto fit already has its headroom and keeps it.
-            let (frame_lo, frame_hi) = if usable(min) && usable(max) && min <= max {
-                headroom(lo, hi, min, max)
-            } else {
-                (lo, hi)
-            };
             return Axis {
-                lo: frame_lo,
-                hi: frame_hi,
+                lo,
+                hi,
                 step,
-                ticks: ticks_within(frame_lo, frame_hi, step),
+                ticks: ticks_within(lo, hi, step),
             };
         }
         let (min, max) = if usable(min) && usable(max) && min <= max {
@@ -1071,15 +1064,9 @@ mod tests {
         let fixed = Axis::fit(30.0, 400.0, Some((0.0, 500.0)));
         assert_eq!((fixed.lo, fixed.hi), (0.0, 500.0));
         assert_eq!(fixed.ticks, [0.0, 100.0, 200.0, 300.0, 400.0, 500.0]);
-        // Probabilities of exactly 0 and 1 on a fixed 0..1 get headroom at both ends,
-        // and keep the ticks of 0..1.
-        let unit_data = Axis::fit(0.0, 1.0, Some((0.0, 1.0)));
-        assert!(unit_data.lo < 0.0 && unit_data.hi > 1.0, "{unit_data:?}");
-        let labels: Vec<String> = unit_data
-            .ticks
-            .iter()
-            .map(|&t| unit_data.label(t))
-            .collect();
+        // A fixed range with room around 0..1 keeps the ticks of 0..1.
+        let padded = Axis::fit(0.0, 1.0, Some((-0.05, 1.05)));
+        let labels: Vec<String> = padded.ticks.iter().map(|&t| padded.label(t)).collect();
         assert_eq!(labels, ["0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
         let constant = Axis::fit(5.0, 5.0, None);
         assert!(constant.lo < 5.0 && constant.hi > 5.0);

@@ -28,6 +28,10 @@ const QUANTITIES: [(&str, bool); 2] = [
     ("share of first choices", true),
 ];
 
+/// The y range of every panel: probabilities, with room so that 0 and 1 do not sit on
+/// the frame.
+const PROBABILITY_RANGE: (f64, f64) = (-0.05, 1.05);
+
 /// The Markdown table's headers.
 const HEADERS: [&str; 7] = [
     "Method",
@@ -122,7 +126,7 @@ fn mesh_figure(algo: Algo, seed: u64, m: &GateMesh, scale: &Scale, omega: usize)
                 y_label: what.into(),
                 series,
                 hlines: Vec::new(),
-                y_range: Some((0.0, 1.0)),
+                y_range: Some(PROBABILITY_RANGE),
             });
         }
     }
