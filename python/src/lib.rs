@@ -10,7 +10,7 @@
 //!   the expected shape.
 //! * [`model`]: `load`/`loads` and the loaded `Model`.
 //! * [`policy`], [`reward`]: the policy and the reward model of a `Model`.
-//! * [`env`]: one environment (`CoreEnv`); [`vector`]: many in one call (`CoreVecEnv`).
+//! * [`env`](mod@env): one environment (`CoreEnv`); [`vector`]: many in one call (`CoreVecEnv`).
 //! * [`train`]: training through `gairl-trainer` (the only module that calls it).
 
 use pyo3::prelude::*;

@@ -1,4 +1,4 @@
-//! Why [`super::load`] refused an int8 file.
+//! Why [`super::load()`](fn@super::load) refused an int8 file.
 
 use core::fmt;
 

@@ -1,5 +1,5 @@
 //! Format version 2: int8 models (`FORMAT.md`, section "int8"), for parts where float is
-//! slow. [`load`] reads them with every version-1 check plus the quantised tensors';
+//! slow. [`load()`](fn@load) reads them with every version-1 check plus the quantised tensors';
 //! [`QPolicyRunner`] and [`QRewardRunner`] evaluate them with `gairl-core`'s int8 kernels
 //! ([`gairl_core::int8`]), the functions the trainer's `gairl quantize` evaluates.
 //! Version-1 files keep loading with [`crate::load`].
