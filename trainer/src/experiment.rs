@@ -68,8 +68,9 @@ pub struct ExperimentArgs {
     /// iterations): many hours on two cores.
     #[arg(long, conflicts_with = "quick")]
     pub paper_scale: bool,
-    /// Runs trained at the same time (0 = one per worker thread; see --threads). Results
-    /// do not depend on it.
+    /// Runs trained at the same time (0 = one per worker thread; see --threads). Fewer
+    /// than --threads gives the runs, and their own parallel work, a pool of this many
+    /// threads. Results do not depend on it.
     #[arg(long, default_value_t = 0)]
     pub jobs: usize,
     /// Seed of the expert policies.
@@ -439,7 +440,7 @@ fn check_plan(exp_dir: &Path, scale: &Scale) -> Result<()> {
 /// configuration; the list is in `name.envs()` order).
 fn train_experts(name: Name, opts: &Options) -> Result<Vec<Expert>> {
     let envs = name.envs();
-    on_runs_pool(opts, envs.len(), || {
+    on_runs_pool(opts, || {
         envs.par_iter()
             .with_max_len(1)
             .map(|&env| ensure_expert(&opts.out, env, &opts.scale))
@@ -703,7 +704,7 @@ fn queue(name: Name, opts: &Options) -> Result<ExperimentReport> {
         todo: todo.len(),
         finished: AtomicUsize::new(0),
     };
-    let failures = on_runs_pool(opts, todo.len(), || pending.train(&todo));
+    let failures = on_runs_pool(opts, || pending.train(&todo));
     pb.finish_and_clear();
     if !failures.is_empty() {
         bail!(
@@ -728,11 +729,11 @@ fn queue(name: Name, opts: &Options) -> Result<ExperimentReport> {
 
 /// Runs `f` where the runs train: the current rayon pool (`--threads`), or with `--jobs J`
 /// below that, a pool of `J` threads (so at most `J` runs at once; their own parallel work
-/// shares those threads).
-fn on_runs_pool<T: Send>(opts: &Options, planned: usize, f: impl FnOnce() -> T + Send) -> T {
-    let jobs = jobs_for(opts, planned);
-    if jobs < rayon::current_num_threads() {
-        par::with_threads(jobs, f)
+/// shares those threads). A few runs on a larger pool simply leave threads to the runs'
+/// own parallel work.
+fn on_runs_pool<T: Send>(opts: &Options, f: impl FnOnce() -> T + Send) -> T {
+    if opts.jobs > 0 && opts.jobs < rayon::current_num_threads() {
+        par::with_threads(opts.jobs, f)
     } else {
         f()
     }
