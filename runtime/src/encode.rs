@@ -12,11 +12,12 @@ use gairl_core::env::EnvId;
 use gairl_core::policy::PolicyShape;
 use gairl_core::reward::RewardShape;
 
+use crate::env_desc::{ModelEnv, check_env_name};
 use crate::error::{LoadError, Section};
 use crate::header::Header;
 use crate::model::Model;
 use crate::schema;
-use crate::wire::{Bytes, MetaWire, Payload, PolicyWire, RewardWire};
+use crate::wire::{Bytes, EnvWire, MetaWire, Payload, PolicyWire, RewardWire};
 
 /// A policy to write: its shape and its parameters in `gairl-core`'s layout.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,11 +51,85 @@ pub struct MetaSpec {
     pub iterations: u64,
 }
 
+/// The environment to write: a registered one, or a user's by name with its sizes.
+/// A registered environment that version 1 can name is written as version 1 (the bytes
+/// such models always had); any other as version 3.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ModelEnvSpec {
+    /// A registered environment.
+    Registered(EnvId),
+    /// A user's environment.
+    User {
+        /// Name, by the rule of [`check_env_name`].
+        name: String,
+        /// Observation length.
+        obs_dim: usize,
+        /// Number of discrete actions.
+        n_actions: usize,
+    },
+}
+
+impl ModelEnvSpec {
+    /// The registered environment, `None` for a user's.
+    pub fn id(&self) -> Option<EnvId> {
+        self.as_model_env().id()
+    }
+
+    /// Observation length.
+    pub fn obs_dim(&self) -> usize {
+        self.as_model_env().obs_dim()
+    }
+
+    /// Number of discrete actions.
+    pub fn n_actions(&self) -> usize {
+        self.as_model_env().n_actions()
+    }
+
+    /// The environment as a loaded model names it.
+    pub fn as_model_env(&self) -> ModelEnv<'_> {
+        match self {
+            ModelEnvSpec::Registered(id) => ModelEnv::Registered(*id),
+            ModelEnvSpec::User {
+                name,
+                obs_dim,
+                n_actions,
+            } => ModelEnv::User {
+                name,
+                obs_dim: *obs_dim,
+                n_actions: *n_actions,
+            },
+        }
+    }
+}
+
+impl From<EnvId> for ModelEnvSpec {
+    fn from(id: EnvId) -> Self {
+        ModelEnvSpec::Registered(id)
+    }
+}
+
+impl From<ModelEnv<'_>> for ModelEnvSpec {
+    fn from(env: ModelEnv<'_>) -> Self {
+        match env {
+            ModelEnv::Registered(id) => ModelEnvSpec::Registered(id),
+            ModelEnv::User {
+                name,
+                obs_dim,
+                n_actions,
+            } => ModelEnvSpec::User {
+                name: name.to_string(),
+                obs_dim,
+                n_actions,
+            },
+        }
+    }
+}
+
 /// Everything a model file holds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelSpec {
     /// The environment.
-    pub env: EnvId,
+    pub env: ModelEnvSpec,
     /// The policy, if any.
     pub policy: Option<PolicySpec>,
     /// The reward model, if any.
@@ -114,9 +189,13 @@ fn env_size(what: &'static str, expected: usize, found: usize) -> Result<(), Enc
     }
 }
 
-/// Writes a model file: header, then the postcard payload (`FORMAT.md`).
+/// Writes a model file: header, then the postcard payload (`FORMAT.md`); version 1 for the
+/// environments it can name, else version 3.
 pub fn encode(spec: &ModelSpec) -> Result<Vec<u8>, EncodeError> {
-    let env = spec.env;
+    let env = spec.env.as_model_env();
+    if let ModelEnv::User { name, .. } = env {
+        check_env_name(name)?;
+    }
     // The file keeps one obs_dim and n_actions, the environment's: a shape that disagrees
     // would otherwise be silently rewritten.
     if let Some(p) = &spec.policy {
@@ -166,7 +245,7 @@ pub fn encode(spec: &ModelSpec) -> Result<Vec<u8>, EncodeError> {
         _ => None,
     };
     let payload = Payload {
-        env: schema::env_tag(env),
+        env: (),
         obs_dim: u32_of(env.obs_dim(), "obs_dim")?,
         n_actions: u32_of(env.n_actions(), "n_actions")?,
         meta: MetaWire {
@@ -178,14 +257,44 @@ pub fn encode(spec: &ModelSpec) -> Result<Vec<u8>, EncodeError> {
         policy,
         reward,
     };
-    let body = postcard::to_allocvec(&payload).map_err(|_| EncodeError::Serialize)?;
-    let header = Header::for_payload(&body).ok_or(EncodeError::TooLarge("payload length"))?;
+    let (body, version, hash) = match env {
+        ModelEnv::Registered(id) if schema::env_tag(id) < schema::V1_ENV_TAGS => (
+            body_of(payload, schema::env_tag(id))?,
+            schema::VERSION,
+            schema::SCHEMA_HASH,
+        ),
+        ModelEnv::Registered(id) => (
+            body_of(payload, EnvWire::Registered(schema::env_tag(id)))?,
+            schema::VERSION_ENV,
+            schema::SCHEMA_V3_HASH,
+        ),
+        ModelEnv::User { name, .. } => (
+            body_of(payload, EnvWire::User(name))?,
+            schema::VERSION_ENV,
+            schema::SCHEMA_V3_HASH,
+        ),
+    };
+    let header = Header::for_payload_as(&body, version, hash)
+        .ok_or(EncodeError::TooLarge("payload length"))?;
     let mut file = Vec::with_capacity(schema::HEADER_LEN + body.len());
     file.extend_from_slice(&header.to_bytes());
     file.extend_from_slice(&body);
     // The reader's rules are the writer's: refuse anything it would refuse.
     crate::load(&file)?;
     Ok(file)
+}
+
+/// The postcard bytes of `payload` with its environment field set to `env`.
+fn body_of<E: serde::Serialize>(payload: Payload<'_, ()>, env: E) -> Result<Vec<u8>, EncodeError> {
+    let p = Payload {
+        env,
+        obs_dim: payload.obs_dim,
+        n_actions: payload.n_actions,
+        meta: payload.meta,
+        policy: payload.policy,
+        reward: payload.reward,
+    };
+    postcard::to_allocvec(&p).map_err(|_| EncodeError::Serialize)
 }
 
 impl Model<'_> {
@@ -201,7 +310,7 @@ impl Model<'_> {
                 .collect()
         };
         ModelSpec {
-            env: self.env(),
+            env: self.env().into(),
             policy: self.policy().map(|p| PolicySpec {
                 shape: *p.shape(),
                 weights: floats(p.weights().bytes()),

@@ -110,6 +110,13 @@ pub enum LoadError {
     NonCanonical,
     /// Unknown environment tag.
     UnknownEnv(u8),
+    /// A version-3 user environment's name breaks the name rule
+    /// ([`crate::env_desc::check_env_name`]): empty, too long, other characters, or a
+    /// registered environment's name.
+    BadEnvName {
+        /// The name's length in bytes.
+        len: usize,
+    },
     /// Unknown activation tag.
     UnknownActivation(u8),
     /// Unknown combination-mode tag.
@@ -186,6 +193,12 @@ impl fmt::Display for LoadError {
             LoadError::Decode(e) => write!(f, "payload: {e}"),
             LoadError::NonCanonical => f.write_str("payload is not canonically encoded"),
             LoadError::UnknownEnv(t) => write!(f, "unknown environment tag {t}"),
+            LoadError::BadEnvName { len } => write!(
+                f,
+                "user environment name of {len} bytes is not 1-{} ASCII letters, digits, '-', '_' or '.' \
+                 other than a registered environment's name",
+                crate::env_desc::MAX_ENV_NAME_LEN
+            ),
             LoadError::UnknownActivation(t) => write!(f, "unknown activation tag {t}"),
             LoadError::UnknownCombine(t) => write!(f, "unknown combination tag {t}"),
             LoadError::UnknownForm(t) => write!(f, "unknown reward form tag {t}"),

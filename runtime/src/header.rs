@@ -11,7 +11,7 @@
 
 use crate::crc::crc32;
 use crate::error::LoadError;
-use crate::schema::{HEADER_LEN, MAGIC, SCHEMA_HASH, VERSION};
+use crate::schema::{HEADER_LEN, MAGIC, SCHEMA_HASH, SCHEMA_V3_HASH, VERSION, VERSION_ENV};
 
 /// The header fields of a model file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -39,10 +39,16 @@ fn field<const N: usize>(bytes: &[u8], at: usize) -> [u8; N] {
 impl Header {
     /// The header a version-1 writer puts before `payload`.
     pub fn for_payload(payload: &[u8]) -> Option<Header> {
+        Header::for_payload_as(payload, VERSION, SCHEMA_HASH)
+    }
+
+    /// The header a writer of format `version` with schema hash `schema_hash` puts before
+    /// `payload`.
+    pub fn for_payload_as(payload: &[u8], version: u16, schema_hash: u64) -> Option<Header> {
         Some(Header {
-            version: VERSION,
+            version,
             reserved: 0,
-            schema_hash: SCHEMA_HASH,
+            schema_hash,
             payload_len: u32::try_from(payload.len()).ok()?,
             payload_crc: crc32(payload),
         })
@@ -69,11 +75,23 @@ impl Header {
         out
     }
 
-    /// Reads and checks the header alone, in this order: length, magic, version, reserved
-    /// field, schema hash. The payload length and checksum are read but not checked (see
-    /// [`Header::payload`]).
+    /// Reads and checks the header of an f32 model (version 1 or 3) alone, in this order:
+    /// length, magic, version, reserved field, the version's schema hash. The payload
+    /// length and checksum are read but not checked (see [`Header::payload`]). Another
+    /// version is refused naming the newest f32 version, 3.
     pub fn parse(bytes: &[u8]) -> Result<Header, LoadError> {
-        Header::parse_as(bytes, VERSION, SCHEMA_HASH)
+        match Header::parse_as(bytes, VERSION, SCHEMA_HASH) {
+            Err(LoadError::UnsupportedVersion {
+                found: VERSION_ENV, ..
+            }) => Header::parse_as(bytes, VERSION_ENV, SCHEMA_V3_HASH),
+            Err(LoadError::UnsupportedVersion { found, .. }) => {
+                Err(LoadError::UnsupportedVersion {
+                    found,
+                    supported: VERSION_ENV,
+                })
+            }
+            other => other,
+        }
     }
 
     /// [`Header::parse`] for a reader of format `version` with schema hash `schema_hash`

@@ -37,6 +37,7 @@
 //!
 //! ## Modules
 //! * [`schema`]: magic, version, schema description and hash.
+//! * [`env_desc`]: the environment a model names ([`ModelEnv`]).
 //! * [`header`]: the 28-byte header. [`crc`]: its CRC-32.
 //! * [`model`]: [`load`] and the loaded [`Model`].
 //! * [`policy`], [`reward`]: evaluation and the runners. [`presets`]: buffer sizes for the
@@ -55,6 +56,7 @@ pub mod crc;
 #[cfg(feature = "alloc")]
 #[cfg_attr(docsrs, doc(cfg(feature = "alloc")))]
 pub mod encode;
+pub mod env_desc;
 pub mod error;
 // The fuzz target's entry point: shared with the corpus test, not API.
 #[cfg(feature = "fuzzing")]
@@ -75,7 +77,8 @@ mod wire;
 
 #[cfg(feature = "alloc")]
 #[cfg_attr(docsrs, doc(cfg(feature = "alloc")))]
-pub use encode::{EncodeError, MetaSpec, ModelSpec, PolicySpec, RewardSpec, encode};
+pub use encode::{EncodeError, MetaSpec, ModelEnvSpec, ModelSpec, PolicySpec, RewardSpec, encode};
+pub use env_desc::ModelEnv;
 pub use error::{DecodeError, EvalError, LoadError, Section};
 pub use header::Header;
 pub use model::{Meta, Model, load};
@@ -85,4 +88,7 @@ pub use presets::{
     PaperRewardRunner,
 };
 pub use reward::{Reward, RewardOutput, RewardRunner};
-pub use schema::{HEADER_LEN, MAGIC, MAX_META_LEN, SCHEMA, SCHEMA_HASH, VERSION};
+pub use schema::{
+    HEADER_LEN, MAGIC, MAX_META_LEN, SCHEMA, SCHEMA_HASH, SCHEMA_V3, SCHEMA_V3_HASH, VERSION,
+    VERSION_ENV,
+};

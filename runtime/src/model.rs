@@ -10,13 +10,14 @@ use gairl_core::params::LeBytes;
 use gairl_core::policy::PolicyShape;
 use gairl_core::reward::{Combine, RewardForm, RewardShape};
 
+use crate::env_desc::{ModelEnv, check_env_name};
 use crate::error::{LoadError, Section};
 use crate::header::Header;
 use crate::policy::Policy;
 use crate::reward::Reward;
 use crate::schema::{self, MAX_META_LEN};
 use crate::sizes;
-use crate::wire::{self, MetaWire, Payload, PolicyWire, RewardWire};
+use crate::wire::{self, EnvField, EnvWire, MetaWire, Payload, PolicyWire, RewardWire};
 
 /// Where a model came from. Informational only: nothing in the evaluation reads it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,7 +36,7 @@ pub struct Meta<'a> {
 #[derive(Debug, Clone, Copy)]
 pub struct Model<'a> {
     header: Header,
-    env: EnvId,
+    env: ModelEnv<'a>,
     meta: Meta<'a>,
     policy: Option<Policy<'a>>,
     reward: Option<Reward<'a>>,
@@ -48,8 +49,13 @@ impl<'a> Model<'a> {
     }
 
     /// The environment the model was trained on.
-    pub fn env(&self) -> EnvId {
+    pub fn env(&self) -> ModelEnv<'a> {
         self.env
+    }
+
+    /// The registered environment the model was trained on, `None` for a user's.
+    pub fn env_id(&self) -> Option<EnvId> {
+        self.env.id()
     }
 
     /// Observation length (the environment's; both networks take raw observations).
@@ -78,15 +84,44 @@ impl<'a> Model<'a> {
     }
 }
 
-/// Reads a model file, checking everything before any evaluation: header (length, magic,
-/// version, schema hash, payload length, CRC-32), the payload's encoding (valid postcard,
-/// canonical, no trailing bytes), then its meaning (known tags, sizes equal to the
-/// environment's, every network shape accepted by `gairl-core`, weight lengths equal to
-/// 4 bytes per parameter, every weight finite). See [`LoadError`] for each failure.
+/// Reads a model file (format version 1 or 3), checking everything before any evaluation:
+/// header (length, magic, version, schema hash, payload length, CRC-32), the payload's
+/// encoding (valid postcard, canonical, no trailing bytes), then its meaning (known tags,
+/// a valid user-environment name, sizes equal to the environment's, every network shape
+/// accepted by `gairl-core`, weight lengths equal to 4 bytes per parameter, every weight
+/// finite). See [`LoadError`] for each failure.
 pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
     let header = Header::parse(bytes)?;
     let payload = header.payload(bytes)?;
-    let (p, rest) = postcard::take_from_bytes::<Payload<'_>>(payload)
+    if header.version == schema::VERSION_ENV {
+        let p = decode::<EnvWire<'_>>(payload)?;
+        let env = match p.env {
+            EnvWire::Registered(tag) => {
+                ModelEnv::Registered(schema::env_from_tag(tag).ok_or(LoadError::UnknownEnv(tag))?)
+            }
+            EnvWire::User(name) => {
+                check_env_name(name)?;
+                ModelEnv::User {
+                    name,
+                    obs_dim: dim(p.obs_dim),
+                    n_actions: dim(p.n_actions),
+                }
+            }
+        };
+        build(header, env, p)
+    } else {
+        let p = decode::<u8>(payload)?;
+        let id = schema::env_from_v1_tag(p.env).ok_or(LoadError::UnknownEnv(p.env))?;
+        build(header, ModelEnv::Registered(id), p)
+    }
+}
+
+/// The payload as postcard, with nothing after it, in canonical form.
+fn decode<'a, E>(payload: &'a [u8]) -> Result<Payload<'a, E>, LoadError>
+where
+    E: EnvField + serde::Deserialize<'a>,
+{
+    let (p, rest) = postcard::take_from_bytes::<Payload<'a, E>>(payload)
         .map_err(|e| LoadError::Decode(e.into()))?;
     if !rest.is_empty() {
         return Err(LoadError::TrailingBytes {
@@ -96,7 +131,15 @@ pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
     if !wire::is_canonical(&p, payload) {
         return Err(LoadError::NonCanonical);
     }
-    let env = schema::env_from_tag(p.env).ok_or(LoadError::UnknownEnv(p.env))?;
+    Ok(p)
+}
+
+/// The payload's meaning, once its environment is known: sizes, metadata, sections.
+fn build<'a, E>(
+    header: Header,
+    env: ModelEnv<'a>,
+    p: Payload<'a, E>,
+) -> Result<Model<'a>, LoadError> {
     same_as_env("obs_dim", env.obs_dim(), p.obs_dim)?;
     same_as_env("n_actions", env.n_actions(), p.n_actions)?;
     let meta = meta(p.meta)?;
@@ -160,7 +203,7 @@ pub(crate) fn activation(tag: u8) -> Result<Activation, LoadError> {
     Activation::from_tag(tag).ok_or(LoadError::UnknownActivation(tag))
 }
 
-fn policy(w: PolicyWire<'_>, env: EnvId) -> Result<Policy<'_>, LoadError> {
+fn policy<'a>(w: PolicyWire<'a>, env: ModelEnv<'_>) -> Result<Policy<'a>, LoadError> {
     let section = Section::Policy;
     let shape = PolicyShape {
         obs_dim: env.obs_dim(),
@@ -175,7 +218,7 @@ fn policy(w: PolicyWire<'_>, env: EnvId) -> Result<Policy<'_>, LoadError> {
     Ok(Policy::new(shape, weights))
 }
 
-fn reward(w: RewardWire<'_>, env: EnvId) -> Result<Reward<'_>, LoadError> {
+fn reward<'a>(w: RewardWire<'a>, env: ModelEnv<'_>) -> Result<Reward<'a>, LoadError> {
     let section = Section::Reward;
     let disc = DiscShape {
         window: dim(w.window),

@@ -1,9 +1,9 @@
 //! Fixed buffer sizes that fit the paper's networks, and runner types built from them.
 //!
-//! * Policy: `obs_dim <= 4`, two hidden layers of 100, up to 3 actions (4-100-100-2 for
-//!   CartPole, 2-100-100-3 for MountainCar).
+//! * Policy: `obs_dim <= 6`, two hidden layers of 100, up to 3 actions (4-100-100-2 for
+//!   CartPole, 2-100-100-3 for MountainCar, 6-100-100-3 for Acrobot).
 //! * Reward model: the paper's discriminator (filters 5 and 5, 128 hidden units), window
-//!   up to 8 states of up to 4 values, up to 8 options.
+//!   up to 8 states of up to 6 values (Acrobot's), up to 8 options.
 //!
 //! Larger networks need a [`PolicyRunner`] or [`RewardRunner`] with larger constants (the
 //! runners refuse a network that does not fit, with [`crate::EvalError::ScratchTooSmall`]
@@ -43,7 +43,8 @@ pub const PAPER_REWARD_SCRATCH: usize = RewardShape {
 /// A policy runner for the paper's policies (824 bytes of scratch).
 pub type PaperPolicyRunner<'a> = PolicyRunner<'a, PAPER_POLICY_SCRATCH>;
 
-/// A reward runner for the paper's reward models (1056 bytes of window and scratch).
+/// A reward runner for the paper's reward models (1312 bytes of window and scratch: the
+/// mirrored window of 2 x 48 f32, then 232 f32; 1184 before Acrobot's 6 values).
 pub type PaperRewardRunner<'a> = RewardRunner<'a, PAPER_WINDOW_CAP, PAPER_REWARD_SCRATCH>;
 
 #[cfg(test)]
@@ -53,7 +54,7 @@ mod tests {
     #[test]
     fn preset_sizes() {
         assert_eq!(PAPER_POLICY_SCRATCH, 206);
-        assert_eq!(PAPER_WINDOW_CAP, 32);
+        assert_eq!(PAPER_WINDOW_CAP, 48);
         assert_eq!(PAPER_REWARD_SCRATCH, 232);
     }
 }

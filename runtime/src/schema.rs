@@ -1,5 +1,6 @@
-//! The constants that identify format version 1: magic, version, header size, the canonical
-//! schema description and its hash, the environment tags and the metadata bounds.
+//! The constants that identify format versions 1 and 3 (the f32 formats): magic, versions,
+//! header size, the canonical schema descriptions and their hashes, the environment tags
+//! and the metadata bounds.
 //!
 //! postcard is not self-describing: a reader built for another payload layout would decode
 //! garbage without noticing. The schema hash names the layout a file was written with; any
@@ -11,8 +12,16 @@ use gairl_core::env::EnvId;
 /// The first 8 bytes of every model file.
 pub const MAGIC: [u8; 8] = *b"GAIRLMDL";
 
-/// The format version this crate writes and the newest it reads.
+/// The f32 format version written for the environments it can name ([`V1_ENV_TAGS`]):
+/// every such model keeps the bytes it always had.
 pub const VERSION: u16 = 1;
+
+/// The f32 format version with an environment descriptor (a registered tag, or a user
+/// environment's name), written only for environments version 1 cannot name.
+pub const VERSION_ENV: u16 = 3;
+
+/// Environment tags below this one are the ones versions 1 and 2 can hold.
+pub const V1_ENV_TAGS: u8 = 3;
 
 /// Bytes in the fixed header before the payload.
 pub const HEADER_LEN: usize = 28;
@@ -54,22 +63,53 @@ pub const fn fnv1a64(bytes: &[u8]) -> u64 {
 /// The schema hash stored in every version-1 header.
 pub const SCHEMA_HASH: u64 = fnv1a64(SCHEMA.as_bytes());
 
-/// The environment's tag in the payload (the order of [`EnvId::ALL`]).
+/// Canonical description of format version 3, byte for byte as `FORMAT.md` gives it: version
+/// 1's with the environment field a descriptor, Acrobot-v1's tag and the name rule.
+pub const SCHEMA_V3: &str = "gairl-model/3;\
+header:magic=GAIRLMDL,version:u16le=3,reserved:u16le=0,schema:u64le,payload_len:u32le,payload_crc32:u32le;\
+payload:env:enum{registered(tag:u8)=0,user(name:str<=64)=1},obs_dim:varint32,n_actions:varint32,\
+meta{algorithm:str<=64,trainer_version:str<=64,seed:varint64,iterations:varint64},\
+policy:option{hidden:(varint32,varint32),activation:u8,weights:bytes<f32le>},\
+reward:option{window:varint32,filters:(varint32,varint32),conv_activation:u8,hidden:varint32,\
+options:varint32,combine:u8,form:u8,weights:bytes<f32le>};\
+tags:env{cartpole-v0=0,cartpole-v1=1,mountaincar-v0=2,acrobot-v1=3},\
+activation{identity=0,tanh=1,relu=2,sigmoid=3},\
+combine{single=0,mixture=1,mixed-logit=2,top1=3},\
+form{d=0,d-minus-one=1,log-d=2,neg-log-one-minus-d=3};\
+name:user=[A-Za-z0-9._-]{1,64},not-a-registered-name-in-any-case;\
+layout:version-1";
+
+/// The schema hash stored in every version-3 header.
+pub const SCHEMA_V3_HASH: u64 = fnv1a64(SCHEMA_V3.as_bytes());
+
+/// The environment's tag in the payload (the order of [`EnvId::ALL`]); versions 1 and 2
+/// hold only the tags below [`V1_ENV_TAGS`].
 pub const fn env_tag(env: EnvId) -> u8 {
     match env {
         EnvId::CartPoleV0 => 0,
         EnvId::CartPoleV1 => 1,
         EnvId::MountainCarV0 => 2,
+        EnvId::AcrobotV1 => 3,
     }
 }
 
-/// Inverse of [`env_tag`].
+/// Inverse of [`env_tag`] (every registered tag, as version 3 reads them).
 pub const fn env_from_tag(tag: u8) -> Option<EnvId> {
     match tag {
         0 => Some(EnvId::CartPoleV0),
         1 => Some(EnvId::CartPoleV1),
         2 => Some(EnvId::MountainCarV0),
+        3 => Some(EnvId::AcrobotV1),
         _ => None,
+    }
+}
+
+/// [`env_from_tag`] as versions 1 and 2 read it: the tags below [`V1_ENV_TAGS`] only.
+pub const fn env_from_v1_tag(tag: u8) -> Option<EnvId> {
+    if tag < V1_ENV_TAGS {
+        env_from_tag(tag)
+    } else {
+        None
     }
 }
 
@@ -121,6 +161,9 @@ mod tests {
             assert_eq!(usize::from(env_tag(env)), i);
             assert_eq!(env_from_tag(env_tag(env)), Some(env));
         }
-        assert_eq!(env_from_tag(3), None);
+        assert_eq!(env_from_tag(4), None);
+        assert_eq!(env_from_v1_tag(3), None);
+        assert_eq!(env_from_v1_tag(2), Some(EnvId::MountainCarV0));
+        assert_ne!(SCHEMA_V3_HASH, SCHEMA_HASH);
     }
 }

@@ -20,10 +20,11 @@ impl<'de: 'a, 'a> Deserialize<'de> for Bytes<'a> {
     }
 }
 
-/// The whole payload.
+/// The whole payload; its `env` field is a tag (`u8`, version 1) or an [`EnvWire`]
+/// (version 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub(crate) struct Payload<'a> {
-    pub env: u8,
+pub(crate) struct Payload<'a, E = u8> {
+    pub env: E,
     pub obs_dim: u32,
     pub n_actions: u32,
     #[serde(borrow)]
@@ -32,6 +33,37 @@ pub(crate) struct Payload<'a> {
     pub policy: Option<PolicyWire<'a>>,
     #[serde(borrow)]
     pub reward: Option<RewardWire<'a>>,
+}
+
+/// Version 3's environment field: postcard's enum (variant index as a varint, then the
+/// variant's content).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub(crate) enum EnvWire<'a> {
+    /// A registered environment's tag.
+    Registered(u8),
+    /// A user environment's name.
+    User(&'a str),
+}
+
+/// The on-disk length of a payload's environment field, in canonical form.
+pub(crate) trait EnvField {
+    /// Bytes of the field's minimal encoding.
+    fn canonical_len(&self) -> usize;
+}
+
+impl EnvField for u8 {
+    fn canonical_len(&self) -> usize {
+        1
+    }
+}
+
+impl EnvField for EnvWire<'_> {
+    fn canonical_len(&self) -> usize {
+        match self {
+            EnvWire::Registered(_) => 1 + 1,
+            EnvWire::User(name) => 1 + bytes_len(name.len()),
+        }
+    }
 }
 
 /// Provenance.
@@ -83,10 +115,10 @@ const fn bytes_len(n: usize) -> usize {
 }
 
 /// The length of `p`'s canonical (minimal-varint) encoding.
-fn canonical_len(p: &Payload<'_>) -> usize {
+fn canonical_len<E: EnvField>(p: &Payload<'_, E>) -> usize {
     let v = |x: u32| varint_len(x as u64);
     let m = &p.meta;
-    let mut n = 1 + v(p.obs_dim) + v(p.n_actions);
+    let mut n = p.env.canonical_len() + v(p.obs_dim) + v(p.n_actions);
     n += bytes_len(m.algorithm.len()) + bytes_len(m.trainer_version.len());
     n += varint_len(m.seed) + varint_len(m.iterations);
     n += 2; // the two option tags
@@ -105,7 +137,7 @@ fn canonical_len(p: &Payload<'_>) -> usize {
 /// a one-byte tag), and a longer varint decodes to the same value, so the payload is
 /// canonical exactly when its length is the minimal one: no re-encoding needed (which
 /// linked postcard's serializer into every firmware).
-pub(crate) fn is_canonical(p: &Payload<'_>, payload: &[u8]) -> bool {
+pub(crate) fn is_canonical<E: EnvField>(p: &Payload<'_, E>, payload: &[u8]) -> bool {
     canonical_len(p) == payload.len()
 }
 
@@ -123,5 +155,20 @@ mod tests {
             assert_eq!(varint_len(v), n, "{v:#x}");
         }
         assert_eq!(bytes_len(300), 2 + 300);
+    }
+
+    #[test]
+    fn env_field_lengths_are_postcards() {
+        let mut buf = [0u8; 80];
+        let long = [b'x'; 70];
+        let long = core::str::from_utf8(&long).unwrap();
+        for e in [
+            EnvWire::Registered(3),
+            EnvWire::User("motor"),
+            EnvWire::User(long),
+        ] {
+            let n = postcard::to_slice(&e, &mut buf).unwrap().len();
+            assert_eq!(e.canonical_len(), n, "{e:?}");
+        }
     }
 }

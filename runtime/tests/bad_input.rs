@@ -6,7 +6,8 @@ use common::*;
 use gairl_core::env::EnvId;
 use gairl_runtime::{
     DecodeError, EvalError, HEADER_LEN, LoadError, PaperPolicyRunner, PaperRewardRunner,
-    PolicyRunner, RewardRunner, SCHEMA_HASH, Section, VERSION, encode, load,
+    PolicyRunner, RewardRunner, SCHEMA_HASH, SCHEMA_V3_HASH, Section, VERSION, VERSION_ENV, encode,
+    load,
 };
 
 /// `payload` edited by `f`, re-wrapped with a correct header: the error is then about the
@@ -47,6 +48,8 @@ fn every_flipped_bit_is_caught() {
             let e = load(&f).unwrap_err();
             match byte {
                 0..8 => assert_eq!(e, LoadError::BadMagic),
+                // Version 1 with bit 1 flipped is version 3, whose schema hash differs.
+                8 if bit == 1 => assert!(matches!(e, LoadError::SchemaMismatch { .. })),
                 8..10 => assert!(matches!(e, LoadError::UnsupportedVersion { .. })),
                 10..12 => assert!(matches!(e, LoadError::Reserved(_))),
                 12..20 => assert!(matches!(e, LoadError::SchemaMismatch { .. })),
@@ -74,17 +77,28 @@ fn wrong_magic() {
 
 #[test]
 fn newer_and_unknown_versions() {
-    for v in [0u16, 2, 3, u16::MAX] {
+    for v in [0u16, 2, 4, u16::MAX] {
         let mut f = tiny_file();
         f[8..10].copy_from_slice(&v.to_le_bytes());
         assert_eq!(
             load(&f).unwrap_err(),
             LoadError::UnsupportedVersion {
                 found: v,
-                supported: VERSION
+                supported: VERSION_ENV
             }
         );
     }
+    // A version-1 payload under a version-3 header: the hashes tell the layouts apart.
+    let mut f = tiny_file();
+    f[8..10].copy_from_slice(&VERSION_ENV.to_le_bytes());
+    assert_eq!(
+        load(&f).unwrap_err(),
+        LoadError::SchemaMismatch {
+            found: SCHEMA_HASH,
+            expected: SCHEMA_V3_HASH
+        }
+    );
+    assert_eq!(VERSION, 1);
 }
 
 #[test]

@@ -46,7 +46,7 @@ fn compare(spec: &ModelSpec, episodes: u64, sampled: bool) -> Totals {
         episodes: 0,
     };
     for seed in 0..episodes {
-        let mut env = Env::new(spec.env);
+        let mut env = Env::new(spec.env.id().unwrap());
         env.reset_seeded(seed);
         let mut obs = vec![0.0f32; d];
         env.observe(&mut obs).unwrap();
@@ -94,7 +94,7 @@ fn compare(spec: &ModelSpec, episodes: u64, sampled: bool) -> Totals {
 
 fn spec(env: EnvId, reward: RewardShape, seed: u64) -> ModelSpec {
     ModelSpec {
-        env,
+        env: env.into(),
         policy: Some(policy_spec(env, [100, 100], Activation::Tanh, seed)),
         reward: Some(reward_spec(reward, seed + 100)),
         meta: meta(),

@@ -16,7 +16,7 @@ use gairl_core::env::EnvId;
 use gairl_core::math::Activation;
 use gairl_core::reward::{Combine, RewardForm};
 use gairl_runtime::fuzzing::load_and_eval;
-use gairl_runtime::{ModelSpec, encode};
+use gairl_runtime::{HEADER_LEN, ModelEnvSpec, ModelSpec, encode};
 
 fn corpus_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/load_and_eval")
@@ -32,7 +32,7 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     let tiny = tiny_file();
     let env = EnvId::MountainCarV0;
     let mc = encode(&ModelSpec {
-        env,
+        env: env.into(),
         policy: Some(policy_spec(env, [2, 3], Activation::Identity, 5)),
         reward: None,
         meta: meta(),
@@ -43,14 +43,14 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     shape.disc.filters = [2, 2];
     shape.disc.hidden = 4;
     let cp_reward = encode(&ModelSpec {
-        env,
+        env: env.into(),
         policy: None,
         reward: Some(reward_spec(shape, 8)),
         meta: meta(),
     })
     .unwrap();
     let cp_policy = encode(&ModelSpec {
-        env,
+        env: env.into(),
         policy: Some(policy_spec(env, [8, 8], Activation::Relu, 9)),
         reward: None,
         meta: meta(),
@@ -62,7 +62,33 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     let mut s = tiny_spec();
     s.reward = Some(reward_spec(single, 10));
     let single = encode(&s).unwrap();
+    // Format version 3: a registered Acrobot model and a user environment's.
+    let env = EnvId::AcrobotV1;
+    let mut shape = reward_shape(env, 2, 2, Combine::MixedLogit, RewardForm::D);
+    shape.disc.filters = [2, 1];
+    shape.disc.hidden = 3;
+    let acrobot = encode(&ModelSpec {
+        env: env.into(),
+        policy: Some(policy_spec(env, [3, 3], Activation::Tanh, 11)),
+        reward: Some(reward_spec(shape, 12)),
+        meta: meta(),
+    })
+    .unwrap();
+    let mut user = tiny_spec();
+    user.env = ModelEnvSpec::User {
+        name: "cart-on-a-spring".into(),
+        obs_dim: 4,
+        n_actions: 2,
+    };
+    let user = encode(&user).unwrap();
     vec![
+        ("valid-acrobot-v3", input(0x1E, 9, &acrobot)),
+        ("valid-user-env-v3", input(0x1F, 10, &user)),
+        ("broken-user-env-name", {
+            let mut f = user.clone();
+            f[HEADER_LEN + 2] = b' ';
+            input(0x01, 11, &f)
+        }),
         ("valid-tiny-both", input(0x1E, 1, &tiny)),
         ("valid-tiny-both-fixheader", input(0x1F, 2, &tiny)),
         ("valid-mountaincar-policy", input(0x0E, 3, &mc)),

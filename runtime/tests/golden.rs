@@ -168,7 +168,7 @@ fn the_fixtures_cover_every_env_activation_combine_and_form() {
     let (mut envs, mut acts, mut combines, mut forms) = (vec![], vec![], vec![], vec![]);
     for (_, model, _) in FIXTURES {
         let m = gairl_runtime::load(model).unwrap();
-        envs.push(m.env());
+        envs.push(m.env_id().unwrap());
         if let Some(p) = m.policy() {
             acts.push(p.shape().activation);
         }

@@ -204,7 +204,7 @@ pub enum JobKind {
 #[serde(deny_unknown_fields)]
 pub struct BcJob {
     /// Environment.
-    pub env: String,
+    pub env: crate::env::EnvSetting,
     /// Demonstrations used, chosen at random with the seed.
     pub n_demos: usize,
     /// Evaluation episodes (greedy and sampled).
@@ -244,11 +244,10 @@ pub struct Job {
 impl Job {
     /// The environment.
     pub fn env(&self) -> EnvId {
-        let name = match &self.kind {
-            JobKind::Bc(b) => &b.env,
-            JobKind::Irl(c) => &c.env,
-        };
-        EnvId::parse(name).unwrap_or(EnvId::CartPoleV0)
+        match &self.kind {
+            JobKind::Bc(b) => b.env.id(),
+            JobKind::Irl(c) => c.env.id(),
+        }
     }
 
     /// Whether the `config.toml` text describes this job.

@@ -34,7 +34,10 @@ pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
     let Some(p) = &spec.policy else {
         bail!("a golden file needs a model with a policy")
     };
-    let env_id = spec.env;
+    let env_id = spec
+        .env
+        .id()
+        .ok_or_else(|| anyhow::anyhow!("a golden file needs a registered environment"))?;
     let d = env_id.obs_dim();
     let options = spec.reward.as_ref().map_or(0, |r| r.shape.options);
     let mut out = Vec::new();
@@ -117,7 +120,7 @@ pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
 /// behavioural cloning and the adversarial methods), trained in seconds.
 pub fn expert_config() -> ExpertConfig {
     ExpertConfig {
-        env: "cartpole-v0".into(),
+        env: EnvId::CartPoleV0.into(),
         seed: 1,
         iterations: 60,
         batch_steps: 4000,
@@ -129,7 +132,7 @@ pub fn expert_config() -> ExpertConfig {
 /// The three adversarial fixtures: (file stem, configuration).
 pub fn irl_configs() -> Vec<(&'static str, TrainConfig)> {
     let base = TrainConfig {
-        env: "cartpole-v0".into(),
+        env: EnvId::CartPoleV0.into(),
         seed: 7,
         iterations: 6,
         batch_steps: 1000,
@@ -180,7 +183,7 @@ pub fn irl_configs() -> Vec<(&'static str, TrainConfig)> {
 /// run from those of [`mountaincar_expert_config`]'s expert.
 pub fn coverage_configs() -> Vec<(&'static str, TrainConfig)> {
     let mut base = TrainConfig {
-        env: "cartpole-v0".into(),
+        env: EnvId::CartPoleV0.into(),
         seed: 13,
         iterations: 3,
         batch_steps: 1000,
@@ -215,7 +218,7 @@ pub fn coverage_configs() -> Vec<(&'static str, TrainConfig)> {
         (
             "cartpole-v1-gairl",
             TrainConfig {
-                env: "cartpole-v1".into(),
+                env: EnvId::CartPoleV1.into(),
                 window: 2,
                 ..base.clone()
             },
@@ -223,7 +226,7 @@ pub fn coverage_configs() -> Vec<(&'static str, TrainConfig)> {
         (
             "mountaincar-gairl",
             TrainConfig {
-                env: "mountaincar-v0".into(),
+                env: EnvId::MountainCarV0.into(),
                 window: 2,
                 reward_form: Some(RewardForm::DMinusOne),
                 batch_steps: 800,

@@ -117,13 +117,22 @@ pub fn run(a: QuantizeArgs) -> Result<()> {
         limits::MAX_EVAL_EPISODES,
     )?;
     let spec = model::load(&a.model)?;
+    let env = model::registered_env(&spec, &a.model)?;
+    if gairl_runtime::schema::env_tag(env) >= gairl_runtime::schema::V1_ENV_TAGS {
+        bail!(
+            "{}: the int8 format (version 2) holds cartpole-v0, cartpole-v1 and mountaincar-v0 \
+             models only, not {}",
+            a.model.display(),
+            env.name()
+        );
+    }
     let demos = Demos::load(&a.demos)?;
-    if demos.env != spec.env {
+    if demos.env != env {
         bail!(
             "{}: demonstrations of {}, the model is for {}",
             a.demos.display(),
             demos.env.name(),
-            spec.env.name()
+            env.name()
         );
     }
     let (bytes, report) =
@@ -174,7 +183,7 @@ fn print(r: &Report, out: &Path) {
 
 /// The int8 file and its report.
 pub fn quantize(spec: &ModelSpec, demos: &Demos, a: &QuantizeArgs) -> Result<(Vec<u8>, Report)> {
-    let env = spec.env;
+    let env = model::registered_env(spec, &a.model)?;
     let streams = Streams::new(a.seed);
     // Calibration: demonstration states, then the float policy's own.
     let mut states: Vec<f32> = demos
@@ -273,7 +282,7 @@ fn report(
     payload: &QPayload<'_>,
     file_len: usize,
 ) -> Result<Report> {
-    let env = spec.env;
+    let env = model::registered_env(spec, &a.model)?;
     let streams = Streams::new(a.seed);
     let mut policy = None;
     let mut policy_paths = Vec::new();

@@ -2,8 +2,8 @@
 //!
 //! [`Environment`] is what every caller steps; [`Task`] is the raw dynamics, which
 //! [`TimeLimit`] wraps into an [`Environment`] (action checking, the order "reset before
-//! step", truncation, seeded resets through [`Pcg64`]). [`CartPole`] and [`MountainCar`]
-//! are the raw float64 dynamics of the registered [`EnvId`]s, which [`Env`] builds.
+//! step", truncation, seeded resets through [`Pcg64`]). [`CartPole`], [`MountainCar`] and
+//! [`Acrobot`] are the raw float64 dynamics of the registered [`EnvId`]s, which [`Env`] builds.
 //! Observations are written into a caller's `&mut [f32]`, so nothing allocates.
 
 pub mod acrobot;
@@ -20,8 +20,8 @@ pub use mountaincar::{MountainCar, Push};
 pub use seeding::{Pcg64, SeedSequence};
 pub use time_limit::TimeLimit;
 
-/// Longest observation of any [`EnvId`] (CartPole's 4; Acrobot's 6 is not an `EnvId`).
-pub const MAX_OBS: usize = 4;
+/// Longest observation of any [`EnvId`] (Acrobot's 6).
+pub const MAX_OBS: usize = 6;
 
 /// A registered Gymnasium environment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -32,27 +32,37 @@ pub enum EnvId {
     CartPoleV1,
     /// `MountainCar-v0`: 200-step limit, solved at -110.
     MountainCarV0,
+    /// `Acrobot-v1`: 500-step limit, solved at -100.
+    AcrobotV1,
 }
 
 impl EnvId {
     /// Every environment, in declaration order.
-    pub const ALL: [EnvId; 3] = [EnvId::CartPoleV0, EnvId::CartPoleV1, EnvId::MountainCarV0];
+    pub const ALL: [EnvId; 4] = [
+        EnvId::CartPoleV0,
+        EnvId::CartPoleV1,
+        EnvId::MountainCarV0,
+        EnvId::AcrobotV1,
+    ];
 
-    /// gairl's lower-case name: `"cartpole-v0"`, `"cartpole-v1"` or `"mountaincar-v0"`.
+    /// gairl's lower-case name: `"cartpole-v0"`, `"cartpole-v1"`, `"mountaincar-v0"` or
+    /// `"acrobot-v1"`.
     pub fn name(&self) -> &'static str {
         match self {
             EnvId::CartPoleV0 => "cartpole-v0",
             EnvId::CartPoleV1 => "cartpole-v1",
             EnvId::MountainCarV0 => "mountaincar-v0",
+            EnvId::AcrobotV1 => "acrobot-v1",
         }
     }
 
-    /// Gymnasium's id: `"CartPole-v0"`, `"CartPole-v1"` or `"MountainCar-v0"`.
+    /// Gymnasium's id: `"CartPole-v0"`, `"CartPole-v1"`, `"MountainCar-v0"` or `"Acrobot-v1"`.
     pub fn gym_id(&self) -> &'static str {
         match self {
             EnvId::CartPoleV0 => "CartPole-v0",
             EnvId::CartPoleV1 => "CartPole-v1",
             EnvId::MountainCarV0 => "MountainCar-v0",
+            EnvId::AcrobotV1 => "Acrobot-v1",
         }
     }
 
@@ -64,11 +74,12 @@ impl EnvId {
             .find(|id| s.eq_ignore_ascii_case(id.name()))
     }
 
-    /// Length of the state and observation vectors (4 or 2).
+    /// Length of the observation vector (4, 2 or 6; Acrobot's float64 state has 4).
     pub fn obs_dim(&self) -> usize {
         match self {
             EnvId::CartPoleV0 | EnvId::CartPoleV1 => cartpole::OBS_DIM,
             EnvId::MountainCarV0 => mountaincar::OBS_DIM,
+            EnvId::AcrobotV1 => acrobot::OBS_DIM,
         }
     }
 
@@ -77,6 +88,7 @@ impl EnvId {
         match self {
             EnvId::CartPoleV0 | EnvId::CartPoleV1 => cartpole::N_ACTIONS,
             EnvId::MountainCarV0 => mountaincar::N_ACTIONS,
+            EnvId::AcrobotV1 => acrobot::N_ACTIONS,
         }
     }
 
@@ -86,6 +98,7 @@ impl EnvId {
             EnvId::CartPoleV0 => 200,
             EnvId::CartPoleV1 => 500,
             EnvId::MountainCarV0 => 200,
+            EnvId::AcrobotV1 => acrobot::MAX_EPISODE_STEPS,
         }
     }
 
@@ -95,6 +108,7 @@ impl EnvId {
             EnvId::CartPoleV0 => 195.0,
             EnvId::CartPoleV1 => 475.0,
             EnvId::MountainCarV0 => -110.0,
+            EnvId::AcrobotV1 => acrobot::REWARD_THRESHOLD,
         }
     }
 }
@@ -136,10 +150,12 @@ impl Default for Trig {
 }
 
 /// The dynamics of a registered environment, as one [`Task`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 enum Dynamics {
     CartPole(CartPole),
     MountainCar(MountainCar),
+    /// Acrobot carries its own [`Trig`]; its observation is not its state.
+    Acrobot(Acrobot),
 }
 
 /// A registered environment's dynamics with the trigonometry they call.
@@ -154,6 +170,7 @@ impl Task for Builtin {
         match self.dynamics {
             Dynamics::CartPole(_) => cartpole::OBS_DIM,
             Dynamics::MountainCar(_) => mountaincar::OBS_DIM,
+            Dynamics::Acrobot(_) => acrobot::OBS_DIM,
         }
     }
 
@@ -161,6 +178,7 @@ impl Task for Builtin {
         Space::Discrete(match self.dynamics {
             Dynamics::CartPole(_) => cartpole::N_ACTIONS,
             Dynamics::MountainCar(_) => mountaincar::N_ACTIONS,
+            Dynamics::Acrobot(_) => acrobot::N_ACTIONS,
         })
     }
 
@@ -168,6 +186,10 @@ impl Task for Builtin {
         self.dynamics = match self.dynamics {
             Dynamics::CartPole(_) => Dynamics::CartPole(CartPole::reset_with(sampler)),
             Dynamics::MountainCar(_) => Dynamics::MountainCar(MountainCar::reset_with(sampler)),
+            Dynamics::Acrobot(mut a) => {
+                Task::reset_with(&mut a, sampler);
+                Dynamics::Acrobot(a)
+            }
         };
     }
 
@@ -178,6 +200,7 @@ impl Task for Builtin {
             Action::Continuous(_) => return Err(EnvError::ActionKind),
         };
         let (reward, terminated) = match &mut self.dynamics {
+            Dynamics::Acrobot(a) => return Task::step(a, action),
             Dynamics::CartPole(cp) => (cartpole::REWARD, cp.step_with(index == 1, self.trig)),
             Dynamics::MountainCar(mc) => {
                 let push = Push::from_index(index).ok_or(EnvError::BadAction {
@@ -195,6 +218,9 @@ impl Task for Builtin {
     }
 
     fn observe(&self, obs_out: &mut [f32]) {
+        if let Dynamics::Acrobot(a) = &self.dynamics {
+            return a.observe(obs_out);
+        }
         for (o, &s) in obs_out.iter_mut().zip(self.state()) {
             // Round to nearest, as numpy's float64 -> float32 cast.
             *o = s as f32;
@@ -205,6 +231,7 @@ impl Task for Builtin {
         match &self.dynamics {
             Dynamics::CartPole(cp) => &cp.state,
             Dynamics::MountainCar(mc) => &mc.state,
+            Dynamics::Acrobot(a) => &a.state,
         }
     }
 
@@ -216,6 +243,7 @@ impl Task for Builtin {
         match &mut self.dynamics {
             Dynamics::CartPole(cp) => cp.state = state.try_into().map_err(|_| bad_len)?,
             Dynamics::MountainCar(mc) => mc.state = state.try_into().map_err(|_| bad_len)?,
+            Dynamics::Acrobot(a) => a.set_state(state)?,
         }
         Ok(())
     }
@@ -240,6 +268,7 @@ impl Env {
         let dynamics = match id {
             EnvId::CartPoleV0 | EnvId::CartPoleV1 => Dynamics::CartPole(CartPole::default()),
             EnvId::MountainCarV0 => Dynamics::MountainCar(MountainCar::default()),
+            EnvId::AcrobotV1 => Dynamics::Acrobot(Acrobot::new([0.0; acrobot::STATE_DIM], trig)),
         };
         let task = Builtin { dynamics, trig };
         Env {
@@ -331,6 +360,39 @@ mod tests {
         assert_eq!(EnvId::MountainCarV0.obs_dim(), 2);
         assert_eq!(EnvId::MountainCarV0.n_actions(), 3);
         assert!(EnvId::ALL.iter().all(|id| id.obs_dim() <= MAX_OBS));
+    }
+
+    fn same_bits(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    #[test]
+    fn registered_acrobot_is_the_acrobot_task() {
+        // Env(AcrobotV1) and Acrobot::v1 step in lockstep, bit for bit, through an episode.
+        let mut env = Env::new(EnvId::AcrobotV1);
+        let mut task = Acrobot::v1(Trig::LIBM);
+        env.reset_seeded(3);
+        task.reset_seeded(3);
+        let (mut a, mut b) = ([0.0f32; 6], [0.0f32; 6]);
+        assert_eq!(env.observe(&mut a), task.observe(&mut b));
+        for t in 0..500usize {
+            let action = Action::Discrete(if env.state()[3] > 0.0 { 2 } else { t % 3 });
+            let (sa, sb) = (env.step(action, &mut a), task.step(action, &mut b));
+            assert_eq!(sa, sb);
+            assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits));
+            assert!(same_bits(env.state(), task.state()));
+            if sa.unwrap().done() {
+                break;
+            }
+        }
+        assert_eq!(env.obs_dim(), MAX_OBS);
+        assert_eq!(
+            env.reset_to_state(&[0.0; 6]),
+            Err(EnvError::StateLen {
+                expected: 4,
+                got: 6
+            })
+        );
     }
 
     #[test]

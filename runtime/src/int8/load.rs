@@ -59,7 +59,7 @@ pub fn load(bytes: &[u8]) -> Result<QModel<'_>, QLoadError> {
     if !super::wire::is_canonical(&p, payload) {
         return Err(LoadError::NonCanonical.into());
     }
-    let env = crate::schema::env_from_tag(p.env).ok_or(LoadError::UnknownEnv(p.env))?;
+    let env = crate::schema::env_from_v1_tag(p.env).ok_or(LoadError::UnknownEnv(p.env))?;
     same_as_env("obs_dim", env.obs_dim(), p.obs_dim)?;
     same_as_env("n_actions", env.n_actions(), p.n_actions)?;
     let meta = meta(p.meta.as_v1())?;

@@ -78,7 +78,7 @@ pub fn tiny_spec() -> ModelSpec {
     shape.disc.filters = [1, 1];
     shape.disc.hidden = 2;
     ModelSpec {
-        env,
+        env: env.into(),
         policy: Some(policy_spec(env, [3, 2], Activation::Tanh, 1)),
         reward: Some(reward_spec(shape, 2)),
         meta: meta(),
@@ -97,6 +97,18 @@ pub fn payload(file: &[u8]) -> Vec<u8> {
 /// A file around `payload` with a correct header (length and CRC-32 recomputed).
 pub fn with_header(payload: &[u8]) -> Vec<u8> {
     let mut f = Header::for_payload(payload).unwrap().to_bytes().to_vec();
+    f.extend_from_slice(payload);
+    f
+}
+
+/// [`with_header`] for a version-3 payload.
+pub fn with_v3_header(payload: &[u8]) -> Vec<u8> {
+    let h = Header::for_payload_as(
+        payload,
+        gairl_runtime::VERSION_ENV,
+        gairl_runtime::SCHEMA_V3_HASH,
+    );
+    let mut f = h.unwrap().to_bytes().to_vec();
     f.extend_from_slice(payload);
     f
 }

@@ -51,8 +51,8 @@ impl Algo {
 pub struct TrainConfig {
     /// Method.
     pub algo: Algo,
-    /// Environment name.
-    pub env: String,
+    /// Environment (a registered one's name in the file).
+    pub env: crate::env::EnvSetting,
     /// Run seed.
     pub seed: u64,
     /// TRPO iterations.
@@ -99,7 +99,7 @@ impl Default for TrainConfig {
     fn default() -> Self {
         TrainConfig {
             algo: Algo::Gairl,
-            env: "cartpole-v0".into(),
+            env: EnvId::CartPoleV0.into(),
             seed: 1,
             iterations: 30,
             batch_steps: 4000,
@@ -126,7 +126,7 @@ impl Default for TrainConfig {
 impl TrainConfig {
     /// Parses the environment and checks every setting.
     pub fn validate(&self) -> Result<EnvId> {
-        let env = crate::env::parse(&self.env)?;
+        let env = self.env.id();
         if self.iterations == 0
             || self.batch_steps == 0
             || self.n_demos == 0
@@ -179,7 +179,9 @@ impl TrainConfig {
     /// The reward form in force.
     pub fn effective_form(&self, env: EnvId) -> RewardForm {
         self.reward_form.unwrap_or(match env {
-            EnvId::MountainCarV0 => RewardForm::DMinusOne,
+            // Tasks paying -1 per step until the goal: a reward below 0 keeps the policy
+            // from lingering (D >= 0 would pay it to keep the episode going).
+            EnvId::MountainCarV0 | EnvId::AcrobotV1 => RewardForm::DMinusOne,
             _ => RewardForm::D,
         })
     }

@@ -6,7 +6,7 @@ use crate::adversarial::schedule::{RewardDist, Schedule};
 use crate::data::rollout::{self, Actor, BatchSize, Path};
 use crate::grad::reward_loss::Diagnostics;
 use crate::rng::{Purpose, Streams};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use gairl_core::env::EnvId;
 
 /// What the discriminator updates of one iteration did.
@@ -35,7 +35,7 @@ pub(super) fn discriminator_phase(
     it: u64,
     streams: &Streams,
 ) -> Result<DiscPhase> {
-    let env = EnvId::parse(&config.env).context("environment")?;
+    let env = config.env.id();
     let phase = Phase {
         config,
         paths,

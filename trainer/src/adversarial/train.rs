@@ -165,7 +165,7 @@ impl<'a> Adversarial<'a> {
     fn finish(&self, state: &TrainState, train_time_s: f64) -> Result<TrainSummary> {
         let (config, out, env) = (self.config, self.out, self.env);
         let spec = model::ModelSpec {
-            env,
+            env: env.into(),
             policy: Some(model::PolicySpec {
                 shape: state.policy.shape,
                 weights: state.policy.params.clone(),

@@ -27,7 +27,7 @@ pub fn expert_config_from_bytes(
 ) -> Result<ExpertConfig> {
     // Parsing into the type first keeps its error messages (line, unknown key) for bad files.
     let file: ExpertConfig = config_from_bytes(bytes, path)?;
-    let Some(env) = EnvId::parse(env_flag.unwrap_or(&file.env)) else {
+    let Some(env) = env_flag.map_or(Some(file.env.id()), EnvId::parse) else {
         return Ok(file);
     };
     let user: toml::Table = config_from_bytes(bytes, path)?;
@@ -39,9 +39,9 @@ pub fn expert_config_from_bytes(
 /// `gairl expert`.
 #[derive(Args, Debug)]
 pub struct ExpertArgs {
-    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0. Settings not given default
-    /// to the environment's recipe (MountainCar: 200 iterations of 10000 steps, entropy
-    /// bonus 0.01).
+    /// Environment: cartpole-v0, cartpole-v1, mountaincar-v0 or acrobot-v1. Settings not
+    /// given default to the environment's recipe (MountainCar: 200 iterations of 10000
+    /// steps, entropy bonus 0.01; Acrobot: 100 iterations of 5000 steps).
     #[arg(long)]
     pub env: Option<String>,
     /// Run seed.
@@ -80,7 +80,7 @@ impl ExpertArgs {
         let file = read_expert_config(self.config.as_deref(), self.env.as_deref())?;
         let mut c = file.clone();
         if let Some(v) = &self.env {
-            c.env = v.clone();
+            c.env = crate::env::EnvSetting::parse(v)?;
         }
         if let Some(v) = self.seed {
             c.seed = v;

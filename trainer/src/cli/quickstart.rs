@@ -11,7 +11,7 @@ use std::path::PathBuf;
 /// `gairl quickstart`.
 #[derive(Args, Debug)]
 pub struct QuickstartArgs {
-    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0.
+    /// Environment: cartpole-v0, cartpole-v1, mountaincar-v0 or acrobot-v1.
     #[arg(long, default_value = "cartpole-v0")]
     pub env: String,
     /// Method.
@@ -63,7 +63,7 @@ pub fn quickstart(a: QuickstartArgs) -> Result<()> {
     );
     let train_cfg = crate::adversarial::TrainConfig {
         algo: a.algo,
-        env: env.name().into(),
+        env: env.into(),
         seed: a.seed,
         ..Default::default()
     };

@@ -16,7 +16,7 @@ pub struct TrainArgs {
     /// Method.
     #[arg(long, value_enum)]
     pub algo: Option<crate::adversarial::Algo>,
-    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0.
+    /// Environment: cartpole-v0, cartpole-v1, mountaincar-v0 or acrobot-v1.
     #[arg(long)]
     pub env: Option<String>,
     /// Expert demonstrations (.json or .npz); only their observations are used.
@@ -141,7 +141,9 @@ impl TrainArgs {
         let mut c = file.clone();
         let set = |to: &mut usize, v: Option<usize>| *to = v.unwrap_or(*to);
         c.algo = self.algo.unwrap_or(c.algo);
-        c.env = self.env.clone().unwrap_or(c.env);
+        if let Some(name) = &self.env {
+            c.env = crate::env::EnvSetting::parse(name)?;
+        }
         c.seed = self.seed.unwrap_or(c.seed);
         c.iterations = self.iterations.unwrap_or(c.iterations);
         set(&mut c.batch_steps, self.batch_steps);

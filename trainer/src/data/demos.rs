@@ -334,6 +334,7 @@ impl Demos {
             // Without a name, the observation size tells the task (and the lengths the limit).
             None => match d {
                 2 => EnvId::MountainCarV0,
+                6 => EnvId::AcrobotV1,
                 4 if lens.iter().any(|&l| l > 200) => EnvId::CartPoleV1,
                 4 => EnvId::CartPoleV0,
                 _ => bail!(
@@ -417,9 +418,10 @@ impl Demos {
                 obs: ep_obs,
                 actions: ep_acts,
                 // Without stored returns, the dynamics' reward per step gives them.
-                ret: returns
-                    .as_ref()
-                    .map_or(l as f64 * env_step_reward(env), |r| r[k]),
+                ret: returns.as_ref().map_or_else(
+                    || imported_return(env, l, terminated.as_ref().is_some_and(|t| t[k])),
+                    |r| r[k],
+                ),
                 terminated: terminated.as_ref().is_some_and(|t| t[k]),
             });
             o += l + 1;
@@ -490,12 +492,23 @@ impl Demos {
     }
 }
 
-/// The reward every step of `env` pays (both tasks pay a constant per step).
+/// The reward every step of `env` pays, but Acrobot's step that reaches the goal (0).
 fn env_step_reward(env: EnvId) -> f64 {
     match env {
         EnvId::MountainCarV0 => gairl_core::env::mountaincar::REWARD,
+        EnvId::AcrobotV1 => gairl_core::env::acrobot::REWARD,
         _ => gairl_core::env::cartpole::REWARD,
     }
+}
+
+/// The return of an imported episode of `len` steps without stored returns.
+fn imported_return(env: EnvId, len: usize, terminated: bool) -> f64 {
+    let paid_steps = if env == EnvId::AcrobotV1 && terminated {
+        len.saturating_sub(1)
+    } else {
+        len
+    };
+    paid_steps as f64 * env_step_reward(env)
 }
 
 /// A string stored as a uint8 array of its UTF-8 bytes (shape `[len]`).

@@ -206,7 +206,7 @@ impl Scale {
         let t = self.task(env);
         let mut c = TrainConfig {
             algo,
-            env: env.name().into(),
+            env: env.into(),
             seed,
             iterations: t.iterations,
             batch_steps: t.batch_steps,
@@ -221,7 +221,7 @@ impl Scale {
     fn bc(&self, env: EnvId, seed: u64) -> BcJob {
         let t = self.task(env);
         BcJob {
-            env: env.name().into(),
+            env: env.into(),
             n_demos: t.n_demos,
             eval_episodes: t.eval_episodes,
             bc: BcConfig {

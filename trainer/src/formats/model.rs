@@ -4,7 +4,7 @@ use crate::formats::fsio;
 use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
 use gairl_core::policy::PolicyShape;
-pub use gairl_runtime::{MetaSpec, ModelSpec, PolicySpec, RewardSpec};
+pub use gairl_runtime::{MetaSpec, ModelEnvSpec, ModelSpec, PolicySpec, RewardSpec};
 use std::io::Read;
 use std::path::Path;
 
@@ -37,7 +37,7 @@ pub fn save_policy(
     meta: MetaSpec,
 ) -> Result<()> {
     let spec = ModelSpec {
-        env,
+        env: env.into(),
         policy: Some(PolicySpec {
             shape,
             weights: weights.to_vec(),
@@ -75,6 +75,25 @@ pub fn load(path: &Path) -> Result<ModelSpec> {
     Ok(model.to_spec())
 }
 
+/// The registered environment a loaded model was trained on. A user environment's model
+/// (format version 3) is refused: the CLI steps registered environments only, a user's
+/// dynamics live in the user's crate.
+pub fn registered_env(spec: &ModelSpec, path: &Path) -> Result<EnvId> {
+    match &spec.env {
+        ModelEnvSpec::Registered(id) => Ok(*id),
+        ModelEnvSpec::User {
+            name,
+            obs_dim,
+            n_actions,
+        } => bail!(
+            "{}: the model is for the user environment '{name}' ({obs_dim} observation values, \
+             {n_actions} actions), not a registered one; run it through the library with \
+             that environment",
+            path.display()
+        ),
+    }
+}
+
 /// Whether a policy trained in `trained` may act in `env`: only where the dynamics are the
 /// same. CartPole-v0 and v1 share observations, actions and physics and differ only in the
 /// time limit (200 or 500 steps), so a v0 policy acting in v1 is a fair question (does it
@@ -89,12 +108,13 @@ pub fn same_dynamics(trained: EnvId, env: EnvId) -> bool {
 /// `env` if given (refused unless [`same_dynamics`]), else the model's.
 pub fn load_policy(path: &Path, env: Option<EnvId>) -> Result<(EnvId, PolicySpec)> {
     let spec = load(path)?;
-    let env = env.unwrap_or(spec.env);
-    if !same_dynamics(spec.env, env) {
+    let trained = registered_env(&spec, path)?;
+    let env = env.unwrap_or(trained);
+    if !same_dynamics(trained, env) {
         bail!(
             "{}: a policy for {} cannot act in {}",
             path.display(),
-            spec.env.name(),
+            trained.name(),
             env.name()
         );
     }

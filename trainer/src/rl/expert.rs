@@ -39,8 +39,8 @@ pub enum Shaping {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExpertConfig {
-    /// Environment name (`cartpole-v0`, `cartpole-v1`, `mountaincar-v0`).
-    pub env: String,
+    /// Environment name (`cartpole-v0`, `cartpole-v1`, `mountaincar-v0`, `acrobot-v1`).
+    pub env: crate::env::EnvSetting,
     /// Run seed.
     pub seed: u64,
     /// TRPO iterations.
@@ -74,7 +74,7 @@ pub enum Keep {
 impl Default for ExpertConfig {
     fn default() -> Self {
         ExpertConfig {
-            env: "cartpole-v0".into(),
+            env: EnvId::CartPoleV0.into(),
             seed: 1,
             iterations: 60,
             batch_steps: 4000,
@@ -87,25 +87,34 @@ impl Default for ExpertConfig {
 }
 
 impl ExpertConfig {
-    /// The defaults for `env`: [`ExpertConfig::default`] on CartPole; on MountainCar the
+    /// The defaults for `env`: [`ExpertConfig::default`] on CartPole; on Acrobot 100
+    /// iterations of 5000 steps (measured in RESULTS.md); on MountainCar the
     /// recipe that reached the goal on seeds 1-5 (200 iterations of 10000 steps and an
     /// entropy bonus of 0.01; without the bonus seed 3 never found the goal).
     pub fn for_env(env: EnvId) -> ExpertConfig {
         let mut c = ExpertConfig {
-            env: env.name().into(),
+            env: env.into(),
             ..ExpertConfig::default()
         };
-        if env == EnvId::MountainCarV0 {
-            c.iterations = 200;
-            c.batch_steps = 10_000;
-            c.policy.trpo.entropy_coef = 0.01;
+        match env {
+            EnvId::MountainCarV0 => {
+                c.iterations = 200;
+                c.batch_steps = 10_000;
+                c.policy.trpo.entropy_coef = 0.01;
+            }
+            // Episodes of up to 500 steps: batches of at least 10 of them.
+            EnvId::AcrobotV1 => {
+                c.iterations = 100;
+                c.batch_steps = 5_000;
+            }
+            EnvId::CartPoleV0 | EnvId::CartPoleV1 => {}
         }
         c
     }
 
     /// Parses the environment and checks every setting.
     pub fn validate(&self) -> Result<EnvId> {
-        let env = crate::env::parse(&self.env)?;
+        let env = self.env.id();
         if self.iterations == 0 {
             bail!("iterations must be at least 1");
         }
@@ -115,10 +124,13 @@ impl ExpertConfig {
         if self.eval_episodes == 0 {
             bail!("eval_episodes must be at least 1");
         }
-        if let Some(Shaping::Energy { scale }) = self.shaping
-            && !scale.is_finite()
-        {
-            bail!("shaping.scale must be finite");
+        if let Some(Shaping::Energy { scale }) = self.shaping {
+            if !scale.is_finite() {
+                bail!("shaping.scale must be finite");
+            }
+            if env != EnvId::MountainCarV0 {
+                bail!("energy shaping is MountainCar's; {} has none", env.name());
+            }
         }
         self.policy.validate().map_err(anyhow::Error::msg)?;
         limits::check_count(
