@@ -41,16 +41,17 @@ pub fn expert_config_from_bytes(
 pub struct ExpertArgs {
     /// Environment: cartpole-v0, cartpole-v1, mountaincar-v0 or acrobot-v1. Settings not
     /// given default to the environment's recipe (MountainCar: 200 iterations of 10000
-    /// steps, entropy bonus 0.01; Acrobot: 100 iterations of 5000 steps).
+    /// steps, entropy bonus 0.01; Acrobot: 200 iterations of 5000 steps).
     #[arg(long)]
     pub env: Option<String>,
     /// Run seed.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// TRPO iterations (default 60; 200 on MountainCar).
+    /// TRPO iterations (default 60; 200 on MountainCar and Acrobot).
     #[arg(long)]
     pub iterations: Option<u64>,
-    /// Minimum steps per batch, whole episodes (default 4000; 10000 on MountainCar). A
+    /// Minimum steps per batch, whole episodes (default 4000; 10000 on MountainCar, 5000 on
+    /// Acrobot). A
     /// batch must fit a 4 GiB memory budget: about 870000 steps with the default network.
     #[arg(long)]
     pub batch_steps: Option<usize>,

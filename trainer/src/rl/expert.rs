@@ -87,7 +87,7 @@ impl Default for ExpertConfig {
 }
 
 impl ExpertConfig {
-    /// The defaults for `env`: [`ExpertConfig::default`] on CartPole; on Acrobot 100
+    /// The defaults for `env`: [`ExpertConfig::default`] on CartPole; on Acrobot 200
     /// iterations of 5000 steps (measured in RESULTS.md); on MountainCar the
     /// recipe that reached the goal on seeds 1-5 (200 iterations of 10000 steps and an
     /// entropy bonus of 0.01; without the bonus seed 3 never found the goal).
@@ -102,9 +102,10 @@ impl ExpertConfig {
                 c.batch_steps = 10_000;
                 c.policy.trpo.entropy_coef = 0.01;
             }
-            // Episodes of up to 500 steps: batches of at least 10 of them.
+            // Episodes of up to 500 steps: batches of at least 10 of them. Seed 1: -91.1
+            // after 100 iterations, -86.6 after 200 (RESULTS.md).
             EnvId::AcrobotV1 => {
-                c.iterations = 100;
+                c.iterations = 200;
                 c.batch_steps = 5_000;
             }
             EnvId::CartPoleV0 | EnvId::CartPoleV1 => {}
