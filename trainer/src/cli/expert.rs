@@ -51,8 +51,8 @@ pub struct ExpertArgs {
     #[arg(long)]
     pub iterations: Option<u64>,
     /// Minimum steps per batch, whole episodes (default 4000; 10000 on MountainCar, 5000 on
-    /// Acrobot). A
-    /// batch must fit a 4 GiB memory budget: about 870000 steps with the default network.
+    /// Acrobot). A batch must fit a 4 GiB memory budget: about 870000 steps with the
+    /// default network.
     #[arg(long)]
     pub batch_steps: Option<usize>,
     /// Episodes of the final evaluation (at most 1000000).
