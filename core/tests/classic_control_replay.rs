@@ -349,5 +349,14 @@ fn constants_and_spec_match_meta_json() {
         spec["reward_threshold"].as_f64(),
         Some(acrobot::REWARD_THRESHOLD)
     );
+    // The registered id is the same task with the same spec.
+    let id = gairl_core::env::EnvId::AcrobotV1;
+    assert_eq!(id.gym_id(), "Acrobot-v1");
+    assert_eq!(id.max_episode_steps(), acrobot::MAX_EPISODE_STEPS);
+    assert_eq!(id.reward_threshold(), acrobot::REWARD_THRESHOLD);
+    assert_eq!(
+        (id.obs_dim(), id.n_actions()),
+        (acrobot::OBS_DIM, acrobot::N_ACTIONS)
+    );
     assert_eq!(meta["gymnasium"], "1.4.0");
 }
