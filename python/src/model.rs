@@ -45,7 +45,12 @@ fn decode(w: LeBytes<'_>) -> Arc<[f32]> {
 fn parse(py: Python<'_>, bytes: Vec<u8>, source: &str) -> PyResult<Model> {
     let m = gairl_runtime::load(&bytes)
         .map_err(|e| PyValueError::new_err(format!("{source}: not a valid gairl model: {e}")))?;
-    let env = m.env();
+    let env = m.env_id().ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "{source}: the model is for the user environment '{}', not a registered one",
+            m.env().name()
+        ))
+    })?;
     let policy = match m.policy() {
         Some(p) => Some(Py::new(
             py,

@@ -172,7 +172,7 @@ pub fn train_expert<'py>(
 ) -> PyResult<String> {
     let id = env_id(env)?;
     let mut c: ExpertConfig = overlay(&ExpertConfig::for_env(id), config)?;
-    c.env = id.name().to_string();
+    c.env = id.into();
     c.seed = seed;
     c.validate()
         .map_err(|e| value_err(format!("config: {e}")))?;
@@ -187,13 +187,16 @@ pub fn train_expert<'py>(
 fn demos_of(env: EnvId, episodes: Vec<DemoIn>) -> PyResult<Demos> {
     let reward = match env {
         EnvId::MountainCarV0 => mountaincar::REWARD,
+        EnvId::AcrobotV1 => gairl_core::env::acrobot::REWARD,
         EnvId::CartPoleV0 | EnvId::CartPoleV1 => cartpole::REWARD,
     };
     let episodes = episodes
         .into_iter()
         .map(|(obs, actions, terminated)| DemoEpisode {
-            // Every step of these tasks earns the same reward.
-            ret: actions.len() as f64 * reward,
+            // Every step earns the same reward, but Acrobot's step reaching the goal (0).
+            ret: (actions.len()).saturating_sub(usize::from(terminated && env == EnvId::AcrobotV1))
+                as f64
+                * reward,
             obs,
             actions,
             terminated,
@@ -233,7 +236,7 @@ pub fn train_irl<'py>(
     let algo_toml = format!("algo = {:?}\n", algo.to_ascii_lowercase());
     let mut c: TrainConfig = overlay(&TrainConfig::default(), &(algo_toml + config))
         .map_err(|e| value_err(format!("{e} (algo: gairl, mixgan or optiongan)")))?;
-    c.env = id.name().to_string();
+    c.env = id.into();
     c.seed = seed;
     c.validate()
         .map_err(|e| value_err(format!("config: {e}")))?;

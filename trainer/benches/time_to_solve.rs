@@ -49,7 +49,7 @@ fn v1_expert(dir: &Path) -> Result<PathBuf> {
             dir.display()
         );
         let c = ExpertConfig {
-            env: "cartpole-v1".into(),
+            env: gairl_core::env::EnvId::CartPoleV1.into(),
             iterations: 100,
             ..ExpertConfig::default()
         };
@@ -103,7 +103,7 @@ fn main() -> Result<()> {
         for seed in 1..=seeds {
             let c = TrainConfig {
                 algo,
-                env: env.name().into(),
+                env: env.into(),
                 seed,
                 iterations,
                 n_demos,

@@ -216,7 +216,7 @@ fn expert_checkpoint(baseline: BaselineKind) -> Checkpoint<ExpertConfig, ExpertS
 fn train_checkpoint(algo: Algo) -> Checkpoint<TrainConfig, TrainState> {
     let config = TrainConfig {
         algo,
-        env: "mountaincar-v0".into(),
+        env: EnvId::MountainCarV0.into(),
         n_demos: 2,
         window: 2,
         options: 2,
