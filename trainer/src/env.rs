@@ -44,6 +44,15 @@ impl From<EnvId> for EnvSetting {
     }
 }
 
+/// For flags (clap parses through it): the error lists the names.
+impl std::str::FromStr for EnvSetting {
+    type Err = String;
+
+    fn from_str(name: &str) -> std::result::Result<Self, String> {
+        EnvSetting::parse(name).map_err(|e| e.to_string())
+    }
+}
+
 impl std::fmt::Display for EnvSetting {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.spelling)

@@ -177,7 +177,7 @@ impl TrainConfig {
     }
 
     /// The reward form in force.
-    pub fn effective_form(&self, env: EnvId) -> RewardForm {
+    pub(crate) fn effective_form(&self, env: EnvId) -> RewardForm {
         self.reward_form.unwrap_or(match env {
             // Tasks paying -1 per step until the goal: a reward below 0 keeps the policy
             // from lingering (D >= 0 would pay it to keep the episode going).
