@@ -34,7 +34,10 @@ pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
     let Some(p) = &spec.policy else {
         bail!("a golden file needs a model with a policy")
     };
-    let env_id = spec.env;
+    let env_id = spec
+        .env
+        .id()
+        .ok_or_else(|| anyhow::anyhow!("a golden file needs a registered environment"))?;
     let options = spec.reward.as_ref().map_or(0, |r| r.shape.options);
     let mut out = Vec::new();
     out.extend_from_slice(GOLDEN_MAGIC);
@@ -55,7 +58,7 @@ pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
     };
     for k in 0..episodes {
         let mut rng = streams.get(Purpose::Eval, 0, k as u64);
-        golden_episode(spec, p, &mut rng, &mut scratch, &mut out)?;
+        golden_episode(spec, env_id, p, &mut rng, &mut scratch, &mut out)?;
     }
     Ok(out)
 }
@@ -70,13 +73,14 @@ struct GoldenScratch {
 /// per observation (the policy's outputs and, with a reward model, the reward's).
 fn golden_episode(
     spec: &ModelSpec,
+    env_id: EnvId,
     p: &model::PolicySpec,
     rng: &mut crate::rng::Rng32,
     scratch: &mut GoldenScratch,
     out: &mut Vec<u8>,
 ) -> Result<()> {
-    let d = spec.env.obs_dim();
-    let mut env = Env::new(spec.env);
+    let d = env_id.obs_dim();
+    let mut env = Env::new(env_id);
     env.reset_with(&mut || rng.uniform_f64());
     let state: Vec<f64> = env.state().to_vec();
     let mut obs = vec![0.0f32; d];
@@ -154,7 +158,7 @@ fn golden_policy_record(
 /// behavioural cloning and the adversarial methods), trained in seconds.
 pub(crate) fn expert_config() -> ExpertConfig {
     ExpertConfig {
-        env: "cartpole-v0".into(),
+        env: EnvId::CartPoleV0.into(),
         seed: 1,
         iterations: 60,
         batch_steps: 4000,
@@ -166,7 +170,7 @@ pub(crate) fn expert_config() -> ExpertConfig {
 /// The three adversarial fixtures: (file stem, configuration).
 pub(crate) fn irl_configs() -> Vec<(&'static str, TrainConfig)> {
     let base = TrainConfig {
-        env: "cartpole-v0".into(),
+        env: EnvId::CartPoleV0.into(),
         seed: 7,
         iterations: 6,
         batch_steps: 1000,
@@ -217,7 +221,7 @@ pub(crate) fn irl_configs() -> Vec<(&'static str, TrainConfig)> {
 /// run from those of [`mountaincar_expert_config`]'s expert.
 pub(crate) fn coverage_configs() -> Vec<(&'static str, TrainConfig)> {
     let mut base = TrainConfig {
-        env: "cartpole-v0".into(),
+        env: EnvId::CartPoleV0.into(),
         seed: 13,
         iterations: 3,
         batch_steps: 1000,
@@ -252,7 +256,7 @@ pub(crate) fn coverage_configs() -> Vec<(&'static str, TrainConfig)> {
         (
             "cartpole-v1-gairl",
             TrainConfig {
-                env: "cartpole-v1".into(),
+                env: EnvId::CartPoleV1.into(),
                 window: 2,
                 ..base.clone()
             },
@@ -260,7 +264,7 @@ pub(crate) fn coverage_configs() -> Vec<(&'static str, TrainConfig)> {
         (
             "mountaincar-gairl",
             TrainConfig {
-                env: "mountaincar-v0".into(),
+                env: EnvId::MountainCarV0.into(),
                 window: 2,
                 reward_form: Some(RewardForm::DMinusOne),
                 batch_steps: 800,

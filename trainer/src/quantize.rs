@@ -77,7 +77,7 @@ pub struct Report {
 
 /// The int8 file and its report.
 pub fn quantize(spec: &ModelSpec, demos: &Demos, a: &Settings) -> Result<(Vec<u8>, Report)> {
-    let env = spec.env;
+    let env = model::registered_env(spec, std::path::Path::new(&a.model))?;
     let streams = Streams::new(a.seed);
     // Calibration: demonstration states, then the float policy's own.
     let mut states: Vec<f32> = demos
@@ -176,7 +176,7 @@ fn report(
     payload: &QPayload<'_>,
     file_len: usize,
 ) -> Result<Report> {
-    let env = spec.env;
+    let env = model::registered_env(spec, std::path::Path::new(&a.model))?;
     let streams = Streams::new(a.seed);
     let mut policy = None;
     let mut policy_paths = Vec::new();

@@ -29,7 +29,7 @@ pub fn expert_config_from_bytes(
 ) -> Result<ExpertConfig> {
     // Parsing into the type first keeps its error messages (line, unknown key) for bad files.
     let file: ExpertConfig = config_from_bytes(bytes, path)?;
-    let Some(env) = EnvId::parse(env_flag.unwrap_or(&file.env)) else {
+    let Some(env) = env_flag.map_or(Some(file.env.id()), EnvId::parse) else {
         return Ok(file);
     };
     let user: toml::Table = config_from_bytes(bytes, path)?;
@@ -57,7 +57,10 @@ impl ExpertArgs {
     /// The resolved configuration.
     pub fn config(&self) -> Result<ExpertConfig> {
         let path = self.run.config.as_deref();
-        let file = read_expert_config(path, self.run.env.as_deref())?;
+        let file = read_expert_config(
+            path,
+            self.run.env.as_ref().map(crate::env::EnvSetting::as_str),
+        )?;
         let mut c = file.clone();
         self.overlay(&mut c);
         validated(&c, path.map(|p| (p, &file)), ExpertConfig::validate)?;

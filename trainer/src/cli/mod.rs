@@ -274,7 +274,7 @@ mod tests {
         ends("importance", format!("{:?}", d.loss.importance_weight));
         ends("entropy_coef", format!("{:?}", d.policy.trpo.entropy_coef));
         ends("schedule", "fixed".into());
-        ends("env", d.env.clone());
+        ends("env", d.env.to_string());
         let mc = flags::shown(&d.effective_form(EnvId::MountainCarV0)).unwrap();
         let cp = flags::shown(&d.effective_form(EnvId::CartPoleV0)).unwrap();
         ends("reward_form", format!("{cp}; mountaincar-v0: {mc}"));

@@ -61,13 +61,22 @@ pub fn quantize(a: QuantizeArgs) -> Result<()> {
         limits::MAX_EVAL_EPISODES,
     )?;
     let spec = model::load(&a.model)?;
+    let env = model::registered_env(&spec, &a.model)?;
+    if gairl_runtime::schema::env_tag(env) >= gairl_runtime::schema::V1_ENV_TAGS {
+        bail!(
+            "{}: the int8 format (version 2) holds cartpole-v0, cartpole-v1 and mountaincar-v0 \
+             models only, not {}",
+            a.model.display(),
+            env.name()
+        );
+    }
     let demos = Demos::load(&a.demos)?;
-    if demos.env != spec.env {
+    if demos.env != env {
         bail!(
             "{}: demonstrations of {}, the model is for {}",
             a.demos.display(),
             demos.env.name(),
-            spec.env.name()
+            env.name()
         );
     }
     let settings = Settings {

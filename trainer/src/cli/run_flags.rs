@@ -10,10 +10,10 @@ use std::path::PathBuf;
 /// Flags of every TRPO run (`#[command(flatten)]` into a command's arguments).
 #[derive(Args, Debug)]
 pub struct RunFlags {
-    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0 (defaults that depend on it
-    /// say so).
+    /// Environment: cartpole-v0, cartpole-v1, mountaincar-v0 or acrobot-v1 (defaults that
+    /// depend on it say so).
     #[arg(long)]
-    pub env: Option<String>,
+    pub env: Option<crate::env::EnvSetting>,
     /// Run seed.
     #[arg(long)]
     pub seed: Option<u64>,
