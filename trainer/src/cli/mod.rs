@@ -275,23 +275,31 @@ mod tests {
         ends("entropy_coef", format!("{:?}", d.policy.trpo.entropy_coef));
         ends("schedule", "fixed".into());
         ends("env", d.env.to_string());
-        let mc = flags::shown(&d.effective_form(EnvId::MountainCarV0)).unwrap();
+        // The default, then each environment whose form differs from it, in `EnvId::ALL` order.
         let cp = flags::shown(&d.effective_form(EnvId::CartPoleV0)).unwrap();
-        ends("reward_form", format!("{cp}; mountaincar-v0: {mc}"));
+        let mut want = cp.clone();
+        for id in EnvId::ALL {
+            let form = flags::shown(&d.effective_form(id)).unwrap();
+            if form != cp {
+                want += &format!("; {}: {form}", id.name());
+            }
+        }
+        ends("reward_form", want);
     }
 
-    /// `gairl expert --help` shows the default recipe and MountainCar's where it differs.
+    /// `gairl expert --help` shows the default recipe and each environment's where it differs.
     #[test]
     fn expert_help_shows_each_environments_recipe() {
-        let (d, mc) = (
-            ExpertConfig::default(),
-            ExpertConfig::for_env(EnvId::MountainCarV0),
-        );
+        let d = ExpertConfig::default();
         let it = help("expert", "iterations");
-        let want = format!(
-            "[default: {}; mountaincar-v0: {}]",
-            d.iterations, mc.iterations
-        );
+        let mut want = format!("[default: {}", d.iterations);
+        for id in EnvId::ALL {
+            let n = ExpertConfig::for_env(id).iterations;
+            if n != d.iterations {
+                want += &format!("; {}: {n}", id.name());
+            }
+        }
+        want += "]";
         assert!(it.ends_with(&want), "{it}");
         let seed = help("expert", "seed");
         assert!(seed.ends_with(&format!("[default: {}]", d.seed)), "{seed}");
