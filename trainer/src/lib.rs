@@ -11,7 +11,8 @@
 //!
 //! * **Foundations.** [`rng`]: every random draw comes from a [`rng::Streams`] stream named
 //!   by what it is for (seed, purpose, iteration, index). [`par`]: every parallel
-//!   reduction fixes the order of its sums whatever the thread count. [`limits`]: the
+//!   reduction fixes the order of its sums whatever the thread count. [`timing`]: wall
+//!   seconds per part of an iteration. [`limits`]: the
 //!   memory and size budgets checked before anything runs. [`env`](mod@env): environments by
 //!   name.
 //! * **Gradients** ([`grad`]): hand-written backward passes of the core's policy,
@@ -54,3 +55,4 @@ pub mod quantize;
 pub mod rl;
 pub mod rng;
 pub mod run;
+pub mod timing;

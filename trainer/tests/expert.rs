@@ -74,6 +74,7 @@ fn interrupted_and_resumed_equals_uninterrupted() {
                 v["elapsed_s"] = 0.into();
                 for row in v["state"]["log"].as_array_mut().unwrap() {
                     row["wall_time_s"] = 0.into();
+                    row["time"] = 0.into();
                 }
                 serde_json::to_vec(&v).unwrap()
             } else {

@@ -93,6 +93,10 @@ pub struct TrainConfig {
     pub policy: PolicyConfig,
     /// Episodes of the final evaluation.
     pub eval_episodes: usize,
+    /// Stop after the first iteration whose batch mean true return reaches this (none: run
+    /// every iteration); see [`crate::run::target`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<f64>,
 }
 
 impl Default for TrainConfig {
@@ -119,6 +123,7 @@ impl Default for TrainConfig {
             oversample: false,
             policy: PolicyConfig::default(),
             eval_episodes: 20,
+            target: None,
         }
     }
 }
@@ -161,6 +166,7 @@ impl TrainConfig {
         }
         self.schedule.validate().map_err(anyhow::Error::msg)?;
         self.policy.validate().map_err(anyhow::Error::msg)?;
+        crate::run::target::validate(self.target).map_err(anyhow::Error::msg)?;
         self.reward_shape(env)
             .validate()
             .map_err(|e| anyhow::anyhow!("reward model: {e}"))?;

@@ -2,6 +2,7 @@
 
 use crate::formats::fsio;
 use crate::formats::plot;
+use crate::timing::IterTimes;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -49,6 +50,10 @@ pub struct TrainLogRow {
     pub entropy: f64,
     /// Wall time since the start, in seconds.
     pub wall_time_s: f64,
+    /// Seconds per part of the iteration (wall times, excluded from determinism checks;
+    /// absent in older logs).
+    #[serde(default)]
+    pub time: IterTimes,
 }
 
 /// A CSV cell: the number, or empty.
@@ -87,6 +92,7 @@ fn log_text(log: &[TrainLogRow]) -> Result<(String, String)> {
     for k in 0..omega {
         let _ = write!(csv, ",gate_{k}");
     }
+    csv.push_str(IterTimes::CSV_HEADER);
     csv.push('\n');
     let mut jsonl = String::new();
     for r in log {
@@ -115,6 +121,7 @@ fn log_text(log: &[TrainLogRow]) -> Result<(String, String)> {
         for g in &r.gate_load {
             let _ = write!(csv, ",{g}");
         }
+        csv.push_str(&r.time.csv_cells());
         csv.push('\n');
         jsonl.push_str(&serde_json::to_string(r)?);
         jsonl.push('\n');

@@ -11,7 +11,9 @@ use crate::formats::fsio;
 use crate::formats::model;
 use crate::rl::pg::{PolicyConfig, PolicyLearner};
 use crate::rng::{Purpose, Streams};
+use crate::run::target::TargetStop;
 use crate::run::{self, driver};
+use crate::timing::{IterTimes, Laps, RunTimes};
 use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
 use serde::{Deserialize, Serialize};
@@ -91,6 +93,15 @@ pub struct TrainSummary {
     pub train_time_s: f64,
     /// Demonstrations used (indices into the file).
     pub demo_indices: Vec<usize>,
+    /// Iterations run (absent in older summaries).
+    #[serde(default)]
+    pub iterations: u64,
+    /// Seconds per part of the run (wall times; absent in older summaries).
+    #[serde(default)]
+    pub time: RunTimes,
+    /// Where the run stopped for its target, if it had one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<TargetStop>,
 }
 
 /// Trains a reward and a policy from `demos` into `out`.
@@ -113,7 +124,7 @@ pub fn run_until(
 ) -> Result<TrainSummary> {
     let method = Adversarial::new(out, config, demos)?;
     let trained = driver::train(out, &method, resume, stop_after)?;
-    method.finish(&trained.state, trained.train_time_s)
+    method.finish(&trained.state, trained.train_time_s, trained.logs_s)
 }
 
 /// An adversarial run and what it derives once from its inputs.
@@ -162,8 +173,10 @@ impl<'a> Adversarial<'a> {
     }
 
     /// Saves the model (policy and reward), evaluates the policy and writes the summary.
-    fn finish(&self, state: &TrainState, train_time_s: f64) -> Result<TrainSummary> {
+    fn finish(&self, state: &TrainState, train_time_s: f64, logs_s: f64) -> Result<TrainSummary> {
         let (config, out, env) = (self.config, self.out, self.env);
+        // Iterations run: the configured count, unless the target stopped the run early.
+        let iterations = state.log.len() as u64;
         let spec = model::ModelSpec {
             env,
             policy: Some(model::PolicySpec {
@@ -174,16 +187,28 @@ impl<'a> Adversarial<'a> {
                 shape: state.reward.shape,
                 weights: state.reward.params.clone(),
             }),
-            meta: model::meta(config.algo.name(), config.seed, config.iterations),
+            meta: model::meta(config.algo.name(), config.seed, iterations),
         };
         model::save(&out.join("model.gairl"), &spec)?;
+        let t0 = std::time::Instant::now();
         let (shape, params) = (&state.policy.shape, &state.policy.params);
         let eval = eval::evaluate(env, shape, params, config.eval_episodes, config.seed, false)
             .with_context(|| format!("{}/model.gairl", out.display()))?;
+        let time = RunTimes {
+            iterations: IterTimes::sum(state.log.iter().map(|r| &r.time)),
+            logs_s,
+            eval_s: t0.elapsed().as_secs_f64(),
+        };
+        let target = config
+            .target
+            .map(|t| TargetStop::new(t, state.log.iter().map(|r| r.return_mean)));
         let summary = TrainSummary {
             eval,
             train_time_s,
             demo_indices: self.demo_indices.clone(),
+            iterations,
+            time,
+            target,
         };
         fsio::write_json(&out.join("summary.json"), &summary)?;
         Ok(summary)
@@ -260,6 +285,7 @@ impl driver::Method for Adversarial<'_> {
 
     fn step(&self, state: &mut TrainState, it: u64, clock: &driver::Clock) -> Result<f64> {
         let (config, env, out) = (self.config, self.env, self.out);
+        let mut laps = Laps::start();
         let actor = Actor::Policy {
             shape: &state.policy.shape,
             params: &state.policy.params,
@@ -269,9 +295,11 @@ impl driver::Method for Adversarial<'_> {
         let paths = rollout::collect(env, actor, &self.streams, Purpose::Rollout, it, batch);
         rollout::check_finite(&paths, env.n_actions(), 0)
             .map_err(|e| run::diverged(out, it, &e))?;
+        let rollout_s = laps.lap();
         let (windows, len) = (&self.expert_windows, self.disc_input);
         let reward = &mut state.reward;
         let disc = discriminator_phase(config, reward, &paths, windows, len, it, &self.streams)?;
+        let disc_s = laps.lap();
         let (rewards, gate_load) = score_paths(&state.reward.shape, &state.reward.params, &paths);
         let flat: Vec<f64> = rewards.iter().flatten().copied().collect();
         if let Some(i) = flat.iter().position(|r| !r.is_finite()) {
@@ -280,7 +308,9 @@ impl driver::Method for Adversarial<'_> {
         }
         let dist = RewardDist::fit(&flat);
         let returns: Vec<f64> = paths.iter().map(Path::true_return).collect();
-        let stats = state.policy.update(&paths, &rewards);
+        let reward_s = laps.lap();
+        let (stats, mut time) = state.policy.update_timed(&paths, &rewards);
+        (time.rollout_s, time.disc_s, time.reward_s) = (rollout_s, disc_s, reward_s);
         let (rm, rs, _, _) = eval::stats(&returns);
         state.log.push(TrainLogRow {
             iteration: it,
@@ -302,8 +332,19 @@ impl driver::Method for Adversarial<'_> {
             accepted: stats.accepted,
             entropy: stats.entropy,
             wall_time_s: clock.seconds(),
+            time,
         });
         Ok(rm)
+    }
+
+    fn target_reached(&self, state: &TrainState) -> bool {
+        run::target::reached(self.config.target, state.log.last().map(|r| r.return_mean))
+    }
+
+    fn record_checkpoint(&self, state: &mut TrainState, seconds: f64) {
+        if let Some(r) = state.log.last_mut() {
+            r.time.checkpoint_s = seconds;
+        }
     }
 
     fn write_logs(&self, out: &FsPath, state: &TrainState) -> Result<()> {

@@ -63,6 +63,20 @@ pub struct ExpertArgs {
     /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).
     #[arg(long)]
     pub entropy_coef: Option<f64>,
+    /// Stop after the first iteration whose batch mean true return is at least this
+    /// (default: run every iteration); the summary says where it stopped.
+    #[arg(long, allow_negative_numbers = true)]
+    pub target: Option<f64>,
+    /// TRPO trust region, the largest mean KL of a step (default 0.01).
+    #[arg(long)]
+    pub max_kl: Option<f64>,
+    /// TRPO conjugate-gradient iterations (default 10).
+    #[arg(long)]
+    pub cg_iters: Option<usize>,
+    /// Fisher-vector products on every k-th sample (default 1 = all; rllab's
+    /// subsample_factor 0.2 is 5).
+    #[arg(long)]
+    pub fvp_subsample: Option<usize>,
     /// TOML file with any of the settings (flags override it).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -100,6 +114,11 @@ impl ExpertArgs {
         if let Some(v) = self.entropy_coef {
             c.policy.trpo.entropy_coef = v;
         }
+        c.target = self.target.or(c.target);
+        let trpo = &mut c.policy.trpo;
+        trpo.max_kl = self.max_kl.unwrap_or(trpo.max_kl);
+        trpo.cg_iters = self.cg_iters.unwrap_or(trpo.cg_iters);
+        trpo.fvp_subsample = self.fvp_subsample.unwrap_or(trpo.fvp_subsample);
         let file = self.config.as_deref().map(|p| (p, &file));
         validated(&c, file, ExpertConfig::validate)?;
         Ok(c)
@@ -111,6 +130,9 @@ pub fn expert(a: ExpertArgs) -> Result<()> {
     let c = a.config()?;
     let s = expert::run(&a.out, &c, a.resume)?;
     println!("{}", s.eval);
+    if let Some(t) = &s.target {
+        println!("{}", super::target_line(t));
+    }
     println!(
         "kept the policy of iteration {} (see `keep` in the config)",
         s.kept_iteration

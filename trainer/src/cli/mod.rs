@@ -56,6 +56,20 @@ pub fn one_line(e: &anyhow::Error) -> String {
         .collect()
 }
 
+/// What a run's target stop did, in one line for the terminal.
+fn target_line(t: &crate::run::target::TargetStop) -> String {
+    match t.reached_at {
+        Some(it) => format!(
+            "reached the target {} at iteration {it} (judged on the {})",
+            t.target, t.judged_on
+        ),
+        None => format!(
+            "did not reach the target {} (judged on the {})",
+            t.target, t.judged_on
+        ),
+    }
+}
+
 /// Reads a TOML config file into `T` (unknown keys are errors), or `T::default()`.
 pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result<T> {
     match path {

@@ -60,6 +60,20 @@ pub struct TrainArgs {
     /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).
     #[arg(long)]
     pub entropy_coef: Option<f64>,
+    /// Stop after the first iteration whose batch mean true return is at least this
+    /// (default: run every iteration); the summary says where it stopped.
+    #[arg(long, allow_negative_numbers = true)]
+    pub target: Option<f64>,
+    /// TRPO trust region, the largest mean KL of a step (default 0.01).
+    #[arg(long)]
+    pub max_kl: Option<f64>,
+    /// TRPO conjugate-gradient iterations (default 10).
+    #[arg(long)]
+    pub cg_iters: Option<usize>,
+    /// Fisher-vector products on every k-th sample (default 1 = all; rllab's
+    /// subsample_factor 0.2 is 5).
+    #[arg(long)]
+    pub fvp_subsample: Option<usize>,
     /// TOML file with any of the settings (flags override it).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -131,6 +145,10 @@ impl TrainArgs {
         ("reward_form", "reward_form"),
         ("baseline", "policy.baseline"),
         ("entropy_coef", "policy.trpo.entropy_coef"),
+        ("target", "target"),
+        ("max_kl", "policy.trpo.max_kl"),
+        ("cg_iters", "policy.trpo.cg_iters"),
+        ("fvp_subsample", "policy.trpo.fvp_subsample"),
     ];
 
     /// The resolved configuration: the file's (or the defaults) with the flags laid over
@@ -156,6 +174,10 @@ impl TrainArgs {
         c.policy.baseline = self.baseline.unwrap_or(c.policy.baseline);
         let trpo = &mut c.policy.trpo;
         trpo.entropy_coef = self.entropy_coef.unwrap_or(trpo.entropy_coef);
+        trpo.max_kl = self.max_kl.unwrap_or(trpo.max_kl);
+        trpo.cg_iters = self.cg_iters.unwrap_or(trpo.cg_iters);
+        trpo.fvp_subsample = self.fvp_subsample.unwrap_or(trpo.fvp_subsample);
+        c.target = self.target.or(c.target);
         let file = self.config.as_deref().map(|p| (p, &file));
         validated(&c, file, TrainConfig::validate)?;
         Ok(c)
@@ -184,10 +206,13 @@ pub fn train(a: TrainArgs) -> Result<()> {
     }
     let s = crate::adversarial::run(&a.out, &c, &demos, a.resume)?;
     println!("{}", s.eval);
+    if let Some(t) = &s.target {
+        println!("{}", super::target_line(t));
+    }
     println!(
         "{} trained {} iterations in {:.1} s from {} demonstrations; wrote {}/model.gairl (policy + reward), log.csv, log.jsonl, curve.svg, summary.json",
         c.algo.name(),
-        c.iterations,
+        s.iterations,
         s.train_time_s,
         c.n_demos,
         a.out.display()

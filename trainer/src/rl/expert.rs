@@ -15,7 +15,9 @@ use crate::formats::plot;
 use crate::limits;
 use crate::rl::pg::{PolicyConfig, PolicyLearner};
 use crate::rng::{Purpose, Streams};
+use crate::run::target::TargetStop;
 use crate::run::{self, driver};
+use crate::timing::{IterTimes, Laps, RunTimes};
 use anyhow::{Context, Result, bail};
 use gairl_core::env::{EnvId, mountaincar};
 use serde::{Deserialize, Serialize};
@@ -59,6 +61,10 @@ pub struct ExpertConfig {
     /// CartPole policy drifts; keeping the best iterate makes the expert reliable. Only the
     /// expert may do this: it is trained on the true reward.
     pub keep: Keep,
+    /// Stop after the first iteration whose batch mean true return reaches this (none: run
+    /// every iteration); see [`run::target`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<f64>,
 }
 
 /// Which iterate an expert run keeps.
@@ -82,6 +88,7 @@ impl Default for ExpertConfig {
             shaping: None,
             eval_episodes: 20,
             keep: Keep::BestBatch,
+            target: None,
         }
     }
 }
@@ -121,6 +128,7 @@ impl ExpertConfig {
             bail!("shaping.scale must be finite");
         }
         self.policy.validate().map_err(anyhow::Error::msg)?;
+        run::target::validate(self.target).map_err(anyhow::Error::msg)?;
         limits::check_count(
             "eval_episodes",
             self.eval_episodes,
@@ -192,6 +200,10 @@ pub struct ExpertLogRow {
     pub entropy: f64,
     /// Wall time since the run started, in seconds (excluded from determinism checks).
     pub wall_time_s: f64,
+    /// Seconds per part of the iteration (wall times, excluded from determinism checks;
+    /// absent in older logs).
+    #[serde(default)]
+    pub time: IterTimes,
 }
 
 /// What a checkpoint of the expert holds.
@@ -243,6 +255,12 @@ pub struct ExpertSummary {
     pub iterations: u64,
     /// The iteration whose policy was kept.
     pub kept_iteration: u64,
+    /// Seconds per part of the run (wall times; absent in older summaries).
+    #[serde(default)]
+    pub time: RunTimes,
+    /// Where the run stopped for its target, if it had one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<TargetStop>,
 }
 
 /// Writes the per-iteration log as CSV and JSON Lines, and the learning curve as SVG.
@@ -253,12 +271,14 @@ pub fn write_logs(
     reference: Option<f64>,
 ) -> Result<()> {
     let mut csv = String::from(
-        "iteration,steps,episodes,return_mean,return_std,return_min,return_max,kl,surrogate_gain,accepted,entropy,wall_time_s\n",
+        "iteration,steps,episodes,return_mean,return_std,return_min,return_max,kl,surrogate_gain,accepted,entropy,wall_time_s",
     );
+    csv.push_str(IterTimes::CSV_HEADER);
+    csv.push('\n');
     let mut jsonl = String::new();
     for r in log {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{:.3}{}\n",
             r.iteration,
             r.steps,
             r.episodes,
@@ -270,7 +290,8 @@ pub fn write_logs(
             r.surrogate_gain,
             r.accepted,
             r.entropy,
-            r.wall_time_s
+            r.wall_time_s,
+            r.time.csv_cells()
         ));
         jsonl.push_str(&serde_json::to_string(r)?);
         jsonl.push('\n');
@@ -321,7 +342,7 @@ pub fn run_until(
 ) -> Result<ExpertSummary> {
     let method = Expert::new(out, config)?;
     let trained = driver::train(out, &method, resume, stop_after)?;
-    method.finish(&trained.state, trained.train_time_s)
+    method.finish(&trained.state, trained.train_time_s, trained.logs_s)
 }
 
 /// An expert run: TRPO on the true reward (plus the training-time shaping).
@@ -349,16 +370,19 @@ impl<'a> Expert<'a> {
     fn kept<'s>(&self, state: &'s ExpertState) -> (&'s [f32], u64) {
         match (&self.config.keep, &state.best) {
             (Keep::BestBatch, Some((_, it, best))) => (best, *it),
-            _ => (&state.learner.params, self.config.iterations),
+            _ => (&state.learner.params, state.log.len() as u64),
         }
     }
 
     /// Saves the kept policy, evaluates it and writes the summary.
-    fn finish(&self, state: &ExpertState, train_time_s: f64) -> Result<ExpertSummary> {
+    fn finish(&self, state: &ExpertState, train_time_s: f64, logs_s: f64) -> Result<ExpertSummary> {
         let (config, out, env) = (self.config, self.out, self.env);
         let (params, kept_iteration) = self.kept(state);
         let shape = state.learner.shape;
-        let meta = model::meta("expert-trpo", config.seed, config.iterations);
+        // Iterations run: the configured count, unless the target stopped the run early.
+        let iterations = state.log.len() as u64;
+        let meta = model::meta("expert-trpo", config.seed, iterations);
+        let t0 = std::time::Instant::now();
         model::save_policy(&out.join("policy.gairl"), env, shape, params, meta)?;
         let eval = eval::evaluate(
             env,
@@ -369,11 +393,21 @@ impl<'a> Expert<'a> {
             false,
         )
         .with_context(|| format!("{}/policy.gairl", out.display()))?;
+        let time = RunTimes {
+            iterations: IterTimes::sum(state.log.iter().map(|r| &r.time)),
+            logs_s,
+            eval_s: t0.elapsed().as_secs_f64(),
+        };
+        let target = config
+            .target
+            .map(|t| TargetStop::new(t, state.log.iter().map(|r| r.return_mean)));
         let summary = ExpertSummary {
             eval,
             train_time_s,
-            iterations: config.iterations,
+            iterations,
             kept_iteration,
+            time,
+            target,
         };
         fsio::write_json(&out.join("summary.json"), &summary)?;
         Ok(summary)
@@ -414,6 +448,7 @@ impl driver::Method for Expert<'_> {
 
     fn step(&self, state: &mut ExpertState, it: u64, clock: &driver::Clock) -> Result<f64> {
         let (env, config) = (self.env, self.config);
+        let mut laps = Laps::start();
         let l = &mut state.learner;
         let actor = Actor::Policy {
             shape: &l.shape,
@@ -424,6 +459,7 @@ impl driver::Method for Expert<'_> {
         let paths = rollout::collect(env, actor, &self.streams, Purpose::Rollout, it, batch);
         rollout::check_finite(&paths, env.n_actions(), 0)
             .map_err(|e| run::diverged(self.out, it, &e))?;
+        let rollout_s = laps.lap();
         let rewards: Vec<Vec<f64>> = paths
             .iter()
             .map(|p| training_rewards(p, env, self.shaping, l.config.gamma))
@@ -433,7 +469,10 @@ impl driver::Method for Expert<'_> {
         if state.best.as_ref().is_none_or(|(m, _, _)| mean >= *m) {
             state.best = Some((mean, it, l.params.clone()));
         }
-        let stats = l.update(&paths, &rewards);
+        let shaping_s = laps.lap();
+        let (stats, mut time) = l.update_timed(&paths, &rewards);
+        time.rollout_s = rollout_s;
+        time.advantages_s += shaping_s;
         state.log.push(ExpertLogRow {
             iteration: it,
             steps: paths.iter().map(Path::len).sum(),
@@ -447,8 +486,19 @@ impl driver::Method for Expert<'_> {
             accepted: stats.accepted,
             entropy: stats.entropy,
             wall_time_s: clock.seconds(),
+            time,
         });
         Ok(mean)
+    }
+
+    fn target_reached(&self, state: &ExpertState) -> bool {
+        run::target::reached(self.config.target, state.log.last().map(|r| r.return_mean))
+    }
+
+    fn record_checkpoint(&self, state: &mut ExpertState, seconds: f64) {
+        if let Some(r) = state.log.last_mut() {
+            r.time.checkpoint_s = seconds;
+        }
     }
 
     fn write_logs(&self, out: &FsPath, state: &ExpertState) -> Result<()> {

@@ -8,6 +8,7 @@ use crate::rl::baseline::{LinearBaseline, discounted_returns, gae, normalise};
 use crate::rl::trpo::{self, PolicyBatch, TrpoConfig, TrpoStats};
 use crate::rl::value::{MlpBaseline, ValueConfig};
 use crate::rng::{Rng32, Streams};
+use crate::timing::{IterTimes, Laps};
 use gairl_core::env::EnvId;
 use gairl_core::math::Activation;
 use gairl_core::policy::PolicyShape;
@@ -185,6 +186,13 @@ impl PolicyLearner {
 
     /// One policy update from `paths` with per-step rewards `rewards[p][t]`.
     pub fn update(&mut self, paths: &[Path], rewards: &[Vec<f64>]) -> TrpoStats {
+        self.update_timed(paths, rewards).0
+    }
+
+    /// [`PolicyLearner::update`], and the wall time of its parts (advantages, the TRPO
+    /// step's parts, the baseline fit); the same bits.
+    pub fn update_timed(&mut self, paths: &[Path], rewards: &[Vec<f64>]) -> (TrpoStats, IterTimes) {
+        let mut laps = Laps::start();
         let d = self.shape.obs_dim;
         let c = &self.config;
         let mut batch = PolicyBatch::default();
@@ -209,12 +217,16 @@ impl PolicyLearner {
         if c.normalise_advantages {
             normalise(&mut batch.advantages);
         }
-        let stats = trpo::update(&self.shape, &mut self.params, &batch, &c.trpo);
+        let advantages_s = laps.lap();
+        let (stats, mut times) = trpo::update_timed(&self.shape, &mut self.params, &batch, &c.trpo);
+        laps.lap();
         match &mut self.value_net {
             Some(v) => v.fit(paths, &returns),
             None => self.baseline.fit(paths, &returns, d),
         }
-        stats
+        times.advantages_s = advantages_s;
+        times.baseline_s = laps.lap();
+        (stats, times)
     }
 }
 

@@ -13,8 +13,11 @@
 
 use crate::grad::policy::{BatchGrad, PolicyChunk, dot, forward_batch};
 use crate::par;
+use crate::timing::{IterTimes, Laps};
+use core::cell::Cell;
 use gairl_core::policy::PolicyShape;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// TRPO's settings (rllab's defaults, which the paper used).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -177,6 +180,20 @@ pub fn update(
     batch: &PolicyBatch,
     cfg: &TrpoConfig,
 ) -> TrpoStats {
+    update_timed(shape, params, batch, cfg).0
+}
+
+/// [`update`], and the wall time of its parts (gradient, CG with its Fisher-vector
+/// products, line search). Timing reads a clock only: the stats and parameters are
+/// [`update`]'s bit for bit.
+pub fn update_timed(
+    shape: &PolicyShape,
+    params: &mut [f32],
+    batch: &PolicyBatch,
+    cfg: &TrpoConfig,
+) -> (TrpoStats, IterTimes) {
+    let mut times = IterTimes::default();
+    let mut laps = Laps::start();
     let mut rejected = TrpoStats {
         kl: 0.0,
         surrogate_gain: 0.0,
@@ -190,18 +207,50 @@ pub fn update(
         || batch.advantages.len() != n
         || params.len() != shape.param_count()
     {
-        return rejected;
+        return (rejected, times);
     }
-    let d = shape.obs_dim;
-    let a_n = shape.n_actions;
-    let np = params.len();
     let bg = BatchGrad::new(shape, params);
-    let chunks = prepare_chunks(&bg, batch, d, None);
-    let inv_n = 1.0 / n as f64;
-    let beta = cfg.entropy_coef;
+    let chunks = prepare_chunks(&bg, batch, shape.obs_dim, None);
+    let np = params.len();
+    let (g, entropy) = surrogate_gradient(&bg, &chunks, batch, [shape.n_actions, np], cfg);
+    rejected.entropy = entropy;
+    times.policy_grad_s = laps.lap();
 
-    // Surrogate gradient at θ_old: mean A (onehot(a) - p) back through the network, plus
-    // the entropy bonus's gradient; the extra last slot sums the policy's entropy.
+    let fvp = Fisher::new(&bg, &chunks, batch, [shape.obs_dim, np], cfg);
+    let apply = |v: &[f64]| fvp.apply(v);
+    let x = conjugate_gradient(&apply, &g, cfg.cg_iters);
+    let xfx = dot(&x, &fvp.apply(&x));
+    (times.cg_s, times.fvp_s, times.fvps) = (laps.lap(), fvp.seconds.get(), fvp.count.get());
+    if !(xfx.is_finite() && xfx > 0.0) || x.iter().any(|v| !v.is_finite()) {
+        return (rejected, times);
+    }
+    let scale = libm::sqrt(2.0 * cfg.max_kl / xfx);
+    let full_step: Vec<f64> = x.iter().map(|v| v * scale).collect();
+    let search = LineSearch {
+        shape,
+        batch,
+        chunks: &chunks,
+        beta: cfg.entropy_coef,
+    };
+    let stats = search
+        .run(params, &full_step, cfg)
+        .map_or(rejected, |s| TrpoStats { entropy, ..s });
+    times.line_search_s = laps.lap();
+    (stats, times)
+}
+
+/// Surrogate gradient at θ_old: mean A (onehot(a) - p) back through the network, plus the
+/// entropy bonus's gradient; and the batch's mean entropy.
+fn surrogate_gradient(
+    bg: &BatchGrad,
+    chunks: &[PolicyChunk],
+    batch: &PolicyBatch,
+    [a_n, np]: [usize; 2],
+    cfg: &TrpoConfig,
+) -> (Vec<f64>, f64) {
+    let (n, beta) = (batch.len(), cfg.entropy_coef);
+    let inv_n = 1.0 / n as f64;
+    // The extra last slot sums the policy's entropy.
     let g = par::chunked_sum(n, np + 1, |range| {
         let chunk = &chunks[range.start / par::CHUNK];
         debug_assert_eq!(chunk.len(), range.len());
@@ -231,52 +280,95 @@ pub fn update(
         grad[np] = h_sum;
         grad
     });
-    rejected.entropy = g[np] * inv_n;
-    let g: Vec<f64> = g[..np].iter().map(|v| v * inv_n).collect();
+    let entropy = g[np] * inv_n;
+    (g[..np].iter().map(|v| v * inv_n).collect(), entropy)
+}
 
-    // Fisher-vector product on every `fvp_subsample`-th sample, plus damping.
-    let sub_idx: Vec<usize>;
-    let sub_chunks;
-    let (sub_n, sub) = if cfg.fvp_subsample <= 1 {
-        (n, &chunks)
-    } else {
-        sub_idx = (0..n).step_by(cfg.fvp_subsample).collect();
-        sub_chunks = prepare_chunks(&bg, batch, d, Some(&sub_idx));
-        (sub_idx.len(), &sub_chunks)
-    };
-    let inv_sub = 1.0 / sub_n as f64;
-    let fvp = |v: &[f64]| -> Vec<f64> {
-        let sum = par::chunked_sum(sub_n, np, |range| {
+/// Damped Fisher-vector products on every `fvp_subsample`-th sample, counted and timed.
+struct Fisher<'a> {
+    bg: &'a BatchGrad,
+    /// The subsample's chunks (`None`: the batch's own).
+    own: Option<Vec<PolicyChunk>>,
+    all: &'a [PolicyChunk],
+    sub_n: usize,
+    np: usize,
+    damping: f64,
+    count: Cell<u64>,
+    seconds: Cell<f64>,
+}
+
+impl<'a> Fisher<'a> {
+    fn new(
+        bg: &'a BatchGrad,
+        all: &'a [PolicyChunk],
+        batch: &PolicyBatch,
+        [d, np]: [usize; 2],
+        cfg: &TrpoConfig,
+    ) -> Fisher<'a> {
+        let (own, sub_n) = if cfg.fvp_subsample <= 1 {
+            (None, batch.len())
+        } else {
+            let idx: Vec<usize> = (0..batch.len()).step_by(cfg.fvp_subsample).collect();
+            (Some(prepare_chunks(bg, batch, d, Some(&idx))), idx.len())
+        };
+        Fisher {
+            bg,
+            own,
+            all,
+            sub_n,
+            np,
+            damping: cfg.damping,
+            count: Cell::new(0),
+            seconds: Cell::new(0.0),
+        }
+    }
+
+    /// `(F + λI) v`, `F` the mean over the subsample.
+    fn apply(&self, v: &[f64]) -> Vec<f64> {
+        let t0 = Instant::now();
+        let sub = self.own.as_deref().unwrap_or(self.all);
+        let np = self.np;
+        let inv_sub = 1.0 / self.sub_n as f64;
+        let sum = par::chunked_sum(self.sub_n, np, |range| {
             let chunk = &sub[range.start / par::CHUNK];
             debug_assert_eq!(chunk.len(), range.len());
             let mut grad = vec![0.0; np];
-            bg.fvp(chunk, v, &mut grad);
+            self.bg.fvp(chunk, v, &mut grad);
             grad
         });
-        sum.iter()
+        let out = sum
+            .iter()
             .zip(v)
-            .map(|(f, vi)| f * inv_sub + cfg.damping * vi)
-            .collect()
-    };
-
-    let x = conjugate_gradient(&fvp, &g, cfg.cg_iters);
-    let xfx = dot(&x, &fvp(&x));
-    if !(xfx.is_finite() && xfx > 0.0) || x.iter().any(|v| !v.is_finite()) {
-        return rejected;
+            .map(|(f, vi)| f * inv_sub + self.damping * vi)
+            .collect();
+        self.count.set(self.count.get() + 1);
+        self.seconds
+            .set(self.seconds.get() + t0.elapsed().as_secs_f64());
+        out
     }
-    let scale = libm::sqrt(2.0 * cfg.max_kl / xfx);
-    let full_step: Vec<f64> = x.iter().map(|v| v * scale).collect();
+}
 
-    // Surrogate and KL at candidate parameters (batched forward passes, bit-identical to the
-    // core's; the per-sample terms added in sample order).
-    let old: Vec<f32> = params.to_vec();
-    // `None` evaluates at the old parameters: their forward pass is the chunks' own (the
-    // same bits a new forward pass would give), so it is not recomputed.
-    let evaluate = |cand: Option<&[f32]>| -> (f64, f64) {
+/// The backtracking line search over the batch's chunks.
+struct LineSearch<'a> {
+    shape: &'a PolicyShape,
+    batch: &'a PolicyBatch,
+    chunks: &'a [PolicyChunk],
+    beta: f64,
+}
+
+impl LineSearch<'_> {
+    /// Mean surrogate and mean KL at candidate parameters (batched forward passes,
+    /// bit-identical to the core's; the per-sample terms added in sample order). `None`
+    /// evaluates at the old parameters: their forward pass is the chunks' own (the same
+    /// bits a new forward pass would give), so it is not recomputed.
+    fn evaluate(&self, cand: Option<&[f32]>) -> (f64, f64) {
+        let (batch, a_n, beta) = (self.batch, self.shape.n_actions, self.beta);
+        let n = batch.len();
+        let inv_n = 1.0 / n as f64;
         let sums = par::chunked_sum(n, 2, |range| {
-            let chunk = &chunks[range.start / par::CHUNK];
+            let chunk = &self.chunks[range.start / par::CHUNK];
             debug_assert_eq!(chunk.len(), range.len());
-            let new = cand.map(|p| forward_batch(shape, p, chunk.obs()));
+            let new = cand.map(|p| forward_batch(self.shape, p, chunk.obs()));
             let new_probs = new.as_ref().map_or(&chunk.forward().probs, |f| &f.probs);
             let mut acc = vec![0.0; 2];
             for ((i, p_new), p_old) in range
@@ -300,27 +392,34 @@ pub fn update(
             acc
         });
         (sums[0] * inv_n, sums[1] * inv_n)
-    };
-    let (surr_old, _) = evaluate(None);
-    let mut ratio = 1.0;
-    for k in 0..cfg.max_backtracks {
-        for ((p, &o), &s) in params.iter_mut().zip(&old).zip(&full_step) {
-            *p = (o as f64 + ratio * s) as f32;
-        }
-        let (surr, kl) = evaluate(Some(params));
-        if surr.is_finite() && kl.is_finite() && surr > surr_old && kl <= cfg.max_kl {
-            return TrpoStats {
-                kl,
-                surrogate_gain: surr - surr_old,
-                backtracks: k,
-                accepted: true,
-                entropy: rejected.entropy,
-            };
-        }
-        ratio *= cfg.backtrack_ratio;
     }
-    params.copy_from_slice(&old);
-    rejected
+
+    /// Takes the first step `ratio * full_step` (ratio shrinking by `backtrack_ratio`) that
+    /// improves the surrogate within the KL bound; `None` (and the old `params`) if none.
+    /// The stats' entropy is left to the caller.
+    fn run(&self, params: &mut [f32], full_step: &[f64], cfg: &TrpoConfig) -> Option<TrpoStats> {
+        let old: Vec<f32> = params.to_vec();
+        let (surr_old, _) = self.evaluate(None);
+        let mut ratio = 1.0;
+        for k in 0..cfg.max_backtracks {
+            for ((p, &o), &s) in params.iter_mut().zip(&old).zip(full_step) {
+                *p = (o as f64 + ratio * s) as f32;
+            }
+            let (surr, kl) = self.evaluate(Some(params));
+            if surr.is_finite() && kl.is_finite() && surr > surr_old && kl <= cfg.max_kl {
+                return Some(TrpoStats {
+                    kl,
+                    surrogate_gain: surr - surr_old,
+                    backtracks: k,
+                    accepted: true,
+                    entropy: 0.0,
+                });
+            }
+            ratio *= cfg.backtrack_ratio;
+        }
+        params.copy_from_slice(&old);
+        None
+    }
 }
 
 /// Solves `A x = b` by `iters` conjugate-gradient iterations from `x = 0` (rllab's CG,

@@ -56,6 +56,13 @@ pub trait Method {
     fn step(&self, state: &mut Self::State, it: u64, clock: &Clock) -> Result<f64>;
     /// Writes the logs and curves of `state` so far.
     fn write_logs(&self, out: &Path, state: &Self::State) -> Result<()>;
+    /// Whether `state` has reached the run's target, so the run ends before its last
+    /// iteration (never, by default).
+    fn target_reached(&self, _state: &Self::State) -> bool {
+        false
+    }
+    /// Records in the latest log row of `state` the seconds its checkpoint took.
+    fn record_checkpoint(&self, _state: &mut Self::State, _seconds: f64) {}
 }
 
 /// A run trained to its last iteration; the folder stays locked while `lock` lives.
@@ -65,6 +72,8 @@ pub struct Trained<S> {
     pub state: S,
     /// Wall time over all sessions of the run, in seconds.
     pub train_time_s: f64,
+    /// Seconds the final logs took to write.
+    pub logs_s: f64,
     /// The run folder's lock.
     pub lock: Lock,
 }
@@ -92,7 +101,7 @@ pub fn train<M: Method>(
     let total = method.iterations();
     let pb = super::progress(total, &method.label());
     pb.set_position(it);
-    while it < total {
+    while it < total && !method.target_reached(&state) {
         let mean = method.step(&mut state, it, &clock)?;
         it += 1;
         let checkpoint = Checkpoint {
@@ -101,7 +110,9 @@ pub fn train<M: Method>(
             elapsed_s: clock.seconds(),
             state: &state,
         };
+        let t0 = Instant::now();
         super::save(out, &checkpoint)?;
+        method.record_checkpoint(&mut state, t0.elapsed().as_secs_f64());
         pb.set_position(it);
         pb.set_message(format!("return {mean:.1}"));
         let stop = super::interrupted() || stop_after.is_some_and(|k| it >= k);
@@ -113,10 +124,12 @@ pub fn train<M: Method>(
     }
     pb.finish_and_clear();
     let train_time_s = clock.seconds();
+    let t0 = Instant::now();
     method.write_logs(out, &state)?;
     Ok(Trained {
         state,
         train_time_s,
+        logs_s: t0.elapsed().as_secs_f64(),
         lock,
     })
 }

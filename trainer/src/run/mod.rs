@@ -8,6 +8,7 @@
 //! would have drawn, so the two end with the same bytes.
 
 pub mod driver;
+pub mod target;
 
 use crate::formats::fsio;
 use anyhow::{Context, Result, bail};
