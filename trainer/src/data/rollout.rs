@@ -184,15 +184,19 @@ pub fn collect(
         BatchSize::MinSteps(min_steps) => {
             let mut paths: Vec<Path> = Vec::new();
             let mut steps = 0;
+            let threads = rayon::current_num_threads();
             while steps < min_steps {
-                // Guess how many more episodes are needed from the lengths so far.
-                let mean_len = if paths.is_empty() {
-                    20
+                // The batch is the shortest prefix of episodes 0, 1, 2, ... with enough
+                // steps, whatever the waves: they only decide how many episodes run at once
+                // (and how many past the prefix are thrown away). The first wave is small,
+                // so that a policy whose episodes last 500 steps does not run the ~200
+                // episodes a 20-step guess asked for; later waves guess from the lengths.
+                let wave = if paths.is_empty() {
+                    (2 * threads).max(4)
                 } else {
-                    steps.div_ceil(paths.len()).max(1)
+                    let mean_len = steps.div_ceil(paths.len()).max(1);
+                    ((min_steps - steps).div_ceil(mean_len) + 2).max(threads)
                 };
-                let wave =
-                    ((min_steps - steps).div_ceil(mean_len) + 2).max(rayon::current_num_threads());
                 let first = paths.len();
                 let more = par::map_indexed(wave, |k| run(first + k));
                 for p in more {
@@ -213,6 +217,48 @@ mod tests {
     use super::*;
     use crate::grad::init;
     use gairl_core::env::{Acrobot, Trig, acrobot};
+
+    #[test]
+    fn a_batch_is_the_shortest_prefix_of_episodes_whatever_the_waves() {
+        // Episodes one at a time, in index order, until there are enough steps: what
+        // `collect` must return, however its waves are sized (here the long episodes of a
+        // greedy policy and the short ones of a sampled one, on 1 and 3 threads).
+        let shape = PolicyShape::paper(4, 2);
+        let params = init::init_policy(&shape, &mut Streams::new(5).get(Purpose::Init, 0, 0));
+        let streams = Streams::new(17);
+        for greedy in [false, true] {
+            let actor = Actor::Policy {
+                shape: &shape,
+                params: &params,
+                greedy,
+            };
+            let mut want = Vec::new();
+            let mut steps = 0;
+            while steps < 3000 {
+                let p = run_episode(
+                    EnvId::CartPoleV1,
+                    actor,
+                    &mut streams.get(Purpose::Rollout, 4, want.len() as u64),
+                );
+                steps += p.len().max(1);
+                want.push(p);
+            }
+            for threads in [1, 3] {
+                let got = par::with_threads(threads, || {
+                    let size = BatchSize::MinSteps(3000);
+                    collect(
+                        EnvId::CartPoleV1,
+                        actor,
+                        &streams,
+                        Purpose::Rollout,
+                        4,
+                        size,
+                    )
+                });
+                assert_eq!(got, want, "greedy {greedy}, {threads} threads");
+            }
+        }
+    }
 
     #[test]
     fn batches_do_not_depend_on_the_thread_count() {

@@ -1,0 +1,26 @@
+//! The named recipes in `recipes/` load as `--config` files and say what RESULTS.md
+//! measured: the keys they set take their values, everything else is the environment's
+//! default recipe (which stays the default).
+
+use gairl_core::env::EnvId;
+use gairl_trainer::cli::expert_config_from_bytes;
+use gairl_trainer::rl::expert::ExpertConfig;
+use std::path::Path;
+
+#[test]
+fn the_fast_cartpole_v1_expert_recipe_is_the_default_but_its_own_keys() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../recipes/expert-cartpole-v1-fast.toml");
+    let bytes = std::fs::read(&path).unwrap();
+    let c = expert_config_from_bytes(&bytes, &path, None).unwrap();
+    c.validate().unwrap();
+    let mut want = ExpertConfig::for_env(EnvId::CartPoleV1);
+    want.iterations = 200;
+    want.batch_steps = 2000;
+    want.target = Some(475.0);
+    want.policy.trpo.fvp_subsample = 5;
+    assert_eq!(c, want);
+    // The paper's recipe is untouched: no target, every sample in the FVPs.
+    let paper = ExpertConfig::for_env(EnvId::CartPoleV1);
+    assert_eq!((paper.target, paper.policy.trpo.fvp_subsample), (None, 1));
+}
