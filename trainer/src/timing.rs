@@ -67,27 +67,6 @@ impl IterTimes {
             + self.checkpoint_s
     }
 
-    /// The CSV columns of [`IterTimes::csv_cells`], comma first.
-    pub const CSV_HEADER: &'static str = ",rollout_s,disc_s,reward_s,advantages_s,policy_grad_s,cg_s,fvp_s,fvps,line_search_s,baseline_s,checkpoint_s";
-
-    /// These times as CSV cells (milliseconds' precision), comma first.
-    pub fn csv_cells(&self) -> String {
-        format!(
-            ",{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.4},{:.4}",
-            self.rollout_s,
-            self.disc_s,
-            self.reward_s,
-            self.advantages_s,
-            self.policy_grad_s,
-            self.cg_s,
-            self.fvp_s,
-            self.fvps,
-            self.line_search_s,
-            self.baseline_s,
-            self.checkpoint_s
-        )
-    }
-
     /// The sum over `rows`.
     pub fn sum<'a>(rows: impl IntoIterator<Item = &'a IterTimes>) -> IterTimes {
         let mut total = IterTimes::default();
@@ -149,8 +128,6 @@ mod tests {
         assert_eq!(two.fvps, 22);
         assert_eq!(two.fvp_s, 3.0);
         assert_eq!(one.total_s(), 3.25);
-        let header = IterTimes::CSV_HEADER.matches(',').count();
-        assert_eq!(one.csv_cells().matches(',').count(), header);
         let mut l = Laps::start();
         assert!(l.lap() >= 0.0);
     }

@@ -1,0 +1,70 @@
+//! The flags `gairl expert` and `gairl train` share: a TRPO run's environment, seed and
+//! budget, its policy's baseline and entropy bonus, and where it reads and writes.
+
+use super::flags::flag_fields;
+use crate::adversarial::TrainConfig;
+use crate::rl::expert::ExpertConfig;
+use clap::Args;
+use std::path::PathBuf;
+
+/// Flags of every TRPO run (`#[command(flatten)]` into a command's arguments).
+#[derive(Args, Debug)]
+pub struct RunFlags {
+    /// Environment: cartpole-v0, cartpole-v1 or mountaincar-v0 (defaults that depend on it
+    /// say so).
+    #[arg(long)]
+    pub env: Option<String>,
+    /// Run seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// TRPO iterations.
+    #[arg(long)]
+    pub iterations: Option<u64>,
+    /// Minimum steps per batch (whole episodes). A batch must fit a 4 GiB memory budget:
+    /// about 800000 steps with the default networks (870000 for an expert).
+    #[arg(long)]
+    pub batch_steps: Option<usize>,
+    /// Baseline of the policy's advantages: auto (an MLP for the adversarial methods on
+    /// MountainCar, linear otherwise), linear or mlp.
+    #[arg(long, value_enum)]
+    pub baseline: Option<crate::rl::pg::BaselineKind>,
+    /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).
+    #[arg(long)]
+    pub entropy_coef: Option<f64>,
+    /// Stop after the first iteration whose batch mean true return is at least this
+    /// (default: run every iteration); the summary says where it stopped.
+    #[arg(long, allow_negative_numbers = true)]
+    pub target: Option<f64>,
+    /// TRPO trust region, the largest mean KL of a step.
+    #[arg(long)]
+    pub max_kl: Option<f64>,
+    /// TRPO conjugate-gradient iterations.
+    #[arg(long)]
+    pub cg_iters: Option<usize>,
+    /// Fisher-vector products on every k-th sample (1 = all; rllab's subsample_factor 0.2
+    /// is 5).
+    #[arg(long)]
+    pub fvp_subsample: Option<usize>,
+    /// TOML file with any of the settings (flags override it).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Continue an interrupted run in --out.
+    #[arg(long)]
+    pub resume: bool,
+}
+
+flag_fields!(RunFlags => [ExpertConfig, TrainConfig] {
+    env => env,
+    seed => seed,
+    iterations => iterations,
+    batch_steps => batch_steps,
+    baseline => policy.baseline,
+    entropy_coef => policy.trpo.entropy_coef,
+    target => target with Some,
+    max_kl => policy.trpo.max_kl,
+    cg_iters => policy.trpo.cg_iters,
+    fvp_subsample => policy.trpo.fvp_subsample,
+});
