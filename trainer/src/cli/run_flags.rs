@@ -32,7 +32,7 @@ pub struct RunFlags {
     #[arg(long)]
     pub entropy_coef: Option<f64>,
     /// Stop after the first iteration whose batch mean true return is at least this
-    /// (default: run every iteration); the summary says where it stopped.
+    /// (default none: every iteration runs); the summary says where it stopped.
     #[arg(long, allow_negative_numbers = true)]
     pub target: Option<f64>,
     /// TRPO trust region, the largest mean KL of a step.
