@@ -3,6 +3,7 @@
 use crate::formats::csvlog;
 use crate::formats::fsio;
 use crate::formats::plot;
+use crate::timing::IterTimes;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
@@ -49,6 +50,10 @@ pub struct TrainLogRow {
     pub entropy: f64,
     /// Wall time since the start, in seconds.
     pub wall_time_s: f64,
+    /// Seconds per part of the iteration (wall times, excluded from determinism checks;
+    /// absent in older logs).
+    #[serde(default)]
+    pub time: IterTimes,
 }
 
 /// Writes the log as CSV and JSON Lines and plots the true return and the learned reward.
@@ -233,6 +238,7 @@ mod tests {
             accepted: i.is_multiple_of(2),
             entropy: 0.693,
             wall_time_s: 12.34567,
+            time: IterTimes::default(),
         };
         let (csv, jsonl) = log_text(&[row(0, Some(0.69)), row(1, None)]).unwrap();
         assert!(csv.starts_with("iteration,steps,"), "{csv}");

@@ -83,6 +83,9 @@ pub fn expert(a: ExpertArgs) -> Result<()> {
     let c = a.config()?;
     let s = expert::run(&a.run.out, &c, a.run.resume)?;
     println!("{}", s.eval);
+    if let Some(t) = &s.target {
+        println!("{}", super::target_line(t));
+    }
     println!(
         "kept the policy of iteration {} (see `keep` in the config)",
         s.kept_iteration

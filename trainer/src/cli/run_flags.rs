@@ -31,6 +31,20 @@ pub struct RunFlags {
     /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).
     #[arg(long)]
     pub entropy_coef: Option<f64>,
+    /// Stop after the first iteration whose batch mean true return is at least this
+    /// (default none: every iteration runs); the summary says where it stopped.
+    #[arg(long, allow_negative_numbers = true)]
+    pub target: Option<f64>,
+    /// TRPO trust region, the largest mean KL of a step.
+    #[arg(long)]
+    pub max_kl: Option<f64>,
+    /// TRPO conjugate-gradient iterations.
+    #[arg(long)]
+    pub cg_iters: Option<usize>,
+    /// Fisher-vector products on every k-th sample (1 = all; rllab's subsample_factor 0.2
+    /// is 5).
+    #[arg(long)]
+    pub fvp_subsample: Option<usize>,
     /// TOML file with any of the settings (flags override it).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -49,4 +63,8 @@ flag_fields!(RunFlags => [ExpertConfig, TrainConfig] {
     batch_steps => batch_steps,
     baseline => policy.baseline,
     entropy_coef => policy.trpo.entropy_coef,
+    target => target with Some,
+    max_kl => policy.trpo.max_kl,
+    cg_iters => policy.trpo.cg_iters,
+    fvp_subsample => policy.trpo.fvp_subsample,
 });

@@ -148,6 +148,9 @@ pub fn train(a: TrainArgs) -> Result<()> {
     }
     let s = crate::adversarial::run(&a.run.out, &c, &demos, a.run.resume)?;
     println!("{}", s.eval);
+    if let Some(t) = &s.target {
+        println!("{}", super::target_line(t));
+    }
     println!(
         "{} trained {} iterations in {:.1} s from {} demonstrations; wrote {}/model.gairl (policy + reward), log.csv, log.jsonl, curve.svg, summary.json",
         c.algo.name(),

@@ -130,7 +130,8 @@ pub(crate) fn assert_same_records(csv: &str, jsonl: &str, numbered: Option<(&str
                 assert_eq!(got.is_null(), want.is_null(), "{name}");
             }
         }
-        let skipped = usize::from(numbered.is_some());
+        // The per-part wall times (`time`) are in the JSON log and the summary only.
+        let skipped = usize::from(numbered.is_some()) + usize::from(obj.contains_key("time"));
         assert_eq!(seen + skipped, obj.len(), "columns {header:?} for {obj:?}");
     }
 }

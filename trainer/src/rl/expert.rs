@@ -16,7 +16,9 @@ use crate::formats::plot;
 use crate::limits;
 use crate::rl::pg::{PolicyConfig, PolicyLearner};
 use crate::rng::{Purpose, Streams};
+use crate::run::target::TargetStop;
 use crate::run::{self, driver};
+use crate::timing::{IterTimes, Laps, RunTimes};
 use anyhow::{Context, Result, bail};
 use gairl_core::env::{EnvId, mountaincar};
 use serde::{Deserialize, Serialize};
@@ -60,6 +62,10 @@ pub struct ExpertConfig {
     /// CartPole policy drifts; keeping the best iterate makes the expert reliable. Only the
     /// expert may do this: it is trained on the true reward.
     pub keep: Keep,
+    /// Stop after the first iteration whose batch mean true return reaches this (none: run
+    /// every iteration); see [`run::target`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<f64>,
 }
 
 /// Which iterate an expert run keeps.
@@ -83,6 +89,7 @@ impl Default for ExpertConfig {
             shaping: None,
             eval_episodes: 20,
             keep: Keep::BestBatch,
+            target: None,
         }
     }
 }
@@ -135,6 +142,7 @@ impl ExpertConfig {
             }
         }
         self.policy.validate().map_err(anyhow::Error::msg)?;
+        run::target::validate(self.target).map_err(anyhow::Error::msg)?;
         limits::check_count(
             "eval_episodes",
             self.eval_episodes,
@@ -206,6 +214,10 @@ pub struct ExpertLogRow {
     pub entropy: f64,
     /// Wall time since the run started, in seconds (excluded from determinism checks).
     pub wall_time_s: f64,
+    /// Seconds per part of the iteration (wall times, excluded from determinism checks;
+    /// absent in older logs).
+    #[serde(default)]
+    pub time: IterTimes,
 }
 
 /// What a checkpoint of the expert holds.
@@ -257,6 +269,12 @@ pub struct ExpertSummary {
     pub iterations: u64,
     /// The iteration whose policy was kept.
     pub kept_iteration: u64,
+    /// Seconds per part of the run (wall times; absent in older summaries).
+    #[serde(default)]
+    pub time: RunTimes,
+    /// Where the run stopped for its target, if it had one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<TargetStop>,
 }
 
 /// A line of `log.csv`: an [`ExpertLogRow`]'s fields in its order, floats as `Display`
@@ -365,7 +383,7 @@ pub fn run_until(
 ) -> Result<ExpertSummary> {
     let method = Expert::new(out, config)?;
     let trained = driver::train(out, &method, resume, stop_after)?;
-    method.finish(&trained.state, trained.train_time_s)
+    method.finish(&trained.state, trained.train_time_s, trained.logs_s)
 }
 
 /// An expert run: TRPO on the true reward (plus the training-time shaping).
@@ -393,16 +411,19 @@ impl<'a> Expert<'a> {
     fn kept<'s>(&self, state: &'s ExpertState) -> (&'s [f32], u64) {
         match (&self.config.keep, &state.best) {
             (Keep::BestBatch, Some((_, it, best))) => (best, *it),
-            _ => (&state.learner.params, self.config.iterations),
+            _ => (&state.learner.params, state.log.len() as u64),
         }
     }
 
     /// Saves the kept policy, evaluates it and writes the summary.
-    fn finish(&self, state: &ExpertState, train_time_s: f64) -> Result<ExpertSummary> {
+    fn finish(&self, state: &ExpertState, train_time_s: f64, logs_s: f64) -> Result<ExpertSummary> {
         let (config, out, env) = (self.config, self.out, self.env);
         let (params, kept_iteration) = self.kept(state);
         let shape = state.learner.shape;
-        let meta = model::meta("expert-trpo", config.seed, config.iterations);
+        // Iterations run: the configured count, unless the target stopped the run early.
+        let iterations = state.log.len() as u64;
+        let meta = model::meta("expert-trpo", config.seed, iterations);
+        let t0 = std::time::Instant::now();
         model::save_policy(&out.join("policy.gairl"), env, shape, params, meta)?;
         let eval = eval::evaluate(
             env,
@@ -413,11 +434,21 @@ impl<'a> Expert<'a> {
             false,
         )
         .with_context(|| format!("{}/policy.gairl", out.display()))?;
+        let time = RunTimes {
+            iterations: IterTimes::sum(state.log.iter().map(|r| &r.time)),
+            logs_s,
+            eval_s: t0.elapsed().as_secs_f64(),
+        };
+        let target = config
+            .target
+            .map(|t| TargetStop::new(t, state.log.iter().map(|r| r.return_mean)));
         let summary = ExpertSummary {
             eval,
             train_time_s,
-            iterations: config.iterations,
+            iterations,
             kept_iteration,
+            time,
+            target,
         };
         fsio::write_json(&out.join("summary.json"), &summary)?;
         Ok(summary)
@@ -458,6 +489,7 @@ impl driver::Method for Expert<'_> {
 
     fn step(&self, state: &mut ExpertState, it: u64, clock: &driver::Clock) -> Result<f64> {
         let (env, config) = (self.env, self.config);
+        let mut laps = Laps::start();
         let l = &mut state.learner;
         let actor = Actor::Policy {
             shape: &l.shape,
@@ -468,6 +500,7 @@ impl driver::Method for Expert<'_> {
         let paths = rollout::collect(env, actor, &self.streams, Purpose::Rollout, it, batch);
         rollout::check_finite(&paths, env.n_actions(), 0)
             .map_err(|e| run::diverged(self.out, it, &e))?;
+        let rollout_s = laps.lap();
         let rewards: Vec<Vec<f64>> = paths
             .iter()
             .map(|p| training_rewards(p, env, self.shaping, l.config.gamma))
@@ -477,7 +510,10 @@ impl driver::Method for Expert<'_> {
         if state.best.as_ref().is_none_or(|(m, _, _)| mean >= *m) {
             state.best = Some((mean, it, l.params.clone()));
         }
-        let stats = l.update(&paths, &rewards);
+        let shaping_s = laps.lap();
+        let (stats, mut time) = l.update_timed(&paths, &rewards);
+        time.rollout_s = rollout_s;
+        time.advantages_s += shaping_s;
         state.log.push(ExpertLogRow {
             iteration: it,
             steps: paths.iter().map(Path::len).sum(),
@@ -491,8 +527,19 @@ impl driver::Method for Expert<'_> {
             accepted: stats.accepted,
             entropy: stats.entropy,
             wall_time_s: clock.seconds(),
+            time,
         });
         Ok(mean)
+    }
+
+    fn target_reached(&self, state: &ExpertState) -> bool {
+        run::target::reached(self.config.target, state.log.last().map(|r| r.return_mean))
+    }
+
+    fn record_checkpoint(&self, state: &mut ExpertState, seconds: f64) {
+        if let Some(r) = state.log.last_mut() {
+            r.time.checkpoint_s = seconds;
+        }
     }
 
     fn write_logs(&self, out: &FsPath, state: &ExpertState) -> Result<()> {
@@ -524,6 +571,7 @@ mod log_tests {
                 accepted: i != 1,
                 entropy: 0.5,
                 wall_time_s: 0.0005 + i as f64,
+                time: IterTimes::default(),
             })
             .collect();
         write_logs(&dir, &log, "t", None).unwrap();
