@@ -97,14 +97,8 @@ pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
     let shape = cfg.policy.shape(env);
     let streams = Streams::new(cfg.seed);
     let mut params = init::init_policy(&shape, &mut streams.get(Purpose::Init, 0, 0));
-    // Every (observation, action) pair of every episode.
     let d = env.obs_dim();
-    let mut obs = Vec::with_capacity(demos.steps() * d);
-    let mut acts = Vec::with_capacity(demos.steps());
-    for ep in &demos.episodes {
-        obs.extend_from_slice(&ep.obs[..ep.len() * d]);
-        acts.extend_from_slice(&ep.actions);
-    }
+    let (obs, acts) = demo_pairs(demos, d);
     let n = acts.len();
     let mut adam = Adam::new(cfg.adam, params.len());
     let mut curve = Vec::new();
@@ -125,26 +119,7 @@ pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
                 let o = &obs[i * d..(i + 1) * d];
                 shape.forward_unchecked(&params[..], o, &mut s);
                 let p = &s[sl - shape.n_actions..];
-                let a = acts[i] as usize;
-                match cfg.loss {
-                    BcLoss::CrossEntropy => {
-                        grad[np] -= libm::log((p[a] as f64).max(1e-30));
-                        for (j, g) in dl.iter_mut().enumerate() {
-                            *g = p[j] as f64 - if j == a { 1.0 } else { 0.0 };
-                        }
-                    }
-                    BcLoss::MseOneHot => {
-                        // dL/dp_j = 2 (p_j - y_j); through the softmax: p_j (g_j - p . g).
-                        let g: Vec<f64> = (0..p.len())
-                            .map(|j| 2.0 * (p[j] as f64 - if j == a { 1.0 } else { 0.0 }))
-                            .collect();
-                        grad[np] += g.iter().map(|v| v * v / 4.0).sum::<f64>();
-                        let pg_dot: f64 = p.iter().zip(&g).map(|(&pj, gj)| pj as f64 * gj).sum();
-                        for (j, out) in dl.iter_mut().enumerate() {
-                            *out = p[j] as f64 * (g[j] - pg_dot);
-                        }
-                    }
-                }
+                grad[np] += loss_and_logit_grad(cfg.loss, p, acts[i] as usize, &mut dl);
                 pg.backward(o, &s, &dl, &mut grad[..np]);
             }
             grad
@@ -159,17 +134,59 @@ pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
             running = 0.0;
         }
     }
-    let mut s = vec![0.0f32; sl];
-    let correct = (0..n)
-        .filter(|&i| {
-            shape.forward_unchecked(&params[..], &obs[i * d..(i + 1) * d], &mut s);
-            gairl_core::policy::greedy(&s[sl - shape.n_actions..]) == acts[i] as usize
-        })
-        .count();
+    let train_accuracy = accuracy(&shape, &params, &obs, &acts);
     Ok(BcResult {
         shape,
         params,
         curve,
-        train_accuracy: correct as f64 / n as f64,
+        train_accuracy,
     })
+}
+
+/// Every (observation, action) pair of every episode: observations flattened, `d` each.
+fn demo_pairs(demos: &Demos, d: usize) -> (Vec<f32>, Vec<u32>) {
+    let mut obs = Vec::with_capacity(demos.steps() * d);
+    let mut acts = Vec::with_capacity(demos.steps());
+    for ep in &demos.episodes {
+        obs.extend_from_slice(&ep.obs[..ep.len() * d]);
+        acts.extend_from_slice(&ep.actions);
+    }
+    (obs, acts)
+}
+
+/// One pair's loss for action probabilities `p` and demonstrated action `a`; writes the
+/// loss's gradient with respect to the logits into `dl`.
+fn loss_and_logit_grad(loss: BcLoss, p: &[f32], a: usize, dl: &mut [f64]) -> f64 {
+    match loss {
+        BcLoss::CrossEntropy => {
+            for (j, g) in dl.iter_mut().enumerate() {
+                *g = p[j] as f64 - if j == a { 1.0 } else { 0.0 };
+            }
+            -libm::log((p[a] as f64).max(1e-30))
+        }
+        BcLoss::MseOneHot => {
+            // dL/dp_j = 2 (p_j - y_j); through the softmax: p_j (g_j - p . g).
+            let g: Vec<f64> = (0..p.len())
+                .map(|j| 2.0 * (p[j] as f64 - if j == a { 1.0 } else { 0.0 }))
+                .collect();
+            let pg_dot: f64 = p.iter().zip(&g).map(|(&pj, gj)| pj as f64 * gj).sum();
+            for (j, out) in dl.iter_mut().enumerate() {
+                *out = p[j] as f64 * (g[j] - pg_dot);
+            }
+            g.iter().map(|v| v * v / 4.0).sum::<f64>()
+        }
+    }
+}
+
+/// Fraction of the pairs whose action is the policy's most likely one.
+fn accuracy(shape: &PolicyShape, params: &[f32], obs: &[f32], acts: &[u32]) -> f64 {
+    let (d, sl) = (shape.obs_dim, shape.scratch_len());
+    let mut s = vec![0.0f32; sl];
+    let correct = (0..acts.len())
+        .filter(|&i| {
+            shape.forward_unchecked(params, &obs[i * d..(i + 1) * d], &mut s);
+            gairl_core::policy::greedy(&s[sl - shape.n_actions..]) == acts[i] as usize
+        })
+        .count();
+    correct as f64 / acts.len() as f64
 }
