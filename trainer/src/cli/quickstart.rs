@@ -1,7 +1,7 @@
 //! `gairl quickstart`: the whole path on defaults.
 
 use crate::data::demos::{self};
-use crate::env::parse as parse_env;
+use crate::env::EnvSetting;
 use crate::formats::model;
 use crate::rl::expert::{self, ExpertConfig};
 use anyhow::{Context, Result};
@@ -13,7 +13,7 @@ use std::path::PathBuf;
 pub struct QuickstartArgs {
     /// Environment: cartpole-v0, cartpole-v1, mountaincar-v0 or acrobot-v1.
     #[arg(long, default_value = "cartpole-v0")]
-    pub env: String,
+    pub env: EnvSetting,
     /// Method.
     #[arg(long, value_enum, default_value = "gairl")]
     pub algo: crate::adversarial::Algo,
@@ -29,7 +29,7 @@ pub struct QuickstartArgs {
 /// with TRPO on the true reward, 100 demonstrations are recorded, a reward and a policy
 /// are learned from 10 of them (states only), and both policies are evaluated.
 pub fn quickstart(a: QuickstartArgs) -> Result<()> {
-    let env = parse_env(&a.env)?;
+    let env = a.env.id();
     let expert_cfg = ExpertConfig {
         seed: a.seed,
         ..ExpertConfig::for_env(env)
