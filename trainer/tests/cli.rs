@@ -1069,3 +1069,25 @@ fn a_damaged_checkpoint_is_refused_on_resume() {
     assert_eq!(std::fs::read(out.join("policy.gairl")).unwrap(), policy);
     std::fs::remove_dir_all(d).unwrap();
 }
+
+#[test]
+fn inspect_reads_int8_files_and_names_their_damage() {
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/int8/gairl-n4.gairl");
+    let (ok, out, err) = gairl(&["inspect", fixture.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains("format version 2 (int8 weights)"), "{out}");
+    assert!(out.contains("policy: 4 -> 100 -> 100 -> 2"), "{out}");
+    assert!(out.contains("reward: 1 option(s)"), "{out}");
+    // One flipped payload byte: the int8 loader's checksum error, not "version 2 unsupported".
+    let d = tmp("inspect-int8");
+    let mut bytes = std::fs::read(&fixture).unwrap();
+    *bytes.last_mut().unwrap() ^= 1;
+    let bad = d.join("bad.gairl");
+    std::fs::write(&bad, bytes).unwrap();
+    let (ok, _, err) = gairl(&["inspect", bad.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("checksum") && err.contains("bad.gairl"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(d).unwrap();
+}
