@@ -75,9 +75,23 @@ fn exit_quietly_on_broken_pipe() {
     }));
 }
 
+/// A value our own parser refused (an unknown environment, say) already carries its whole
+/// explanation: one line, as every other bad input gets. clap's other errors (and --help)
+/// keep clap's rendering, with usage and suggestions.
+fn exit_on_parse_error(e: clap::Error) -> ! {
+    if e.kind() == clap::error::ErrorKind::ValueValidation {
+        let rendered = e.to_string();
+        eprintln!("{}", rendered.lines().next().unwrap_or_default());
+        std::process::exit(2);
+    }
+    e.exit()
+}
+
 fn main() -> ExitCode {
     exit_quietly_on_broken_pipe();
-    let matches = cli::with_defaults(Cli::command()).get_matches();
+    let matches = cli::with_defaults(Cli::command())
+        .try_get_matches()
+        .unwrap_or_else(|e| exit_on_parse_error(e));
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let threads = limits::check_count("--threads", cli.threads, limits::MAX_THREADS);
     let result: Result<()> = threads.and_then(|()| {

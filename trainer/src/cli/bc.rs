@@ -5,7 +5,7 @@ use super::{check_run_inputs, read_config, validated};
 use crate::bc::{self, BcConfig, BcLoss};
 use crate::data::demos::Demos;
 use crate::data::eval::{self, EvalResult};
-use crate::env::parse as parse_env;
+use crate::env::EnvSetting;
 use crate::formats::csvlog;
 use crate::formats::fsio;
 use crate::formats::model;
@@ -24,7 +24,7 @@ pub struct BcArgs {
     pub demos: PathBuf,
     /// Environment to evaluate on (defaults to the demonstrations').
     #[arg(long)]
-    pub env: Option<String>,
+    pub env: Option<EnvSetting>,
     /// Use only this many demonstrations, chosen at random with --seed.
     #[arg(long)]
     pub n_demos: Option<usize>,
@@ -121,7 +121,7 @@ pub fn bc(a: BcArgs) -> Result<()> {
 fn demos_for(a: &BcArgs, seed: u64) -> Result<Demos> {
     let mut d = Demos::load(&a.demos)?;
     let env = match &a.env {
-        Some(e) => parse_env(e)?,
+        Some(e) => e.id(),
         None => d.env,
     };
     if env.obs_dim() != d.env.obs_dim() || env.n_actions() != d.env.n_actions() {

@@ -1,7 +1,7 @@
 //! `gairl demos`: record demonstrations from a policy, or convert them between .json and .npz.
 
 use crate::data::demos::{self, Demos};
-use crate::env::parse as parse_env;
+use crate::env::EnvSetting;
 use crate::formats::model;
 use crate::formats::outputs::Files;
 use crate::limits;
@@ -20,7 +20,7 @@ pub struct DemosArgs {
     pub from: Option<PathBuf>,
     /// Environment (defaults to the model's).
     #[arg(long)]
-    pub env: Option<String>,
+    pub env: Option<EnvSetting>,
     /// Episodes to record (at most 10000: they are held in memory and written as one file).
     #[arg(long, default_value_t = 100)]
     pub episodes: usize,
@@ -37,7 +37,7 @@ pub struct DemosArgs {
 
 /// Runs `gairl demos`.
 pub fn demos(a: DemosArgs) -> Result<()> {
-    let env = a.env.as_deref().map(parse_env).transpose()?;
+    let env = a.env.as_ref().map(EnvSetting::id);
     let mut files = Files::new().output("--out", &a.out);
     for (flag, p) in [("--model", &a.model), ("--from", &a.from)] {
         if let Some(p) = p {

@@ -1,7 +1,7 @@
 //! `gairl eval`: a policy on the true reward.
 
 use crate::data::eval;
-use crate::env::parse as parse_env;
+use crate::env::EnvSetting;
 use crate::formats::model;
 use crate::limits;
 use anyhow::{Context, Result, bail};
@@ -16,7 +16,7 @@ pub struct EvalArgs {
     pub model: PathBuf,
     /// Environment (defaults to the model's; must have the same sizes).
     #[arg(long)]
-    pub env: Option<String>,
+    pub env: Option<EnvSetting>,
     /// Episodes (at most 1000000).
     #[arg(long, default_value_t = 20)]
     pub episodes: usize,
@@ -37,7 +37,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         bail!("--episodes must be at least 1");
     }
     limits::check_count("--episodes", a.episodes, limits::MAX_EVAL_EPISODES)?;
-    let env = a.env.as_deref().map(parse_env).transpose()?;
+    let env = a.env.as_ref().map(EnvSetting::id);
     let (env, p) = model::load_policy(&a.model, env)?;
     let r = eval::evaluate(env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy)
         .with_context(|| a.model.display().to_string())?;
