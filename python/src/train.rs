@@ -32,7 +32,7 @@ fn value_err(e: impl std::fmt::Display) -> PyErr {
 fn env_id(env: &str) -> PyResult<EnvId> {
     EnvId::parse(env).ok_or_else(|| {
         value_err(format!(
-            "env: unknown training environment {env:?}; gairl trains on CartPole-v0, CartPole-v1 and MountainCar-v0"
+            "env: unknown training environment {env:?}; gairl trains on CartPole-v0, CartPole-v1, MountainCar-v0 and Acrobot-v1"
         ))
     })
 }

@@ -70,8 +70,8 @@ def test_bad_input_is_refused(expert, tmp_path):
     episodes = rollouts(expert[0], 3)
     with pytest.raises(ValueError, match="unknown field `iteration`"):
         gairl.train.expert("CartPole-v0", tmp_path / "a", config={"iteration": 3})
-    with pytest.raises(ValueError, match="unknown training environment \"Acrobot-v1\""):
-        gairl.train.expert("Acrobot-v1", tmp_path / "b")
+    with pytest.raises(ValueError, match="unknown training environment \"Pendulum-v1\""):
+        gairl.train.expert("Pendulum-v1", tmp_path / "b")
     with pytest.raises(ValueError, match="algo: gairl, mixgan or optiongan"):
         gairl.train.train("gail", "CartPole-v0", episodes, tmp_path / "c")
     obs, acts, term = episodes[0]
@@ -119,7 +119,12 @@ def test_progress_gets_log_rows_and_can_stop_the_run(tmp_path):
     _, log = gairl.train.expert("CartPole-v0", tmp_path / "a", seed=4, config=config, progress=rows.append)
     iterations = [r["iteration"] for r in rows]
     assert iterations and iterations == sorted(set(iterations)) and iterations[-1] == 5
-    assert all(r == log[r["iteration"]] for r in rows)
+    # The same rows, but for the wall-time breakdown: the checkpoint a row is read from
+    # cannot hold the time of its own writing, which log.jsonl then records.
+    def untimed(row):
+        return {k: v for k, v in row.items() if k != "time"}
+
+    assert all(untimed(r) == untimed(log[r["iteration"]]) for r in rows)
 
     def stop_at_2(row):
         if row["iteration"] >= 2:
