@@ -6,7 +6,7 @@
 //! MountainCar-v0 expert (10000-step batches), each for `GAIRL_BENCH_ITERS` iterations
 //! (default 5) on `GAIRL_BENCH_THREADS` threads (default 1), and prints the milliseconds
 //! per iteration of each part from the runs' own summaries (`time` in `summary.json`, the
-//! same numbers every run logs per iteration in `log.jsonl` and `log.csv`).
+//! same numbers every run logs per iteration in `log.jsonl`).
 
 use anyhow::Result;
 use gairl_core::env::EnvId;
