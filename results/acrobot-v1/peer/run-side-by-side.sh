@@ -5,6 +5,9 @@
 #   GAIRL=path/to/release/gairl PY=/work/venvs/modern/bin/python OUT=runs bash run-side-by-side.sh
 # gairl: the unchanged CLI recipe (200 x 5000 steps, best batch kept), evaluated by the
 # expert over 100 sampled episodes, then by `gairl eval` over 100 sampled and 100 greedy.
+# SEEDS picks the seeds (default 1 2 3 4 5). For results/acrobot-v1/peer/ the seeds ran as
+# separate copies (SEEDS=3, SEEDS=4, SEEDS=5 at once, after 1 and 2) to finish in time on a
+# loaded machine; the peer of seed 1 started 13 minutes before its gairl run.
 # Then: python3 summarize.py runs
 B=${GAIRL:-gairl}; PY=${PY:-python3}; HERE=$(cd "$(dirname "$0")" && pwd)
 D=${OUT:-runs}; mkdir -p $D

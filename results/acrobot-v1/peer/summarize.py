@@ -47,6 +47,10 @@ def gairl(runs, s, committed):
 
 
 def peer(runs, s):
+    if not os.path.exists(f"{runs}/peer-s{s}.json"):
+        return dict(peer_deterministic=None, peer_stochastic=None, peer_steps=None, peer_train_s=None,
+                    peer_batch_mean100_steps=None, peer_batch_mean100_wall_s=None,
+                    peer_det20100_steps=None, peer_det20100_wall_s=None)
     p = json.load(open(f"{runs}/peer-s{s}.json"))
     out = dict(peer_deterministic=p["deterministic"]["mean"], peer_deterministic_std=p["deterministic"]["std"],
                peer_stochastic=p["stochastic"]["mean"], peer_stochastic_std=p["stochastic"]["std"],
@@ -64,38 +68,42 @@ def main():
     committed = {e["seed"]: e for e in json.load(open(f"{HERE}/../experiment/runs.json"))["experts"]}
     table = []
     for s in range(1, 6):
-        if os.path.exists(f"{runs}/peer-s{s}.json") and os.path.exists(f"{runs}/gairl-s{s}-eval-greedy.json"):
+        if os.path.exists(f"{runs}/gairl-s{s}-eval-greedy.json"):
             table.append(gairl(runs, s, committed) | peer(runs, s))
     with open(f"{HERE}/side-by-side.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(table[0]))
+        # rows without a peer run lack its reach columns: the widest row names them all
+        w = csv.DictWriter(f, fieldnames=list(max(table, key=len)), restval="")
         w.writeheader()
         w.writerows(table)
     json.dump(table, open(f"{HERE}/side-by-side.json", "w"), indent=1)
-    fmt = lambda v: "never" if v is None else (f"{v:,}" if isinstance(v, int) else f"{v:.1f}")
+    fmt = lambda v: "-" if v is None else (f"{v:,}" if isinstance(v, int) else f"{v:.1f}")
     print("| seed | gairl sampled | gairl greedy | peer deterministic | peer stochastic | gairl steps, s | peer steps, s |"
           " gairl to -100 (batch) | peer to -100 (batch) | peer to -100 (det. 20) |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in table:
-        print(f"| {r['seed']} | {r['gairl_sampled']:.2f} | {r['gairl_greedy']:.2f} | {r['peer_deterministic']:.2f} |"
-              f" {r['peer_stochastic']:.2f} | {r['gairl_steps']:,}, {r['gairl_train_s']:.0f} |"
-              f" {r['peer_steps']:,}, {r['peer_train_s']:.0f} |"
+        print(f"| {r['seed']} | {r['gairl_sampled']:.2f} | {r['gairl_greedy']:.2f} | {fmt(r['peer_deterministic'])} |"
+              f" {fmt(r['peer_stochastic'])} | {r['gairl_steps']:,}, {r['gairl_train_s']:.0f} |"
+              f" {fmt(r['peer_steps'])}, {fmt(r['peer_train_s'])} |"
               f" {fmt(r['gairl_batch100_steps'])}, {fmt(r['gairl_batch100_wall_s'])} s |"
               f" {fmt(r['peer_batch_mean100_steps'])}, {fmt(r['peer_batch_mean100_wall_s'])} s |"
               f" {fmt(r['peer_det20100_steps'])}, {fmt(r['peer_det20100_wall_s'])} s |")
-    meets = lambda k: sum(r[k] >= -85 for r in table)
+    meets = lambda k: f"{sum(r[k] >= -85 for r in table if r[k] is not None)}/{sum(r[k] is not None for r in table)}"
     n = len(table)
-    print(f"\n>= -85: gairl sampled {meets('gairl_sampled')}/{n}, gairl greedy {meets('gairl_greedy')}/{n},"
-          f" peer deterministic {meets('peer_deterministic')}/{n}, peer stochastic {meets('peer_stochastic')}/{n};"
+    print(f"\n>= -85: gairl sampled {meets('gairl_sampled')}, gairl greedy {meets('gairl_greedy')},"
+          f" peer deterministic {meets('peer_deterministic')}, peer stochastic {meets('peer_stochastic')};"
           f" reproduced {sum(r['reproduced'] for r in table)}/{n}")
     for k in ("gairl_sampled", "gairl_greedy", "peer_deterministic", "peer_stochastic"):
-        v = [r[k] for r in table]
+        v = [r[k] for r in table if r[k] is not None]
+        n = len(v)
+        if not n:
+            continue
         m = sum(v) / n
         sd = (sum((x - m) ** 2 for x in v) / (n - 1)) ** 0.5 if n > 1 else 0.0
         print(f"{k}: mean over seeds {m:.2f} +- {sd:.2f}")
     for lv in (100, 85):
         print(f"to -{lv}: gairl batch {[r[f'gairl_batch{lv}_steps'] for r in table]},"
-              f" peer batch {[r[f'peer_batch_mean{lv}_steps'] for r in table]},"
-              f" peer det20 {[r[f'peer_det20{lv}_steps'] for r in table]}")
+              f" peer batch {[r.get(f'peer_batch_mean{lv}_steps') for r in table]},"
+              f" peer det20 {[r.get(f'peer_det20{lv}_steps') for r in table]}")
 
 
 if __name__ == "__main__":
