@@ -1,21 +1,27 @@
-//! Per-step rollout speed of the registered environments through the generic path:
-//! `cargo bench -p gairl-trainer --bench env_rollout`.
+//! Per-step rollout speed of CartPole-v0 and MountainCar-v0 before and after the generic
+//! environment path (issue 12): `cargo bench -p gairl-trainer --bench env_rollout`.
 //!
-//! On CartPole-v0 and MountainCar-v0, with a uniform actor (the environment's own cost
-//! shows) and with the paper's 100-100 policy (what training pays), on one thread, it
-//! times in the same run and interleaved (so a loaded machine slows all alike):
+//! With a uniform actor (the environment's own cost shows) and with the paper's 100-100
+//! policy (what training pays), on one thread, it times in the same run:
 //!
-//! * `before`: `rollout::collect` as it was before [`EnvSource`], copied here;
+//! * `before`: the pre-trait code path, copied here from commit 90c763e^: the concrete
+//!   `Env` (an enum over `CartPole` and `MountainCar` with its own `TimeLimit` counter,
+//!   `step(usize)`), the episode loop over it with a stack observation buffer, and the
+//!   batch's wave loop;
 //! * `registered`: [`rollout::collect_in`] on the registered [`EnvSource`], what every run
-//!   now calls;
+//!   now calls (the episode loop over `&mut dyn Environment`);
 //! * `user-checked`: the same dynamics as a user environment (`Env::new(id)` from a `fn`),
 //!   so every step is checked as a user's is.
 //!
-//! It prints each path's fastest batch in nanoseconds per step (the machine's other work
-//! only ever slows a batch down), and the registered and checked paths' ratio to
-//! `before`.
+//! The three paths must collect the very same batch (checked before timing). Each
+//! repetition times one batch of each path back to back, in rotating order, so that a
+//! loaded machine slows all three alike; the reported ratio is the median over repetitions
+//! of that repetition's path over its `before`, with the range of the middle half, and the
+//! ns/step are each path's median batch. Batches are timed by the thread's CPU time
+//! (`/proc/thread-self/schedstat`; wall time where it is missing), so that time the
+//! scheduler gave other processes is not counted.
 
-use gairl_core::env::{Env, EnvId, Environment};
+use gairl_core::env::{EnvId, Environment, Trig};
 use gairl_core::policy::PolicyShape;
 use gairl_trainer::data::rollout::{self, Actor, BatchSize, Path};
 use gairl_trainer::env_source::{EnvSource, UserEnv};
@@ -27,33 +33,192 @@ use std::time::Instant;
 
 /// Steps per timed batch.
 const STEPS: usize = 20_000;
-/// Timed batches per path (interleaved, in rotating order).
-const REPS: usize = 31;
+/// Timed repetitions (each one batch of every path).
+const REPS: usize = 21;
 
-/// `rollout::collect` as it was before `collect_in` (its `MinSteps` branch, verbatim).
+/// The pre-trait environment and episode loop (commit 90c763e^), kept as the "before".
+mod before {
+    use super::{Actor, Path, Trig};
+    use gairl_core::env::{CartPole, EnvId, MountainCar, Push, Step, cartpole, mountaincar};
+    use gairl_core::policy;
+    use gairl_trainer::rng::Rng32;
+
+    #[derive(Clone, Copy, PartialEq, Eq)]
+    enum Phase {
+        NotReset,
+        Running,
+        Over,
+    }
+
+    #[derive(Clone, Copy)]
+    enum Dynamics {
+        CartPole(CartPole),
+        MountainCar(MountainCar),
+    }
+
+    /// `gairl_core::env::Env` before the `Environment` trait: dynamics, `TimeLimit` and
+    /// the reset-before-step order in one concrete type.
+    pub struct OldEnv {
+        id: EnvId,
+        dynamics: Dynamics,
+        elapsed: u32,
+        phase: Phase,
+        trig: Trig,
+    }
+
+    impl OldEnv {
+        pub fn new(id: EnvId) -> OldEnv {
+            let dynamics = match id {
+                EnvId::MountainCarV0 => Dynamics::MountainCar(MountainCar::default()),
+                _ => Dynamics::CartPole(CartPole::default()),
+            };
+            OldEnv {
+                id,
+                dynamics,
+                elapsed: 0,
+                phase: Phase::NotReset,
+                trig: Trig::LIBM,
+            }
+        }
+
+        pub fn reset_with(&mut self, sampler: &mut impl FnMut() -> f64) {
+            self.dynamics = match self.dynamics {
+                Dynamics::CartPole(_) => Dynamics::CartPole(CartPole::reset_with(sampler)),
+                Dynamics::MountainCar(_) => Dynamics::MountainCar(MountainCar::reset_with(sampler)),
+            };
+            self.elapsed = 0;
+            self.phase = Phase::Running;
+        }
+
+        pub fn step(&mut self, action: usize, obs_out: &mut [f32]) -> Result<Step, ()> {
+            if self.phase != Phase::Running || obs_out.len() != self.id.obs_dim() {
+                return Err(());
+            }
+            let (reward, terminated) = match &mut self.dynamics {
+                Dynamics::CartPole(cp) => {
+                    let push_right = match action {
+                        0 => false,
+                        1 => true,
+                        _ => return Err(()),
+                    };
+                    (cartpole::REWARD, cp.step_with(push_right, self.trig))
+                }
+                Dynamics::MountainCar(mc) => {
+                    let push = Push::from_index(action).ok_or(())?;
+                    (mountaincar::REWARD, mc.step_with(push, self.trig))
+                }
+            };
+            self.elapsed = self.elapsed.saturating_add(1);
+            let truncated = self.elapsed >= self.id.max_episode_steps();
+            if terminated || truncated {
+                self.phase = Phase::Over;
+            }
+            self.observe(obs_out)?;
+            Ok(Step {
+                reward,
+                terminated,
+                truncated,
+            })
+        }
+
+        pub fn observe(&self, obs_out: &mut [f32]) -> Result<(), ()> {
+            if obs_out.len() != self.id.obs_dim() {
+                return Err(());
+            }
+            let state: &[f64] = match &self.dynamics {
+                Dynamics::CartPole(cp) => &cp.state,
+                Dynamics::MountainCar(mc) => &mc.state,
+            };
+            for (o, &s) in obs_out.iter_mut().zip(state) {
+                *o = s as f32;
+            }
+            Ok(())
+        }
+    }
+
+    /// `rollout::run_episode` before the trait, verbatim but for the type's name.
+    pub fn run_episode(env_id: EnvId, actor: Actor<'_>, rng: &mut Rng32) -> Path {
+        let mut env = OldEnv::new(env_id);
+        env.reset_with(&mut || rng.uniform_f64());
+        let d = env_id.obs_dim();
+        let n_actions = env_id.n_actions();
+        let cap = env_id.max_episode_steps() as usize;
+        let mut obs = Vec::with_capacity((cap + 1) * d);
+        let mut current = [0.0f32; gairl_core::env::MAX_OBS];
+        let current = &mut current[..d];
+        let _ = env.observe(current);
+        obs.extend_from_slice(current);
+        let mut path = Path {
+            obs: Vec::new(),
+            actions: Vec::with_capacity(cap),
+            rewards: Vec::with_capacity(cap),
+            probs: Vec::new(),
+            terminated: false,
+        };
+        let mut scratch = match actor {
+            Actor::Policy { shape, .. } => vec![0.0; shape.scratch_len()],
+            Actor::Uniform => Vec::new(),
+        };
+        loop {
+            let action = match actor {
+                Actor::Policy {
+                    shape,
+                    params,
+                    greedy,
+                } => {
+                    let probs = match shape.forward(params, current, &mut scratch) {
+                        Ok(p) => p,
+                        Err(_) => break,
+                    };
+                    path.probs.extend_from_slice(probs);
+                    let u = rng.uniform_f32();
+                    if greedy {
+                        policy::greedy(probs)
+                    } else {
+                        policy::sample(probs, u)
+                    }
+                }
+                Actor::Uniform => rng.below(n_actions as u64) as usize,
+            };
+            let Ok(step) = env.step(action, current) else {
+                break;
+            };
+            path.actions.push(action as u32);
+            path.rewards.push(step.reward);
+            obs.extend_from_slice(current);
+            if step.done() {
+                path.terminated = step.terminated;
+                break;
+            }
+        }
+        path.obs = obs;
+        path
+    }
+}
+
+/// The batch of `rollout::collect` (its `MinSteps` wave loop) over the old episode loop.
 fn before(id: EnvId, actor: Actor<'_>, streams: &Streams, iteration: u64) -> Vec<Path> {
     let run = |k: usize| {
-        rollout::run_episode(
+        before::run_episode(
             id,
             actor,
             &mut streams.get(Purpose::Rollout, iteration, k as u64),
         )
     };
-    let min_steps = STEPS;
     let mut paths: Vec<Path> = Vec::new();
     let mut steps = 0;
     let threads = rayon::current_num_threads();
-    while steps < min_steps {
+    while steps < STEPS {
         let wave = if paths.is_empty() {
             (2 * threads).max(4)
         } else {
             let mean_len = steps.div_ceil(paths.len()).max(1);
-            ((min_steps - steps).div_ceil(mean_len) + 2).max(threads)
+            ((STEPS - steps).div_ceil(mean_len) + 2).max(threads)
         };
         let first = paths.len();
         let more = par::map_indexed(wave, |k| run(first + k));
         for p in more {
-            if steps >= min_steps {
+            if steps >= STEPS {
                 break;
             }
             steps += p.len().max(1);
@@ -65,8 +230,8 @@ fn before(id: EnvId, actor: Actor<'_>, streams: &Streams, iteration: u64) -> Vec
 
 fn user(id: EnvId) -> EnvSource {
     let make: fn() -> Box<dyn Environment> = match id {
-        EnvId::MountainCarV0 => || Box::new(Env::new(EnvId::MountainCarV0)),
-        _ => || Box::new(Env::new(EnvId::CartPoleV0)),
+        EnvId::MountainCarV0 => || Box::new(gairl_core::env::Env::new(EnvId::MountainCarV0)),
+        _ => || Box::new(gairl_core::env::Env::new(EnvId::CartPoleV0)),
     };
     let name = match id {
         EnvId::MountainCarV0 => "user-mountaincar",
@@ -81,17 +246,86 @@ fn user(id: EnvId) -> EnvSource {
     .expect("a registered environment is a valid user environment")
 }
 
-/// Nanoseconds per step of one batch.
-fn time(f: impl Fn() -> Vec<Path>) -> f64 {
-    let t0 = Instant::now();
-    let paths = black_box(f());
-    let steps: usize = paths.iter().map(Path::len).sum();
-    t0.elapsed().as_nanos() as f64 / steps as f64
+/// One batch of path `k` (0 before, 1 registered, 2 user-checked) for repetition `r`.
+fn batch(k: usize, id: EnvId, actor: Actor<'_>, streams: &Streams, r: u64) -> Vec<Path> {
+    let source = match k {
+        0 => return before(id, actor, streams, r),
+        1 => EnvSource::from(id),
+        _ => user(id),
+    };
+    let size = BatchSize::MinSteps(STEPS);
+    rollout::collect_in(source, actor, streams, Purpose::Rollout, r, size)
+        .expect("the registered dynamics never fail a check")
 }
 
-/// The fastest batch: other work on a shared machine only ever slows one down.
-fn fastest(v: Vec<f64>) -> f64 {
-    v.into_iter().fold(f64::INFINITY, f64::min)
+/// Nanoseconds this thread has run on a CPU (Linux's `/proc/thread-self/schedstat`), or
+/// `None` where that file does not exist. On a loaded machine a batch's wall time mostly
+/// measures how long other processes held the CPU; its CPU time does not.
+fn thread_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// Nanoseconds per step of one batch: CPU time where the OS gives it, else wall time.
+fn time(f: impl Fn() -> Vec<Path>) -> f64 {
+    let (c0, t0) = (thread_cpu_ns(), Instant::now());
+    let paths = black_box(f());
+    let ns = match (c0, thread_cpu_ns()) {
+        (Some(a), Some(b)) => (b - a) as f64,
+        _ => t0.elapsed().as_nanos() as f64,
+    };
+    let steps: usize = paths.iter().map(Path::len).sum();
+    ns / steps as f64
+}
+
+/// The value at fraction `q` of the sorted values (nearest rank).
+fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s[((s.len() - 1) as f64 * q).round() as usize]
+}
+
+/// Times the three paths for one environment and actor; prints one line.
+fn measure(id: EnvId, actor_name: &str, actor: Actor<'_>, streams: &Streams) {
+    // The copy is only a fair "before" if it computes what today's path computes.
+    for k in 1..3 {
+        assert!(
+            batch(0, id, actor, streams, 0) == batch(k, id, actor, streams, 0),
+            "path {k} collects another batch than before on {}",
+            id.name()
+        );
+    }
+    let mut t = [Vec::new(), Vec::new(), Vec::new()];
+    par::with_threads(1, || {
+        for r in 0..REPS as u64 {
+            for k in (0..3).map(|i| (i + r as usize) % 3) {
+                t[k].push(time(|| batch(k, id, actor, streams, r)));
+            }
+        }
+    });
+    let ratio = |k: usize| -> Vec<f64> { t[k].iter().zip(&t[0]).map(|(a, b)| a / b).collect() };
+    let summary = |k: usize| {
+        let r = ratio(k);
+        format!(
+            "{:.1} ns/step, {:.3}x [{:.3}, {:.3}]",
+            quantile(&t[k], 0.5),
+            quantile(&r, 0.5),
+            quantile(&r, 0.25),
+            quantile(&r, 0.75)
+        )
+    };
+    let clock = if thread_cpu_ns().is_some() {
+        "cpu"
+    } else {
+        "wall"
+    };
+    println!(
+        "{} {actor_name} ({clock}): before {:.1} ns/step; registered {}; user-checked {}",
+        id.name(),
+        quantile(&t[0], 0.5),
+        summary(1),
+        summary(2)
+    );
 }
 
 fn main() {
@@ -104,36 +338,7 @@ fn main() {
             params: &params,
             greedy: false,
         };
-        for (actor_name, actor) in [("uniform", Actor::Uniform), ("policy", policy)] {
-            let (registered, checked) = (EnvSource::from(id), user(id));
-            let batch = BatchSize::MinSteps(STEPS);
-            let mut t = [Vec::new(), Vec::new(), Vec::new()];
-            par::with_threads(1, || {
-                for r in 0..REPS as u64 {
-                    for path in (0..3).map(|k| (k + r as usize) % 3) {
-                        let source = [registered, checked][path.max(1) - 1];
-                        t[path].push(time(|| match path {
-                            0 => before(id, actor, &streams, r),
-                            _ => rollout::collect_in(
-                                source,
-                                actor,
-                                &streams,
-                                Purpose::Rollout,
-                                r,
-                                batch,
-                            )
-                            .unwrap_or_default(),
-                        }));
-                    }
-                }
-            });
-            let [b, g, u] = t.map(fastest);
-            println!(
-                "{} {actor_name}: before {b:.1} ns/step, registered {g:.1} ({:.3}x), user-checked {u:.1} ({:.3}x)",
-                id.name(),
-                g / b,
-                u / b
-            );
-        }
+        measure(id, "uniform", Actor::Uniform, &streams);
+        measure(id, "policy", policy, &streams);
     }
 }
