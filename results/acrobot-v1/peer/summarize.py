@@ -76,7 +76,7 @@ def main():
         w.writeheader()
         w.writerows(table)
     json.dump(table, open(f"{HERE}/side-by-side.json", "w"), indent=1)
-    fmt = lambda v: "-" if v is None else (f"{v:,}" if isinstance(v, int) else f"{v:.1f}")
+    fmt = lambda v: "-" if v is None else (f"{v:,}" if isinstance(v, int) else f"{v:.2f}")
     print("| seed | gairl sampled | gairl greedy | peer deterministic | peer stochastic | gairl steps, s | peer steps, s |"
           " gairl to -100 (batch) | peer to -100 (batch) | peer to -100 (det. 20) |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
