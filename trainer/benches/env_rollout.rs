@@ -17,9 +17,8 @@
 //! repetition times one batch of each path back to back, in rotating order, so that a
 //! loaded machine slows all three alike; the reported ratio is the median over repetitions
 //! of that repetition's path over its `before`, with the range of the middle half, and the
-//! ns/step are each path's median batch. Batches are timed by the thread's CPU time
-//! (`/proc/thread-self/schedstat`; wall time where it is missing), so that time the
-//! scheduler gave other processes is not counted.
+//! ns/step are each path's median batch. Timing is wall time: on a loaded machine the
+//! scheduler's pauses land in it, so run it on a quiet one.
 
 use gairl_core::env::{EnvId, Environment, Trig};
 use gairl_core::policy::PolicyShape;
@@ -34,7 +33,7 @@ use std::time::Instant;
 /// Steps per timed batch.
 const STEPS: usize = 20_000;
 /// Timed repetitions (each one batch of every path).
-const REPS: usize = 21;
+const REPS: usize = 41;
 
 /// The pre-trait environment and episode loop (commit 90c763e^), kept as the "before".
 mod before {
@@ -258,24 +257,14 @@ fn batch(k: usize, id: EnvId, actor: Actor<'_>, streams: &Streams, r: u64) -> Ve
         .expect("the registered dynamics never fail a check")
 }
 
-/// Nanoseconds this thread has run on a CPU (Linux's `/proc/thread-self/schedstat`), or
-/// `None` where that file does not exist. On a loaded machine a batch's wall time mostly
-/// measures how long other processes held the CPU; its CPU time does not.
-fn thread_cpu_ns() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    s.split_whitespace().next()?.parse().ok()
-}
-
-/// Nanoseconds per step of one batch: CPU time where the OS gives it, else wall time.
+/// Nanoseconds per step of one batch (wall time: the thread's CPU time from
+/// `/proc/thread-self/schedstat` was tried and is only updated at scheduler ticks, which
+/// makes a 1 ms batch read 0).
 fn time(f: impl Fn() -> Vec<Path>) -> f64 {
-    let (c0, t0) = (thread_cpu_ns(), Instant::now());
+    let t0 = Instant::now();
     let paths = black_box(f());
-    let ns = match (c0, thread_cpu_ns()) {
-        (Some(a), Some(b)) => (b - a) as f64,
-        _ => t0.elapsed().as_nanos() as f64,
-    };
     let steps: usize = paths.iter().map(Path::len).sum();
-    ns / steps as f64
+    t0.elapsed().as_nanos() as f64 / steps as f64
 }
 
 /// The value at fraction `q` of the sorted values (nearest rank).
@@ -314,13 +303,8 @@ fn measure(id: EnvId, actor_name: &str, actor: Actor<'_>, streams: &Streams) {
             quantile(&r, 0.75)
         )
     };
-    let clock = if thread_cpu_ns().is_some() {
-        "cpu"
-    } else {
-        "wall"
-    };
     println!(
-        "{} {actor_name} ({clock}): before {:.1} ns/step; registered {}; user-checked {}",
+        "{} {actor_name}: before {:.1} ns/step; registered {}; user-checked {}",
         id.name(),
         quantile(&t[0], 0.5),
         summary(1),
