@@ -67,7 +67,7 @@ pub use crate::adversarial::{Algo, TrainConfig, TrainSummary};
 pub use crate::bc::{BcConfig, BcResult};
 pub use crate::data::demos::Demos;
 pub use crate::data::eval::EvalResult;
-pub use crate::env_source::{EnvSource, UserEnv};
+pub use crate::env_source::{EnvFactory, EnvSource, SharedUserEnv, UserEnv};
 pub use crate::rl::expert::{ExpertConfig, ExpertSummary};
 
 use crate::data::{demos, eval};

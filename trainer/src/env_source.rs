@@ -5,7 +5,9 @@
 //! gairl's source.
 //!
 //! A user environment is built fresh for every episode by a plain `fn` (so episodes run in
-//! parallel without sharing state) and probed once when the source is made: its
+//! parallel without sharing state), or by a capturing factory with an owned name
+//! ([`SharedUserEnv`], e.g. the Python bindings' Gymnasium environments), and probed once
+//! when the source is made: its
 //! observation size, action space and time limit are read from it, never declared twice,
 //! and refused here with a clear error when the discrete learners cannot use them.
 
@@ -15,6 +17,7 @@ use crate::rng::Rng32;
 use anyhow::{Result, bail};
 use gairl_core::env::{EnvId, Environment, Space};
 use gairl_runtime::ModelEnvSpec;
+use std::sync::Arc;
 
 /// A user's environment, as its crate describes it to the trainer.
 ///
@@ -69,10 +72,58 @@ impl std::fmt::Debug for UserEnv {
     }
 }
 
+/// A capturing environment factory (shared by the threads that run episodes).
+pub type EnvFactory = Arc<dyn Fn() -> Box<dyn Environment> + Send + Sync>;
+
+/// A user environment built by a capturing factory and named at run time (a [`UserEnv`]
+/// needs a plain `fn` and a `&'static str`). [`EnvSource::user_shared`] keeps the name and
+/// the factory for the rest of the process (a source is `Copy`), so make one per run, not
+/// one per episode; a factory holding big resources should let them go once its run ends.
+#[derive(Clone)]
+pub struct SharedUserEnv {
+    /// The name a model file records (the rules of [`UserEnv::name`]).
+    pub name: String,
+    /// Builds the environment for one episode (it is reset before its first step).
+    pub make: EnvFactory,
+    /// As [`UserEnv::step_reward_bound`].
+    pub step_reward_bound: f64,
+    /// As [`UserEnv::reward_threshold`].
+    pub reward_threshold: Option<f64>,
+}
+
+/// How a user environment is built: a [`UserEnv`]'s `fn` or a [`SharedUserEnv`]'s
+/// factory, kept for the process so that the source stays `Copy`.
+#[derive(Clone, Copy)]
+enum Make {
+    Plain(fn() -> Box<dyn Environment>),
+    Shared(&'static EnvFactory),
+}
+
+impl Make {
+    fn make(self) -> Box<dyn Environment> {
+        match self {
+            Make::Plain(f) => f(),
+            Make::Shared(f) => f(),
+        }
+    }
+}
+
+impl std::fmt::Debug for Make {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Make::Plain(_) => "Plain",
+            Make::Shared(_) => "Shared",
+        })
+    }
+}
+
 /// A user environment with the sizes its probe read.
 #[derive(Clone, Copy, Debug)]
 struct Probed {
-    user: UserEnv,
+    name: &'static str,
+    make: Make,
+    step_reward_bound: f64,
+    reward_threshold: Option<f64>,
     obs_dim: usize,
     n_actions: usize,
     max_episode_steps: u32,
@@ -117,14 +168,37 @@ impl EnvSource {
     /// not positive and finite, and an environment whose random episodes break (see
     /// [`rollout::run_episode_checked`]).
     pub fn user(user: UserEnv) -> Result<EnvSource> {
-        let name = user.name;
-        gairl_runtime::env_desc::check_env_name(name).map_err(|_| {
-            anyhow::anyhow!(
-                "user environment name '{name}' is not 1 to {} ASCII letters, digits, '-', '_' or '.' or is a registered environment's name",
-                gairl_runtime::env_desc::MAX_ENV_NAME_LEN
-            )
-        })?;
-        let env = (user.make)();
+        EnvSource::probed(
+            user.name,
+            Make::Plain(user.make),
+            user.step_reward_bound,
+            user.reward_threshold,
+        )
+    }
+
+    /// [`EnvSource::user`] for a [`SharedUserEnv`]: the same checks and probe.
+    pub fn user_shared(user: SharedUserEnv) -> Result<EnvSource> {
+        // Checked before anything is kept for the process.
+        check_name(&user.name)?;
+        let name: &'static str = Box::leak(user.name.into_boxed_str());
+        let make: &'static EnvFactory = Box::leak(Box::new(user.make));
+        EnvSource::probed(
+            name,
+            Make::Shared(make),
+            user.step_reward_bound,
+            user.reward_threshold,
+        )
+    }
+
+    /// Checks and probes a user environment (see [`EnvSource::user`]).
+    fn probed(
+        name: &'static str,
+        make: Make,
+        step_reward_bound: f64,
+        reward_threshold: Option<f64>,
+    ) -> Result<EnvSource> {
+        check_name(name)?;
+        let env = make.make();
         let n_actions = match env.action_space() {
             Space::Discrete(n) if n >= 1 => n,
             Space::Discrete(_) => bail!("{name}: the action space has no actions"),
@@ -147,18 +221,20 @@ impl EnvSource {
             max_episode_steps as usize,
             limits::MAX_EPISODE_STEPS,
         )?;
-        if !(user.step_reward_bound > 0.0 && user.step_reward_bound.is_finite()) {
-            bail!(
-                "{name}: step_reward_bound must be positive and finite, got {}",
-                user.step_reward_bound
-            );
+        // The probe builds its own environments (a factory may hand out one at a time).
+        drop(env);
+        if !(step_reward_bound > 0.0 && step_reward_bound.is_finite()) {
+            bail!("{name}: step_reward_bound must be positive and finite, got {step_reward_bound}");
         }
-        if user.reward_threshold.is_some_and(|t| !t.is_finite()) {
+        if reward_threshold.is_some_and(|t| !t.is_finite()) {
             bail!("{name}: reward_threshold must be finite");
         }
         let source = EnvSource {
             kind: Kind::User(Probed {
-                user,
+                name,
+                make,
+                step_reward_bound,
+                reward_threshold,
                 obs_dim,
                 n_actions,
                 max_episode_steps,
@@ -195,7 +271,7 @@ impl EnvSource {
     pub fn name(&self) -> &'static str {
         match self.kind {
             Kind::Registered(id) => id.name(),
-            Kind::User(p) => p.user.name,
+            Kind::User(p) => p.name,
         }
     }
 
@@ -227,7 +303,7 @@ impl EnvSource {
     pub fn reward_threshold(&self) -> Option<f64> {
         match self.kind {
             Kind::Registered(id) => Some(id.reward_threshold()),
-            Kind::User(p) => p.user.reward_threshold,
+            Kind::User(p) => p.reward_threshold,
         }
     }
 
@@ -238,7 +314,7 @@ impl EnvSource {
             Kind::Registered(EnvId::MountainCarV0) => libm::fabs(mountaincar::REWARD),
             Kind::Registered(EnvId::AcrobotV1) => libm::fabs(acrobot::REWARD),
             Kind::Registered(_) => libm::fabs(cartpole::REWARD),
-            Kind::User(p) => p.user.step_reward_bound,
+            Kind::User(p) => p.step_reward_bound,
         }
     }
 
@@ -247,7 +323,7 @@ impl EnvSource {
         match self.kind {
             Kind::Registered(id) => ModelEnvSpec::Registered(id),
             Kind::User(p) => ModelEnvSpec::User {
-                name: p.user.name.to_string(),
+                name: p.name.to_string(),
                 obs_dim: p.obs_dim,
                 n_actions: p.n_actions,
             },
@@ -277,7 +353,7 @@ impl EnvSource {
         match self.kind {
             Kind::Registered(id) => Ok(rollout::run_episode(id, actor, rng)),
             Kind::User(p) => {
-                let mut env = (p.user.make)();
+                let mut env = p.make.make();
                 let limit = rollout::EpisodeLimits {
                     obs_dim: p.obs_dim,
                     n_actions: p.n_actions,
@@ -287,6 +363,16 @@ impl EnvSource {
             }
         }
     }
+}
+
+/// Refuses a user environment's name that a model file cannot record.
+fn check_name(name: &str) -> Result<()> {
+    gairl_runtime::env_desc::check_env_name(name).map_err(|_| {
+        anyhow::anyhow!(
+            "user environment name '{name}' is not 1 to {} ASCII letters, digits, '-', '_' or '.' or is a registered environment's name",
+            gairl_runtime::env_desc::MAX_ENV_NAME_LEN
+        )
+    })
 }
 
 impl From<EnvId> for EnvSource {
@@ -405,6 +491,50 @@ mod tests {
         bad.step_reward_bound = f64::NAN;
         let e = EnvSource::user(bad).unwrap_err().to_string();
         assert!(e.contains("step_reward_bound"), "{e}");
+    }
+
+    #[test]
+    fn a_shared_factory_is_probed_and_runs_the_episodes_of_a_plain_one() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let built = Arc::new(AtomicUsize::new(0));
+        let counter = built.clone();
+        let make: EnvFactory = Arc::new(move || {
+            counter.fetch_add(1, Ordering::SeqCst);
+            Box::new(Env::new(EnvId::CartPoleV0))
+        });
+        let shared = EnvSource::user_shared(SharedUserEnv {
+            name: format!("cp-{}", 7),
+            make,
+            step_reward_bound: 1.0,
+            reward_threshold: Some(195.0),
+        })
+        .unwrap();
+        assert_eq!(
+            (shared.name(), shared.reward_threshold()),
+            ("cp-7", Some(195.0))
+        );
+        // One environment for the sizes, one per probe episode.
+        assert_eq!(built.load(Ordering::SeqCst), 1 + PROBE_EPISODES as usize);
+        let plain =
+            EnvSource::user(user("cp-7", || Box::new(Env::new(EnvId::CartPoleV0)))).unwrap();
+        assert!(shared == plain);
+        let streams = crate::rng::Streams::new(3);
+        for k in 0..3 {
+            let run = |s: &EnvSource| {
+                let rng = &mut streams.get(crate::rng::Purpose::Eval, 0, k);
+                s.run_episode(Actor::Uniform, rng).unwrap()
+            };
+            assert_eq!(run(&shared), run(&plain));
+        }
+        let e = EnvSource::user_shared(SharedUserEnv {
+            name: "no spaces".into(),
+            make: Arc::new(|| Box::new(Env::new(EnvId::CartPoleV0))),
+            step_reward_bound: 1.0,
+            reward_threshold: None,
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("user environment name 'no spaces'"), "{e}");
     }
 
     #[test]
