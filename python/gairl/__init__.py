@@ -8,7 +8,9 @@ gives the same bits as the ``no_std`` runtime on a microcontroller.
   ``Acrobot-v1``) and ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``:
   registered on import (:mod:`gairl.envs`).
 * :class:`gairl.wrappers.LearnedReward`: a Gymnasium env rewarded by a gairl model.
-* :mod:`gairl.train`: ``expert`` and ``train`` (GAIRL/MixGan/OptionGan) from Python.
+* :mod:`gairl.train`: ``expert``, ``demos``, ``bc`` and ``train`` (GAIRL/MixGan/OptionGan)
+  from Python, on the built-in tasks or any ``gymnasium.Env`` (Box observation, Discrete
+  actions).
 """
 
 from gairl._gairl import (

@@ -141,8 +141,30 @@ class CoreVecEnv:
     ) -> tuple[Obs, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
         """(obs, rewards, terminations, truncations)."""
 
+class GymSource:
+    """A user's gymnasium.Env (or a callable building them) with its sizes, as gairl.train reads them. Use gairl.train's env= instead."""
+
+    def __init__(
+        self,
+        first: Any,
+        factory: Optional[Callable[[], Any]],
+        name: str,
+        obs_dim: int,
+        n_actions: int,
+        action_start: int,
+        max_episode_steps: int,
+        step_reward_bound: float,
+        reward_threshold: Optional[float] = None,
+    ) -> None: ...
+    @property
+    def name(self) -> str:
+        """The name the model file records."""
+
+_Env = Union[str, GymSource]
+_DemoIn = tuple[Sequence[float], Sequence[int], bool, Optional[float]]
+
 def train_expert(
-    env: str,
+    env: _Env,
     out: PathLike[str],
     seed: int,
     config: str = "",
@@ -153,9 +175,9 @@ def train_expert(
 
 def train_irl(
     algo: str,
-    env: str,
+    env: _Env,
     demos_path: Optional[PathLike[str]],
-    demos: Optional[Sequence[tuple[Sequence[float], Sequence[int], bool]]],
+    demos: Optional[Sequence[_DemoIn]],
     out: PathLike[str],
     seed: int,
     config: str = "",
@@ -163,3 +185,23 @@ def train_irl(
     progress: Optional[Callable[[dict], Any]] = None,
 ) -> str:
     """Trains GAIRL/MixGan/OptionGan into `out`; returns summary.json's text. Use gairl.train.train."""
+
+def train_bc(
+    env: _Env,
+    demos_path: Optional[PathLike[str]],
+    demos: Optional[Sequence[_DemoIn]],
+    out: PathLike[str],
+    seed: int,
+    config: str = "",
+    eval_episodes: int = 20,
+) -> str:
+    """Behavioural cloning into `out`; returns summary.json's text. Use gairl.train.bc."""
+
+def record_demos(
+    model: PathLike[str],
+    env: _Env,
+    episodes: int,
+    seed: int,
+    save: Optional[PathLike[str]] = None,
+) -> list[tuple[npt.NDArray[np.float32], npt.NDArray[np.int64], float, bool]]:
+    """Records demonstrations of a model file's policy: (obs, acts, return, terminated) per episode. Use gairl.train.demos."""

@@ -37,8 +37,10 @@ def _check_fits(env: gymnasium.Env, model: Model) -> None:
             f"({model.obs_dim},) for a {model.env_id} model, got {space}"
         )
     env_id = _base_id(env)
-    if env_id is not None and env_id != model.env_id:
-        same = _SAME_DYNAMICS.get(env_id) is not None and _SAME_DYNAMICS.get(env_id) == _SAME_DYNAMICS.get(model.env_id)
+    # A model trained through gairl.train on gymnasium.make(id) records "gym." + id.
+    model_id = model.env_id[4:] if model.env_id.startswith("gym.") else model.env_id
+    if env_id is not None and env_id != model_id:
+        same = _SAME_DYNAMICS.get(env_id) is not None and _SAME_DYNAMICS.get(env_id) == _SAME_DYNAMICS.get(model_id)
         if not same:
             raise ValueError(f"model: trained on {model.env_id}, cannot reward {env_id}")
     if space.shape != (model.obs_dim,):

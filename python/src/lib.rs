@@ -12,11 +12,13 @@
 //! * [`policy`], [`reward`]: the policy and the reward model of a `Model`.
 //! * [`env`](mod@env): one environment (`CoreEnv`); [`vector`]: many in one call (`CoreVecEnv`).
 //! * [`train`]: training through `gairl-trainer` (the only module that calls it).
+//! * [`gym_env`]: a user's `gymnasium.Env` as an environment the trainer's rollouts call.
 
 use pyo3::prelude::*;
 
 pub mod arrays;
 pub mod env;
+pub mod gym_env;
 pub mod model;
 pub mod policy;
 pub mod reward;
@@ -36,6 +38,9 @@ fn _gairl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vector::CoreVecEnv>()?;
     m.add_function(wrap_pyfunction!(train::train_expert, m)?)?;
     m.add_function(wrap_pyfunction!(train::train_irl, m)?)?;
+    m.add_function(wrap_pyfunction!(train::train_bc, m)?)?;
+    m.add_function(wrap_pyfunction!(train::record_demos, m)?)?;
+    m.add_class::<gym_env::GymSource>()?;
     m.add("ENV_IDS", env::ENV_IDS.to_vec())?;
     Ok(())
 }

@@ -7,7 +7,6 @@
 
 use std::sync::Arc;
 
-use gairl_core::env::EnvId;
 use gairl_core::params::LeBytes;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -24,7 +23,10 @@ const MAX_FILE: u64 = 256 << 20;
 #[pyclass(module = "gairl._gairl", frozen)]
 pub struct Model {
     bytes: Vec<u8>,
-    env: EnvId,
+    /// Gymnasium id of a built-in task, or a user environment's name.
+    env: Arc<str>,
+    obs_dim: usize,
+    n_actions: usize,
     algorithm: String,
     trainer_version: String,
     seed: u64,
@@ -45,29 +47,30 @@ fn decode(w: LeBytes<'_>) -> Arc<[f32]> {
 fn parse(py: Python<'_>, bytes: Vec<u8>, source: &str) -> PyResult<Model> {
     let m = gairl_runtime::load(&bytes)
         .map_err(|e| PyValueError::new_err(format!("{source}: not a valid gairl model: {e}")))?;
-    let env = m.env_id().ok_or_else(|| {
-        PyValueError::new_err(format!(
-            "{source}: the model is for the user environment '{}', not a registered one",
-            m.env().name()
-        ))
-    })?;
+    let desc = m.env();
+    let env: Arc<str> = match desc.id() {
+        Some(id) => id.gym_id().into(),
+        None => desc.name().into(),
+    };
     let policy = match m.policy() {
         Some(p) => Some(Py::new(
             py,
-            Policy::new(*p.shape(), decode(p.weights()), env),
+            Policy::new(*p.shape(), decode(p.weights()), env.clone()),
         )?),
         None => None,
     };
     let reward = match m.reward() {
         Some(r) => Some(Py::new(
             py,
-            Reward::new(*r.shape(), decode(r.weights()), env),
+            Reward::new(*r.shape(), decode(r.weights()), env.clone()),
         )?),
         None => None,
     };
     let meta = *m.meta();
     Ok(Model {
         env,
+        obs_dim: desc.obs_dim(),
+        n_actions: desc.n_actions(),
         algorithm: meta.algorithm.to_string(),
         trainer_version: meta.trainer_version.to_string(),
         seed: meta.seed,
@@ -104,22 +107,23 @@ pub fn loads(py: Python<'_>, data: &[u8]) -> PyResult<Model> {
 
 #[pymethods]
 impl Model {
-    /// The Gymnasium id of the environment it was trained on, e.g. `"CartPole-v1"`.
+    /// The Gymnasium id of the environment it was trained on, e.g. `"CartPole-v1"`, or a
+    /// user environment's name (`"gym.CartPole-v1"` for `gymnasium.make("CartPole-v1")`).
     #[getter]
-    fn env_id(&self) -> &'static str {
-        self.env.gym_id()
+    fn env_id(&self) -> &str {
+        &self.env
     }
 
     /// Observation length.
     #[getter]
     fn obs_dim(&self) -> usize {
-        self.env.obs_dim()
+        self.obs_dim
     }
 
     /// Number of discrete actions.
     #[getter]
     fn n_actions(&self) -> usize {
-        self.env.n_actions()
+        self.n_actions
     }
 
     /// Training algorithm recorded in the file (`"gairl"`, `"mixgan"`, `"trpo"`, ...).
@@ -167,7 +171,7 @@ impl Model {
         format!(
             "<gairl.Model {} for {} (policy: {}, reward: {})>",
             self.algorithm,
-            self.env.gym_id(),
+            &*self.env,
             if self.policy.is_some() { "yes" } else { "no" },
             if self.reward.is_some() { "yes" } else { "no" },
         )

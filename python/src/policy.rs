@@ -3,7 +3,6 @@
 
 use std::sync::Arc;
 
-use gairl_core::env::EnvId;
 use gairl_core::policy::{self, PolicyShape};
 use numpy::PyArray1;
 use pyo3::IntoPyObjectExt;
@@ -19,12 +18,13 @@ use crate::arrays::{self, Rows};
 pub struct Policy {
     shape: PolicyShape,
     weights: Arc<[f32]>,
-    env: EnvId,
+    /// Gymnasium id of a built-in task, or a user environment's name.
+    env: Arc<str>,
 }
 
 impl Policy {
     /// A policy whose shape and weights `gairl_runtime::load` has checked.
-    pub fn new(shape: PolicyShape, weights: Arc<[f32]>, env: EnvId) -> Policy {
+    pub fn new(shape: PolicyShape, weights: Arc<[f32]>, env: Arc<str>) -> Policy {
         Policy {
             shape,
             weights,
@@ -112,8 +112,8 @@ impl Policy {
 
     /// Gymnasium id of the model's environment.
     #[getter]
-    fn env_id(&self) -> &'static str {
-        self.env.gym_id()
+    fn env_id(&self) -> &str {
+        &self.env
     }
 
     /// Activation of the hidden layers: `"tanh"` or `"relu"`.
@@ -173,9 +173,7 @@ impl Policy {
         let [h1, h2] = self.shape.hidden;
         format!(
             "<gairl.Policy {}-{h1}-{h2}-{} for {}>",
-            self.shape.obs_dim,
-            self.shape.n_actions,
-            self.env.gym_id()
+            self.shape.obs_dim, self.shape.n_actions, self.env
         )
     }
 }

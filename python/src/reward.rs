@@ -5,7 +5,6 @@
 
 use std::sync::Arc;
 
-use gairl_core::env::EnvId;
 use gairl_core::reward::RewardShape;
 use gairl_core::window::path_window;
 use numpy::PyArray1;
@@ -19,7 +18,8 @@ use crate::arrays;
 pub struct Reward {
     shape: RewardShape,
     weights: Arc<[f32]>,
-    env: EnvId,
+    /// Gymnasium id of a built-in task, or a user environment's name.
+    env: Arc<str>,
     window: Vec<f32>,
     filled: bool,
     scratch: Vec<f32>,
@@ -53,7 +53,7 @@ type Eval = (f32, usize, Vec<f32>, Vec<f32>);
 
 impl Reward {
     /// A reward model whose shape and weights `gairl_runtime::load` has checked.
-    pub fn new(shape: RewardShape, weights: Arc<[f32]>, env: EnvId) -> Reward {
+    pub fn new(shape: RewardShape, weights: Arc<[f32]>, env: Arc<str>) -> Reward {
         Reward {
             shape,
             weights,
@@ -100,8 +100,8 @@ impl Reward {
 
     /// Gymnasium id of the model's environment.
     #[getter]
-    fn env_id(&self) -> &'static str {
-        self.env.gym_id()
+    fn env_id(&self) -> &str {
+        &self.env
     }
 
     /// True after `reset()` until the first `observe`.
@@ -112,7 +112,7 @@ impl Reward {
 
     /// An independent reward model with the same weights and an empty window.
     fn copy(&self) -> Reward {
-        Reward::new(self.shape, self.weights.clone(), self.env)
+        Reward::new(self.shape, self.weights.clone(), self.env.clone())
     }
 
     /// Empties the window: call at every episode start.
@@ -194,9 +194,7 @@ impl Reward {
     fn __repr__(&self) -> String {
         format!(
             "<gairl.Reward window {} options {} for {}>",
-            self.shape.disc.window,
-            self.shape.options,
-            self.env.gym_id()
+            self.shape.disc.window, self.shape.options, self.env
         )
     }
 }

@@ -8,21 +8,116 @@
 //! stops, and the KeyboardInterrupt then reaches the caller. An optional progress callback
 //! gets the newest log row after each iteration (read from the checkpoint the trainer
 //! writes then); an exception it raises stops the run the same way.
+//!
+//! `env` is a built-in task's id or a [`GymSource`] (a user's `gymnasium.Env`, see
+//! [`crate::gym_env`]): its episodes call the Python environment, and an exception it
+//! raises fails the run with that exception (the checkpoint of the last finished
+//! iteration stays, so `resume=True` continues from it).
 
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, SystemTime};
 
 use gairl_core::env::{EnvId, cartpole, mountaincar};
 use gairl_trainer::adversarial::{self, TrainConfig};
+use gairl_trainer::api::{self, BcConfig, EnvSource, SharedUserEnv};
 use gairl_trainer::data::demos::{DemoEpisode, Demos};
 use gairl_trainer::rl::expert::{self, ExpertConfig};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
-/// One demonstration from Python: `T + 1` observations (flattened), `T` actions, and
-/// whether it ended in a terminal state.
-type DemoIn = (Vec<f32>, Vec<u32>, bool);
+use crate::gym_env::{GymSource, Pool};
+
+/// One demonstration from Python: `T + 1` observations (flattened), `T` actions, whether
+/// it ended in a terminal state, and its return (needed for a Gymnasium environment's;
+/// a built-in task's is computed).
+type DemoIn = (Vec<f32>, Vec<u32>, bool, Option<f64>);
+
+/// The environment of a training call: a built-in task, or a user's Gymnasium
+/// environment with the pool its episodes take environments from.
+enum Target {
+    Registered(EnvId),
+    Gym {
+        pool: Arc<Pool>,
+        name: String,
+        step_reward_bound: f64,
+        reward_threshold: Option<f64>,
+    },
+}
+
+impl Target {
+    /// A Gymnasium id string or a [`GymSource`].
+    fn of(env: &Bound<'_, PyAny>) -> PyResult<Target> {
+        if let Ok(id) = env.extract::<String>() {
+            return Ok(Target::Registered(env_id(&id)?));
+        }
+        let Ok(gym) = env.cast::<GymSource>() else {
+            return Err(PyTypeError::new_err(
+                "env: expected a built-in task's id (str) or a gymnasium.Env",
+            ));
+        };
+        let g = gym.get();
+        Ok(Target::Gym {
+            pool: Pool::new(env.py(), g),
+            name: g.name.clone(),
+            step_reward_bound: g.step_reward_bound,
+            reward_threshold: g.reward_threshold,
+        })
+    }
+
+    /// The trainer's source; a Gymnasium environment's is probed here (its random
+    /// episodes call Python, so this runs on the training thread).
+    fn source(&self) -> anyhow::Result<EnvSource> {
+        match self {
+            Target::Registered(id) => Ok(EnvSource::from(*id)),
+            Target::Gym {
+                pool,
+                name,
+                step_reward_bound,
+                reward_threshold,
+            } => {
+                let pool = pool.clone();
+                EnvSource::user_shared(SharedUserEnv {
+                    name: name.clone(),
+                    make: Arc::new(move || Box::new(pool.take())),
+                    step_reward_bound: *step_reward_bound,
+                    reward_threshold: *reward_threshold,
+                })
+            }
+        }
+    }
+
+    /// The error of a failed job: the exception a Python environment raised, if one did,
+    /// else the trainer's message.
+    fn error(&self, e: anyhow::Error) -> PyErr {
+        match self {
+            Target::Gym { pool, .. } => pool.take_error(),
+            Target::Registered(_) => None,
+        }
+        .unwrap_or_else(|| value_err(python_words(&format!("{e:#}"))))
+    }
+
+    /// Lets go of a Gymnasium environment's pool.
+    fn close(&self, py: Python<'_>) {
+        if let Target::Gym { pool, .. } = self {
+            pool.close(py);
+        }
+    }
+}
+
+/// Runs `job` for `target` as [`run_interruptibly`] does and closes the target after.
+fn run_on<'py, T: Send>(
+    py: Python<'py>,
+    target: &Target,
+    progress: &mut Progress<'py>,
+    job: impl FnOnce() -> anyhow::Result<T> + Send,
+) -> PyResult<T> {
+    let result = run_interruptibly(py, progress, job, |e| target.error(e));
+    target.close(py);
+    result
+}
 
 fn value_err(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -111,6 +206,7 @@ fn run_interruptibly<'py, T: Send>(
     py: Python<'py>,
     progress: &mut Progress<'py>,
     job: impl FnOnce() -> anyhow::Result<T> + Send,
+    job_error: impl FnOnce(anyhow::Error) -> PyErr,
 ) -> PyResult<T> {
     // The trainer installs its Ctrl-C handler on first use; Python keeps handling SIGINT.
     let signal = py.import("signal")?;
@@ -145,7 +241,7 @@ fn run_interruptibly<'py, T: Send>(
     if let Some(e) = stopped_by {
         return Err(e);
     }
-    result.map_err(|e| value_err(python_words(&format!("{e:#}"))))
+    result.map_err(job_error)
 }
 
 /// The trainer's messages name the CLI's flags; from Python they are arguments.
@@ -157,104 +253,231 @@ fn python_words(message: &str) -> String {
 }
 
 /// Trains a TRPO expert on the true reward into `out` (the CLI's `gairl expert`): the
-/// environment's defaults with `config` (TOML text) laid over them. Returns the run's
-/// `summary.json` text.
+/// environment's defaults (a Gymnasium environment's: the trainer's) with `config` (TOML
+/// text) laid over them. Returns the run's `summary.json` text.
 #[pyfunction]
 #[pyo3(signature = (env, out, seed, config="", resume=false, progress=None))]
 pub fn train_expert<'py>(
     py: Python<'py>,
-    env: &str,
+    env: &Bound<'py, PyAny>,
     out: PathBuf,
     seed: u64,
     config: &str,
     resume: bool,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<String> {
-    let id = env_id(env)?;
-    let mut c: ExpertConfig = overlay(&ExpertConfig::for_env(id), config)?;
-    c.env = id.into();
+    let target = Target::of(env)?;
+    let base = match target {
+        Target::Registered(id) => ExpertConfig::for_env(id),
+        Target::Gym { .. } => ExpertConfig::default(),
+    };
+    let mut c: ExpertConfig = overlay(&base, config)?;
+    if let Target::Registered(id) = target {
+        c.env = id.into();
+    }
     c.seed = seed;
     c.validate()
         .map_err(|e| value_err(format!("config: {e}")))?;
     let mut progress = Progress::new(progress, &out);
-    run_interruptibly(py, &mut progress, || {
-        expert::run(&out, &c, resume)?;
+    run_on(py, &target, &mut progress, || {
+        expert::run_in(&out, target.source()?, &c, resume, None)?;
         Ok(std::fs::read_to_string(out.join("summary.json"))?)
     })
 }
 
 /// The demonstrations of `episodes` for `env`, checked as the trainer checks a file's.
-fn demos_of(env: EnvId, episodes: Vec<DemoIn>) -> PyResult<Demos> {
+/// A built-in task's returns are computed from its constant rewards; a Gymnasium
+/// environment's must come with the episodes.
+fn demos_of(env: EnvSource, episodes: Vec<DemoIn>) -> anyhow::Result<Demos> {
+    let mut out = Vec::with_capacity(episodes.len());
+    for (k, (obs, actions, terminated, ret)) in episodes.into_iter().enumerate() {
+        let ret = match (env.id(), ret) {
+            (Some(id), _) => registered_return(id, actions.len(), terminated),
+            (None, Some(r)) => r,
+            (None, None) => anyhow::bail!(
+                "demos: episode {k} has no return; a Gymnasium environment's demonstrations need their rewards (.rews) or return (.ret)"
+            ),
+        };
+        out.push(DemoEpisode {
+            obs,
+            actions,
+            ret,
+            terminated,
+        });
+    }
+    let demos = Demos {
+        env,
+        source: "Python".to_string(),
+        episodes: out,
+    };
+    demos
+        .validate()
+        .map_err(|e| anyhow::anyhow!("demos: {e}"))?;
+    Ok(demos)
+}
+
+/// A built-in task's return of `steps` steps: every step earns the same reward, but
+/// Acrobot's step reaching the goal (0).
+fn registered_return(env: EnvId, steps: usize, terminated: bool) -> f64 {
     let reward = match env {
         EnvId::MountainCarV0 => mountaincar::REWARD,
         EnvId::AcrobotV1 => gairl_core::env::acrobot::REWARD,
         EnvId::CartPoleV0 | EnvId::CartPoleV1 => cartpole::REWARD,
     };
-    let episodes = episodes
-        .into_iter()
-        .map(|(obs, actions, terminated)| DemoEpisode {
-            // Every step earns the same reward, but Acrobot's step reaching the goal (0).
-            ret: (actions.len()).saturating_sub(usize::from(terminated && env == EnvId::AcrobotV1))
-                as f64
-                * reward,
-            obs,
-            actions,
-            terminated,
-        })
-        .collect();
-    let demos = Demos {
-        env: env.into(),
-        source: "Python".to_string(),
-        episodes,
+    steps.saturating_sub(usize::from(terminated && env == EnvId::AcrobotV1)) as f64 * reward
+}
+
+/// The demonstrations of a call: a file (`.json`/`.npz`) or episodes, of `env`.
+fn demos_for(
+    env: EnvSource,
+    path: Option<PathBuf>,
+    episodes: Option<Vec<DemoIn>>,
+) -> anyhow::Result<Demos> {
+    let demos = match (path, episodes) {
+        (Some(p), None) if env.id().is_some() => Demos::load(&p)?,
+        (Some(p), None) => Demos::load_for(&p, env)?,
+        (None, Some(eps)) => demos_of(env, eps)?,
+        _ => anyhow::bail!("demos: pass a file or episodes"),
     };
-    demos
-        .validate()
-        .map_err(|e| value_err(format!("demos: {e}")))?;
+    if demos.env.obs_dim() != env.obs_dim() || demos.env.n_actions() != env.n_actions() {
+        anyhow::bail!("demos: demonstrations of {} do not fit {env}", demos.env);
+    }
     Ok(demos)
+}
+
+/// `config` (TOML text, with `algo`) over the adversarial defaults, for `target`.
+fn train_config(target: &Target, algo: &str, config: &str, seed: u64) -> PyResult<TrainConfig> {
+    let algo_toml = format!("algo = {:?}\n", algo.to_ascii_lowercase());
+    let mut c: TrainConfig = overlay(&TrainConfig::default(), &(algo_toml + config))
+        .map_err(|e| value_err(format!("{e} (algo: gairl, mixgan or optiongan)")))?;
+    if let Target::Registered(id) = target {
+        c.env = (*id).into();
+    }
+    c.seed = seed;
+    c.validate()
+        .map_err(|e| value_err(format!("config: {e}")))?;
+    Ok(c)
 }
 
 /// Trains a reward and a policy from demonstrations into `out` (the CLI's `gairl train`):
 /// `algo` `"gairl"`, `"mixgan"` or `"optiongan"`, `config` TOML text over the defaults.
 /// `demos` is a demonstrations file (`.json`/`.npz`) or a list of `(obs, actions,
-/// terminated)` episodes of `env`. Returns the run's `summary.json` text.
+/// terminated, return)` episodes of `env`. Returns the run's `summary.json` text.
 #[pyfunction]
 #[pyo3(signature = (algo, env, demos_path, demos, out, seed, config="", resume=false, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn train_irl<'py>(
     py: Python<'py>,
     algo: &str,
-    env: &str,
-    demos_path: Option<PathBuf>,
-    demos: Option<Vec<DemoIn>>,
+    env: &Bound<'py, PyAny>,
+    mut demos_path: Option<PathBuf>,
+    mut demos: Option<Vec<DemoIn>>,
     out: PathBuf,
     seed: u64,
     config: &str,
     resume: bool,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<String> {
-    let id = env_id(env)?;
-    let algo_toml = format!("algo = {:?}\n", algo.to_ascii_lowercase());
-    let mut c: TrainConfig = overlay(&TrainConfig::default(), &(algo_toml + config))
-        .map_err(|e| value_err(format!("{e} (algo: gairl, mixgan or optiongan)")))?;
-    c.env = id.into();
+    let target = Target::of(env)?;
+    let c = train_config(&target, algo, config, seed)?;
+    // A built-in task's are refused before any run starts; a Gymnasium environment's on
+    // the training thread, after its probe.
+    let ready = match target {
+        Target::Registered(id) => Some(
+            demos_for(id.into(), demos_path.take(), demos.take())
+                .map_err(|e| value_err(format!("{e:#}")))?,
+        ),
+        Target::Gym { .. } => None,
+    };
+    let mut progress = Progress::new(progress, &out);
+    run_on(py, &target, &mut progress, || {
+        let env = target.source()?;
+        let demos = match ready {
+            Some(d) => d,
+            None => demos_for(env, demos_path, demos)?,
+        };
+        adversarial::run_in(&out, env, &c, &demos, resume, None)?;
+        Ok(std::fs::read_to_string(out.join("summary.json"))?)
+    })
+}
+
+/// Behavioural cloning from the actions of demonstrations of `env` into `out` (the CLI's
+/// `gairl bc`: `out/policy.gairl`, evaluated greedily over `eval_episodes` episodes, and
+/// `out/summary.json`, whose text is returned). `config` is TOML text over the BC
+/// defaults; `demos` as for [`train_irl`].
+#[pyfunction]
+#[pyo3(signature = (env, demos_path, demos, out, seed, config="", eval_episodes=20))]
+#[allow(clippy::too_many_arguments)]
+pub fn train_bc<'py>(
+    py: Python<'py>,
+    env: &Bound<'py, PyAny>,
+    demos_path: Option<PathBuf>,
+    demos: Option<Vec<DemoIn>>,
+    out: PathBuf,
+    seed: u64,
+    config: &str,
+    eval_episodes: usize,
+) -> PyResult<String> {
+    let target = Target::of(env)?;
+    let mut c: BcConfig = overlay(&BcConfig::default(), config)?;
     c.seed = seed;
     c.validate()
         .map_err(|e| value_err(format!("config: {e}")))?;
-    let demos = match (demos_path, demos) {
-        (Some(p), None) => Demos::load(&p).map_err(|e| value_err(format!("{e:#}")))?,
-        (None, Some(eps)) => demos_of(id, eps)?,
-        _ => return Err(value_err("demos: pass a file or episodes")),
-    };
-    if demos.env.obs_dim() != id.obs_dim() {
-        return Err(value_err(format!(
-            "demos: demonstrations of {} do not fit {}",
-            demos.env.id().map_or(demos.env.name(), |d| d.gym_id()),
-            id.gym_id()
-        )));
-    }
-    let mut progress = Progress::new(progress, &out);
-    run_interruptibly(py, &mut progress, || {
-        adversarial::run(&out, &c, &demos, resume)?;
+    let mut progress = Progress::new(None, &out);
+    run_on(py, &target, &mut progress, || {
+        let env = target.source()?;
+        let demos = demos_for(env, demos_path, demos)?;
+        api::train_bc(&out, env, &c, &demos, eval_episodes)?;
         Ok(std::fs::read_to_string(out.join("summary.json"))?)
     })
+}
+
+/// One recorded episode for Python: observations `(T + 1, obs_dim)`, actions `(T,)`,
+/// return, terminated.
+type DemoOut<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<i64>>,
+    f64,
+    bool,
+);
+
+/// Records `episodes` demonstrations of the policy in the model file `model` acting in
+/// `env` with sampled actions from the evaluation streams of `seed` (the CLI's `gairl
+/// demos`); writes them to `save` (`.json`, or `.npz` by extension) if given.
+#[pyfunction]
+#[pyo3(signature = (model, env, episodes, seed, save=None))]
+pub fn record_demos<'py>(
+    py: Python<'py>,
+    model: PathBuf,
+    env: &Bound<'py, PyAny>,
+    episodes: usize,
+    seed: u64,
+    save: Option<PathBuf>,
+) -> PyResult<Vec<DemoOut<'py>>> {
+    let target = Target::of(env)?;
+    let mut progress = Progress::new(None, std::path::Path::new(""));
+    let demos = run_on(py, &target, &mut progress, || {
+        let demos = api::record_demos(&model, target.source()?, episodes, seed)?;
+        match &save {
+            Some(p) if p.extension().is_some_and(|e| e == "npz") => demos.save_npz(p)?,
+            Some(p) => demos.save(p)?,
+            None => {}
+        }
+        Ok(demos)
+    })?;
+    let d = demos.env.obs_dim();
+    demos
+        .episodes
+        .iter()
+        .map(|e| {
+            let rows: Vec<Vec<f32>> = e.obs.chunks(d).map(<[f32]>::to_vec).collect();
+            let acts: Vec<i64> = e.actions.iter().map(|&a| i64::from(a)).collect();
+            Ok((
+                PyArray2::from_vec2(py, &rows).map_err(value_err)?,
+                PyArray1::from_vec(py, acts),
+                e.ret,
+                e.terminated,
+            ))
+        })
+        .collect()
 }
