@@ -189,6 +189,12 @@ fn demos_of(env: EnvId, episodes: Vec<DemoIn>) -> PyResult<Demos> {
         EnvId::MountainCarV0 => mountaincar::REWARD,
         EnvId::AcrobotV1 => gairl_core::env::acrobot::REWARD,
         EnvId::CartPoleV0 | EnvId::CartPoleV1 => cartpole::REWARD,
+        EnvId::PendulumV1 | EnvId::MountainCarContinuousV0 => {
+            return Err(value_err(format!(
+                "{}: demonstrations with continuous actions are not supported yet",
+                env.name()
+            )));
+        }
     };
     let episodes = episodes
         .into_iter()

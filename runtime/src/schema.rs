@@ -83,13 +83,17 @@ layout:version-1";
 pub const SCHEMA_V3_HASH: u64 = fnv1a64(SCHEMA_V3.as_bytes());
 
 /// The environment's tag in the payload (the order of [`EnvId::ALL`]); versions 1 and 2
-/// hold only the tags below [`V1_ENV_TAGS`].
+/// hold only the tags below [`V1_ENV_TAGS`], version 3 those [`env_from_tag`] reads. The
+/// continuous environments' tags (4 and 5) are reserved: no f32 format version written
+/// today holds a continuous policy, and no reader accepts them.
 pub const fn env_tag(env: EnvId) -> u8 {
     match env {
         EnvId::CartPoleV0 => 0,
         EnvId::CartPoleV1 => 1,
         EnvId::MountainCarV0 => 2,
         EnvId::AcrobotV1 => 3,
+        EnvId::PendulumV1 => 4,
+        EnvId::MountainCarContinuousV0 => 5,
     }
 }
 
@@ -159,8 +163,12 @@ mod tests {
         }
         for (i, env) in EnvId::ALL.into_iter().enumerate() {
             assert_eq!(usize::from(env_tag(env)), i);
+        }
+        for env in EnvId::DISCRETE {
             assert_eq!(env_from_tag(env_tag(env)), Some(env));
         }
+        // The continuous environments' tags are reserved: version 3 reads none of them.
+        assert_eq!(env_from_tag(env_tag(EnvId::PendulumV1)), None);
         assert_eq!(env_from_tag(4), None);
         assert_eq!(env_from_v1_tag(3), None);
         assert_eq!(env_from_v1_tag(2), Some(EnvId::MountainCarV0));

@@ -207,12 +207,23 @@ impl EnvSource {
         }
     }
 
-    /// Number of discrete actions.
+    /// Number of discrete actions (0 for a continuous action space).
     pub fn n_actions(&self) -> usize {
         match self.kind {
             Kind::Registered(id) => id.n_actions(),
             Kind::User(p) => p.n_actions,
         }
+    }
+
+    /// Dimensions of a continuous action (`None` for discrete actions; user environments
+    /// are discrete).
+    pub fn action_dim(&self) -> Option<usize> {
+        self.id().and_then(|id| id.action_dim())
+    }
+
+    /// `true` for a continuous action space.
+    pub fn is_continuous(&self) -> bool {
+        self.action_dim().is_some()
     }
 
     /// Where `TimeLimit` truncates.
@@ -233,10 +244,17 @@ impl EnvSource {
 
     /// The largest `|reward|` of one step (the registered tasks pay a constant).
     pub fn step_reward_bound(&self) -> f64 {
-        use gairl_core::env::{acrobot, cartpole, mountaincar};
+        use gairl_core::env::{acrobot, cartpole, mountaincar, pendulum};
         match self.kind {
             Kind::Registered(EnvId::MountainCarV0) => libm::fabs(mountaincar::REWARD),
             Kind::Registered(EnvId::AcrobotV1) => libm::fabs(acrobot::REWARD),
+            // The largest cost: an angle of pi, the speed limit and the torque limit.
+            Kind::Registered(EnvId::PendulumV1) => {
+                let pi = core::f64::consts::PI;
+                pi * pi + 0.1 * pendulum::MAX_SPEED * pendulum::MAX_SPEED + 0.001 * 4.0
+            }
+            // Unbounded: the action cost is of the unclipped action.
+            Kind::Registered(EnvId::MountainCarContinuousV0) => f64::INFINITY,
             Kind::Registered(_) => libm::fabs(cartpole::REWARD),
             Kind::User(p) => p.user.step_reward_bound,
         }

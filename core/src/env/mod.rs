@@ -6,7 +6,8 @@
 //! [`Acrobot`] are the raw float64 dynamics of the registered [`EnvId`]s, which [`Env`] builds.
 //! [`Pendulum`] and [`MountainCarContinuous`] are continuous-action [`Task`]s
 //! (`Space::Box`), each with its Gymnasium time limit (`Pendulum::v1`,
-//! `MountainCarContinuous::v0`); they are not registered [`EnvId`]s yet.
+//! `MountainCarContinuous::v0`), registered as [`EnvId::PendulumV1`] and
+//! [`EnvId::MountainCarContinuousV0`].
 //! Observations are written into a caller's `&mut [f32]`, so nothing allocates.
 
 pub mod acrobot;
@@ -41,61 +42,102 @@ pub enum EnvId {
     MountainCarV0,
     /// `Acrobot-v1`: 500-step limit, solved at -100.
     AcrobotV1,
+    /// `Pendulum-v1`: one continuous torque in `[-2, 2]`, 200-step limit, no registered
+    /// threshold.
+    PendulumV1,
+    /// `MountainCarContinuous-v0`: one continuous force in `[-1, 1]`, 999-step limit,
+    /// solved at 90.
+    MountainCarContinuousV0,
 }
 
 impl EnvId {
     /// Every environment, in declaration order.
-    pub const ALL: [EnvId; 4] = [
+    pub const ALL: [EnvId; 6] = [
+        EnvId::CartPoleV0,
+        EnvId::CartPoleV1,
+        EnvId::MountainCarV0,
+        EnvId::AcrobotV1,
+        EnvId::PendulumV1,
+        EnvId::MountainCarContinuousV0,
+    ];
+
+    /// The environments with discrete actions, in declaration order.
+    pub const DISCRETE: [EnvId; 4] = [
         EnvId::CartPoleV0,
         EnvId::CartPoleV1,
         EnvId::MountainCarV0,
         EnvId::AcrobotV1,
     ];
 
-    /// gairl's lower-case name: `"cartpole-v0"`, `"cartpole-v1"`, `"mountaincar-v0"` or
-    /// `"acrobot-v1"`.
+    /// gairl's lower-case name: `"cartpole-v0"`, `"cartpole-v1"`, `"mountaincar-v0"`,
+    /// `"acrobot-v1"`, `"pendulum-v1"` or `"mountaincar-continuous-v0"`.
     pub fn name(&self) -> &'static str {
         match self {
             EnvId::CartPoleV0 => "cartpole-v0",
             EnvId::CartPoleV1 => "cartpole-v1",
             EnvId::MountainCarV0 => "mountaincar-v0",
             EnvId::AcrobotV1 => "acrobot-v1",
+            EnvId::PendulumV1 => "pendulum-v1",
+            EnvId::MountainCarContinuousV0 => "mountaincar-continuous-v0",
         }
     }
 
-    /// Gymnasium's id: `"CartPole-v0"`, `"CartPole-v1"`, `"MountainCar-v0"` or `"Acrobot-v1"`.
+    /// Gymnasium's id: `"CartPole-v0"`, `"CartPole-v1"`, `"MountainCar-v0"`, `"Acrobot-v1"`,
+    /// `"Pendulum-v1"` or `"MountainCarContinuous-v0"`.
     pub fn gym_id(&self) -> &'static str {
         match self {
             EnvId::CartPoleV0 => "CartPole-v0",
             EnvId::CartPoleV1 => "CartPole-v1",
             EnvId::MountainCarV0 => "MountainCar-v0",
             EnvId::AcrobotV1 => "Acrobot-v1",
+            EnvId::PendulumV1 => "Pendulum-v1",
+            EnvId::MountainCarContinuousV0 => "MountainCarContinuous-v0",
         }
     }
 
     /// The environment named `s`, ignoring ASCII case; accepts both [`EnvId::name`] and
-    /// [`EnvId::gym_id`] (they differ only in case).
+    /// [`EnvId::gym_id`] (they differ in case, and MountainCarContinuous's also in the
+    /// hyphen gairl's name adds).
     pub fn parse(s: &str) -> Option<EnvId> {
         EnvId::ALL
             .into_iter()
-            .find(|id| s.eq_ignore_ascii_case(id.name()))
+            .find(|id| s.eq_ignore_ascii_case(id.name()) || s.eq_ignore_ascii_case(id.gym_id()))
     }
 
-    /// Length of the observation vector (4, 2 or 6; Acrobot's float64 state has 4).
+    /// `true` for a continuous (`Space::Box`) action space.
+    pub fn is_continuous(&self) -> bool {
+        self.action_dim().is_some()
+    }
+
+    /// Dimensions of a continuous action (`None` for discrete actions).
+    pub fn action_dim(&self) -> Option<usize> {
+        match self {
+            EnvId::PendulumV1 => Some(pendulum::ACTION_DIM),
+            EnvId::MountainCarContinuousV0 => Some(mountaincar_continuous::ACTION_DIM),
+            _ => None,
+        }
+    }
+
+    /// Length of the observation vector (4, 2, 6 or 3; Acrobot's float64 state has 4,
+    /// Pendulum's 2).
     pub fn obs_dim(&self) -> usize {
         match self {
             EnvId::CartPoleV0 | EnvId::CartPoleV1 => cartpole::OBS_DIM,
             EnvId::MountainCarV0 => mountaincar::OBS_DIM,
             EnvId::AcrobotV1 => acrobot::OBS_DIM,
+            EnvId::PendulumV1 => pendulum::OBS_DIM,
+            EnvId::MountainCarContinuousV0 => mountaincar_continuous::OBS_DIM,
         }
     }
 
-    /// Number of discrete actions (2 or 3).
+    /// Number of discrete actions (2 or 3; 0 for a continuous action space, see
+    /// [`EnvId::action_dim`]).
     pub fn n_actions(&self) -> usize {
         match self {
             EnvId::CartPoleV0 | EnvId::CartPoleV1 => cartpole::N_ACTIONS,
             EnvId::MountainCarV0 => mountaincar::N_ACTIONS,
             EnvId::AcrobotV1 => acrobot::N_ACTIONS,
+            EnvId::PendulumV1 | EnvId::MountainCarContinuousV0 => 0,
         }
     }
 
@@ -106,16 +148,22 @@ impl EnvId {
             EnvId::CartPoleV1 => 500,
             EnvId::MountainCarV0 => 200,
             EnvId::AcrobotV1 => acrobot::MAX_EPISODE_STEPS,
+            EnvId::PendulumV1 => pendulum::MAX_EPISODE_STEPS,
+            EnvId::MountainCarContinuousV0 => mountaincar_continuous::MAX_EPISODE_STEPS,
         }
     }
 
-    /// The registered `reward_threshold` (mean return counted as solved).
+    /// The registered `reward_threshold` (mean return counted as solved). Pendulum-v1
+    /// registers none; its value here, -200, is the target gairl's issue 13 sets (the
+    /// rl-baselines3-zoo TRPO agent scores -174.6).
     pub fn reward_threshold(&self) -> f64 {
         match self {
             EnvId::CartPoleV0 => 195.0,
             EnvId::CartPoleV1 => 475.0,
             EnvId::MountainCarV0 => -110.0,
             EnvId::AcrobotV1 => acrobot::REWARD_THRESHOLD,
+            EnvId::PendulumV1 => -200.0,
+            EnvId::MountainCarContinuousV0 => mountaincar_continuous::REWARD_THRESHOLD,
         }
     }
 }
@@ -164,6 +212,23 @@ enum Dynamics {
     MountainCar(MountainCar),
     /// Acrobot carries its own [`Trig`]; its observation is not its state.
     Acrobot(Acrobot),
+    /// Continuous torque; carries its own [`Trig`]; its observation is not its state.
+    Pendulum(Pendulum),
+    /// Continuous force; carries its own [`Trig`].
+    MountainCarContinuous(MountainCarContinuous),
+}
+
+impl Dynamics {
+    /// The dynamics that are their own [`Task`] (everything but CartPole and MountainCar,
+    /// which `Builtin` steps with its [`Trig`]).
+    fn as_task(&mut self) -> Option<&mut dyn Task> {
+        match self {
+            Dynamics::Acrobot(a) => Some(a),
+            Dynamics::Pendulum(p) => Some(p),
+            Dynamics::MountainCarContinuous(m) => Some(m),
+            Dynamics::CartPole(_) | Dynamics::MountainCar(_) => None,
+        }
+    }
 }
 
 /// A registered environment's dynamics with the trigonometry they call.
@@ -179,36 +244,42 @@ impl Task for Builtin {
             Dynamics::CartPole(_) => cartpole::OBS_DIM,
             Dynamics::MountainCar(_) => mountaincar::OBS_DIM,
             Dynamics::Acrobot(_) => acrobot::OBS_DIM,
+            Dynamics::Pendulum(_) => pendulum::OBS_DIM,
+            Dynamics::MountainCarContinuous(_) => mountaincar_continuous::OBS_DIM,
         }
     }
 
     fn action_space(&self) -> Space<'_> {
-        Space::Discrete(match self.dynamics {
-            Dynamics::CartPole(_) => cartpole::N_ACTIONS,
-            Dynamics::MountainCar(_) => mountaincar::N_ACTIONS,
-            Dynamics::Acrobot(_) => acrobot::N_ACTIONS,
-        })
+        match &self.dynamics {
+            Dynamics::CartPole(_) => Space::Discrete(cartpole::N_ACTIONS),
+            Dynamics::MountainCar(_) => Space::Discrete(mountaincar::N_ACTIONS),
+            Dynamics::Acrobot(_) => Space::Discrete(acrobot::N_ACTIONS),
+            Dynamics::Pendulum(p) => p.action_space(),
+            Dynamics::MountainCarContinuous(m) => m.action_space(),
+        }
     }
 
     fn reset_with(&mut self, sampler: &mut dyn FnMut() -> f64) {
+        if let Some(task) = self.dynamics.as_task() {
+            return task.reset_with(sampler);
+        }
         self.dynamics = match self.dynamics {
             Dynamics::CartPole(_) => Dynamics::CartPole(CartPole::reset_with(sampler)),
             Dynamics::MountainCar(_) => Dynamics::MountainCar(MountainCar::reset_with(sampler)),
-            Dynamics::Acrobot(mut a) => {
-                Task::reset_with(&mut a, sampler);
-                Dynamics::Acrobot(a)
-            }
+            other => other,
         };
     }
 
     fn step(&mut self, action: Action<'_>) -> Result<Step, EnvError> {
         self.action_space().check(action)?;
+        if let Some(task) = self.dynamics.as_task() {
+            return task.step(action);
+        }
         let index = match action {
             Action::Discrete(a) => a,
             Action::Continuous(_) => return Err(EnvError::ActionKind),
         };
         let (reward, terminated) = match &mut self.dynamics {
-            Dynamics::Acrobot(a) => return Task::step(a, action),
             Dynamics::CartPole(cp) => (cartpole::REWARD, cp.step_with(index == 1, self.trig)),
             Dynamics::MountainCar(mc) => {
                 let push = Push::from_index(index).ok_or(EnvError::BadAction {
@@ -217,6 +288,7 @@ impl Task for Builtin {
                 })?;
                 (mountaincar::REWARD, mc.step_with(push, self.trig))
             }
+            _ => return Err(EnvError::ActionKind),
         };
         Ok(Step {
             reward,
@@ -226,12 +298,16 @@ impl Task for Builtin {
     }
 
     fn observe(&self, obs_out: &mut [f32]) {
-        if let Dynamics::Acrobot(a) = &self.dynamics {
-            return a.observe(obs_out);
-        }
-        for (o, &s) in obs_out.iter_mut().zip(self.state()) {
-            // Round to nearest, as numpy's float64 -> float32 cast.
-            *o = s as f32;
+        match &self.dynamics {
+            Dynamics::Acrobot(a) => a.observe(obs_out),
+            Dynamics::Pendulum(p) => p.observe(obs_out),
+            Dynamics::MountainCarContinuous(m) => m.observe(obs_out),
+            Dynamics::CartPole(_) | Dynamics::MountainCar(_) => {
+                for (o, &s) in obs_out.iter_mut().zip(self.state()) {
+                    // Round to nearest, as numpy's float64 -> float32 cast.
+                    *o = s as f32;
+                }
+            }
         }
     }
 
@@ -240,6 +316,8 @@ impl Task for Builtin {
             Dynamics::CartPole(cp) => &cp.state,
             Dynamics::MountainCar(mc) => &mc.state,
             Dynamics::Acrobot(a) => &a.state,
+            Dynamics::Pendulum(p) => &p.state,
+            Dynamics::MountainCarContinuous(m) => &m.state,
         }
     }
 
@@ -248,10 +326,13 @@ impl Task for Builtin {
             expected: self.obs_dim(),
             got: state.len(),
         };
+        if let Some(task) = self.dynamics.as_task() {
+            return task.set_state(state);
+        }
         match &mut self.dynamics {
             Dynamics::CartPole(cp) => cp.state = state.try_into().map_err(|_| bad_len)?,
             Dynamics::MountainCar(mc) => mc.state = state.try_into().map_err(|_| bad_len)?,
-            Dynamics::Acrobot(a) => a.set_state(state)?,
+            _ => {}
         }
         Ok(())
     }
@@ -277,6 +358,12 @@ impl Env {
             EnvId::CartPoleV0 | EnvId::CartPoleV1 => Dynamics::CartPole(CartPole::default()),
             EnvId::MountainCarV0 => Dynamics::MountainCar(MountainCar::default()),
             EnvId::AcrobotV1 => Dynamics::Acrobot(Acrobot::new([0.0; acrobot::STATE_DIM], trig)),
+            EnvId::PendulumV1 => {
+                Dynamics::Pendulum(Pendulum::new([0.0; pendulum::STATE_DIM], trig))
+            }
+            EnvId::MountainCarContinuousV0 => Dynamics::MountainCarContinuous(
+                MountainCarContinuous::new([0.0; mountaincar_continuous::OBS_DIM], trig),
+            ),
         };
         let task = Builtin { dynamics, trig };
         Env {

@@ -139,6 +139,11 @@ impl TrainConfig {
 
     /// Checks every setting for a run on `env` (whatever the `env` setting names).
     pub fn validate_for(&self, env: EnvSource) -> Result<()> {
+        if env.is_continuous() {
+            bail!(
+                "{env} has continuous actions: GAIRL, MixGan and OptionGan train discrete policies only for now (`gairl expert --env {env}` trains a Gaussian policy)"
+            );
+        }
         if self.iterations == 0
             || self.batch_steps == 0
             || self.n_demos == 0

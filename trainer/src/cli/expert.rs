@@ -83,6 +83,9 @@ pub fn expert(a: ExpertArgs) -> Result<()> {
     let c = a.config()?;
     let s = expert::run(&a.run.out, &c, a.run.resume)?;
     println!("{}", s.eval);
+    if let Some(m) = &s.eval_mean_action {
+        println!("{m} (mean action)");
+    }
     if let Some(t) = &s.target {
         println!("{}", super::target_line(t));
     }
@@ -90,8 +93,12 @@ pub fn expert(a: ExpertArgs) -> Result<()> {
         "kept the policy of iteration {} (see `keep` in the config)",
         s.kept_iteration
     );
+    let policy = match s.eval_mean_action {
+        Some(_) => expert::GAUSSIAN_POLICY_FILE,
+        None => "policy.gairl",
+    };
     println!(
-        "trained {} iterations in {:.1} s; wrote {}/policy.gairl, log.csv, log.jsonl, curve.svg, summary.json",
+        "trained {} iterations in {:.1} s; wrote {}/{policy}, log.csv, log.jsonl, curve.svg, summary.json",
         s.iterations,
         s.train_time_s,
         a.run.out.display()

@@ -92,6 +92,12 @@ impl Demos {
         if self.episodes.is_empty() {
             bail!("no episodes");
         }
+        if self.env.is_continuous() {
+            bail!(
+                "{}: demonstrations with continuous actions are not supported yet (discrete actions only)",
+                self.env
+            );
+        }
         let d = self.env.obs_dim();
         for (k, ep) in self.episodes.iter().enumerate() {
             if ep.is_empty() {
@@ -216,6 +222,7 @@ impl Demos {
             .map(|e| Path {
                 obs: e.obs.clone(),
                 actions: e.actions.clone(),
+                continuous: vec![],
                 rewards: vec![0.0; e.len()],
                 probs: vec![],
                 terminated: e.terminated,

@@ -4,6 +4,7 @@ use crate::data::rollout::{self, Actor, Path};
 use crate::env_source::EnvSource;
 use crate::par;
 use crate::rng::{Purpose, Streams};
+use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
 use serde::{Deserialize, Serialize};
 
@@ -87,12 +88,40 @@ pub fn evaluate(
     seed: u64,
     greedy: bool,
 ) -> anyhow::Result<EvalResult> {
-    let env = env.into();
     let actor = Actor::Policy {
         shape,
         params,
         greedy,
     };
+    evaluate_actor(env, actor, shape.n_actions, (episodes, seed, greedy))
+}
+
+/// [`evaluate`] for a Gaussian policy: sampled actions, or the mean action when
+/// `deterministic` (reported as `greedy`). Fails if an action is not finite.
+pub fn evaluate_gaussian(
+    env: impl Into<EnvSource>,
+    shape: &GaussianShape,
+    params: &[f32],
+    episodes: usize,
+    seed: u64,
+    deterministic: bool,
+) -> anyhow::Result<EvalResult> {
+    let actor = Actor::Gaussian {
+        shape,
+        params,
+        deterministic,
+    };
+    evaluate_actor(env, actor, 0, (episodes, seed, deterministic))
+}
+
+/// The episodes of [`evaluate`] with any actor (`n_actions` sizes the probability check).
+fn evaluate_actor(
+    env: impl Into<EnvSource>,
+    actor: Actor<'_>,
+    n_actions: usize,
+    (episodes, seed, greedy): (usize, u64, bool),
+) -> anyhow::Result<EvalResult> {
+    let env = env.into();
     let streams = Streams::new(seed);
     let (mut returns, mut lengths) = (Vec::new(), Vec::new());
     for first in (0..episodes).step_by(WAVE) {
@@ -107,7 +136,7 @@ pub fn evaluate(
         for (k, r) in runs.into_iter().enumerate() {
             paths.push(r.map_err(|e| anyhow::anyhow!("evaluation episode {}: {e}", first + k))?);
         }
-        rollout::check_finite(&paths, shape.n_actions, first).map_err(anyhow::Error::msg)?;
+        rollout::check_finite(&paths, n_actions, first).map_err(anyhow::Error::msg)?;
         returns.extend(paths.iter().map(Path::true_return));
         lengths.extend(paths.iter().map(|p| p.len() as f64));
     }

@@ -4,11 +4,17 @@
 //! `(Rollout, i, k)`. Episodes run in parallel in waves and are kept in index order; the
 //! batch is the shortest prefix of episodes `0, 1, 2, ...` with enough steps. So the batch is
 //! the same whether one thread or many ran it, and whether or not extra episodes were run.
+//!
+//! Draw order per step: a categorical policy takes one uniform ([`Rng32::uniform_f32`]); a
+//! Gaussian policy takes one standard normal per action dimension, in ascending dimension
+//! order ([`Rng32::normal`], rounded to f32), even when it acts deterministically, so
+//! that streams stay aligned.
 
 use crate::env_source::EnvSource;
 use crate::par;
 use crate::rng::{Purpose, Rng32, Streams};
 use gairl_core::env::{Action, Env, EnvId, Environment};
+use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::{self, PolicyShape};
 
 /// One episode. `obs` holds `T + 1` observations `s_0 .. s_T` (the last one after the final
@@ -17,8 +23,11 @@ use gairl_core::policy::{self, PolicyShape};
 pub struct Path {
     /// Observations, row-major `[T + 1][obs_dim]`.
     pub obs: Vec<f32>,
-    /// Actions, `T` of them.
+    /// Discrete actions, `T` of them (empty for continuous actions).
     pub actions: Vec<u32>,
+    /// Continuous actions as the policy drew them (before the environment clips them),
+    /// row-major `[T][action_dim]` (empty for discrete actions).
+    pub continuous: Vec<f32>,
     /// True environment rewards, `T` of them.
     pub rewards: Vec<f64>,
     /// The policy's action probabilities at each `s_t`, row-major `[T][n_actions]` (empty for
@@ -29,14 +38,14 @@ pub struct Path {
 }
 
 impl Path {
-    /// Number of steps `T`.
+    /// Number of steps `T` (one reward per step, whatever the action space).
     pub fn len(&self) -> usize {
-        self.actions.len()
+        self.rewards.len()
     }
 
     /// `true` for a path without steps.
     pub fn is_empty(&self) -> bool {
-        self.actions.is_empty()
+        self.rewards.is_empty()
     }
 
     /// Sum of true rewards.
@@ -50,6 +59,14 @@ impl Path {
         let i = self.probs.iter().position(|p| !p.is_finite())?;
         Some(i / n_actions.max(1))
     }
+
+    /// The first step whose continuous action is NaN or infinite (a Gaussian policy whose
+    /// mean or log-std overflowed).
+    pub fn first_non_finite_action(&self) -> Option<usize> {
+        let i = self.continuous.iter().position(|a| !a.is_finite())?;
+        let dim = self.continuous.len() / self.len().max(1);
+        Some(i / dim.max(1))
+    }
 }
 
 /// Refuses a batch in which the policy's action probabilities are not finite, naming the
@@ -60,6 +77,12 @@ pub fn check_finite(paths: &[Path], n_actions: usize, first_episode: usize) -> R
         if let Some(t) = p.first_non_finite_step(n_actions) {
             return Err(format!(
                 "the policy's action probabilities are not finite (NaN or infinite) at step {t} of episode {}",
+                first_episode + k
+            ));
+        }
+        if let Some(t) = p.first_non_finite_action() {
+            return Err(format!(
+                "the policy's continuous action is not finite (NaN or infinite) at step {t} of episode {}",
                 first_episode + k
             ));
         }
@@ -79,8 +102,47 @@ pub enum Actor<'a> {
         /// Most likely action instead of a sample.
         greedy: bool,
     },
+    /// A diagonal Gaussian policy (continuous actions).
+    Gaussian {
+        /// Network shape.
+        shape: &'a GaussianShape,
+        /// Network parameters, the mean network's then `log_std`.
+        params: &'a [f32],
+        /// The mean action instead of a sample.
+        deterministic: bool,
+    },
     /// Uniformly random actions (noise paths for the discriminator).
     Uniform,
+}
+
+impl Actor<'_> {
+    /// Scratch values the actor's forward pass needs.
+    fn scratch_len(&self) -> usize {
+        match self {
+            Actor::Policy { shape, .. } => shape.scratch_len(),
+            Actor::Gaussian { shape, .. } => shape.scratch_len(),
+            Actor::Uniform => 0,
+        }
+    }
+}
+
+/// One continuous action of a Gaussian actor into `action`: `action_dim` normal draws from
+/// `rng` (always, see the module docs), then the mean or the sample. `None` if the policy
+/// refuses the observation.
+fn gaussian_action(
+    (shape, params, deterministic): (&GaussianShape, &[f32], bool),
+    obs: &[f32],
+    rng: &mut Rng32,
+    scratch: &mut [f32],
+    action: &mut [f32],
+) -> Option<()> {
+    let z: Vec<f32> = (0..shape.action_dim).map(|_| rng.normal() as f32).collect();
+    if deterministic {
+        action.copy_from_slice(shape.mean(params, obs, scratch).ok()?);
+        Some(())
+    } else {
+        shape.sample(params, obs, &z, scratch, action).ok()
+    }
 }
 
 /// Most steps of an episode whose buffers are reserved up front.
@@ -109,14 +171,21 @@ pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng
     let mut path = Path {
         obs: Vec::new(),
         actions: Vec::with_capacity(cap),
+        continuous: Vec::new(),
         rewards: Vec::with_capacity(cap),
         probs: Vec::new(),
         terminated: false,
     };
-    let mut scratch = match actor {
-        Actor::Policy { shape, .. } => vec![0.0; shape.scratch_len()],
-        Actor::Uniform => Vec::new(),
-    };
+    let mut scratch = vec![0.0; actor.scratch_len()];
+    if let Actor::Gaussian {
+        shape,
+        params,
+        deterministic,
+    } = actor
+    {
+        run_continuous(env, (shape, params, deterministic), rng, &mut path, obs);
+        return path;
+    }
     loop {
         let action = match actor {
             Actor::Policy {
@@ -139,6 +208,7 @@ pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng
             }
             Actor::Uniform if n_actions == 0 => break,
             Actor::Uniform => rng.below(n_actions as u64) as usize,
+            Actor::Gaussian { .. } => break,
         };
         let Ok(step) = env.step(Action::Discrete(action), current) else {
             break;
@@ -153,6 +223,39 @@ pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng
     }
     path.obs = obs;
     path
+}
+
+/// The steps of [`run_episode_on`] for a Gaussian actor, from the reset observation
+/// `obs` (filled up to `path.obs`). A refused step (a discrete action space, a policy of
+/// another size) ends the path there.
+fn run_continuous(
+    env: &mut dyn Environment,
+    gaussian: (&GaussianShape, &[f32], bool),
+    rng: &mut Rng32,
+    path: &mut Path,
+    mut obs: Vec<f32>,
+) {
+    let d = env.obs_dim();
+    let a_n = gaussian.0.action_dim;
+    let mut scratch = vec![0.0; gaussian.0.scratch_len()];
+    let mut current = obs[obs.len() - d..].to_vec();
+    let mut action = vec![0.0f32; a_n];
+    loop {
+        if gaussian_action(gaussian, &current, rng, &mut scratch, &mut action).is_none() {
+            break;
+        }
+        let Ok(step) = env.step(Action::Continuous(&action), &mut current) else {
+            break;
+        };
+        path.continuous.extend_from_slice(&action);
+        path.rewards.push(step.reward);
+        obs.extend_from_slice(&current);
+        if step.done() {
+            path.terminated = step.terminated;
+            break;
+        }
+    }
+    path.obs = obs;
 }
 
 /// What a user environment promised when its source was probed, checked at every step
@@ -193,16 +296,14 @@ pub fn run_episode_checked(
     let mut path = Path {
         obs: Vec::new(),
         actions: Vec::new(),
+        continuous: Vec::new(),
         rewards: Vec::new(),
         probs: Vec::new(),
         terminated: false,
     };
     check_observation(&current, 0)?;
     path.obs.extend_from_slice(&current);
-    let mut scratch = match actor {
-        Actor::Policy { shape, .. } => vec![0.0; shape.scratch_len()],
-        Actor::Uniform => Vec::new(),
-    };
+    let mut scratch = vec![0.0; actor.scratch_len()];
     for t in 0..limits.max_steps {
         let action = match actor {
             Actor::Policy {
@@ -223,6 +324,9 @@ pub fn run_episode_checked(
                 }
             }
             Actor::Uniform => rng.below(limits.n_actions as u64) as usize,
+            Actor::Gaussian { .. } => {
+                return Err("a Gaussian (continuous-action) policy cannot act in a user environment with discrete actions".into());
+            }
         };
         let step = env
             .step(Action::Discrete(action), &mut current)
@@ -482,6 +586,7 @@ mod tests {
         let path = |probs: Vec<f32>| Path {
             obs: vec![0.0; 12],
             actions: vec![0, 1],
+            continuous: vec![],
             rewards: vec![1.0, 1.0],
             probs,
             terminated: true,

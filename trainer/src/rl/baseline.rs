@@ -164,6 +164,7 @@ mod tests {
             paths.push(Path {
                 obs,
                 actions: vec![0; len],
+                continuous: vec![],
                 rewards: vec![0.0; len],
                 probs: vec![],
                 terminated: true,

@@ -15,7 +15,7 @@ use crate::formats::fsio;
 use crate::formats::model;
 use crate::formats::plot;
 use crate::limits;
-use crate::rl::pg::{PolicyConfig, PolicyLearner};
+use crate::rl::pg::{BaselineKind, PolicyConfig, PolicyLearner};
 use crate::rng::{Purpose, Streams};
 use crate::run::target::{self, TargetStop};
 use crate::run::{self, driver};
@@ -118,6 +118,27 @@ impl ExpertConfig {
                 c.batch_steps = 5_000;
             }
             EnvId::CartPoleV0 | EnvId::CartPoleV1 => {}
+            // The Gaussian head (see `recipes/expert-pendulum-v1.toml`): 50 iterations of
+            // 2000 steps (100k, the zoo's budget), zoo TRPO's discount 0.9 and GAE 0.95,
+            // the MLP value function (the value of a swing-up depends on the angle and
+            // speed together, beyond the linear features).
+            EnvId::PendulumV1 => {
+                c.iterations = 50;
+                c.batch_steps = 2_000;
+                c.policy.gamma = 0.9;
+                c.policy.gae_lambda = 0.95;
+                c.policy.baseline = BaselineKind::Mlp;
+            }
+            // The stand-still trap: a policy that pays 0.1 a^2 per step for nothing learns
+            // to stop pushing before it ever sees the flag. Two things against it: the energy
+            // shaping of MountainCar-v0 (the same gravity; rewards pumping the swing), and
+            // an initial log-std of 0 (sigma 1, as large as the force range) so that early
+            // episodes swing. 10 episodes of 999 steps per batch.
+            EnvId::MountainCarContinuousV0 => {
+                c.iterations = 100;
+                c.batch_steps = 10_000;
+                c.policy.init_log_std = Some(0.0);
+            }
         }
         c
     }
@@ -144,7 +165,7 @@ impl ExpertConfig {
             if !scale.is_finite() {
                 bail!("shaping.scale must be finite");
             }
-            if env != EnvId::MountainCarV0 {
+            if env != EnvId::MountainCarV0 && env != EnvId::MountainCarContinuousV0 {
                 bail!("energy shaping is MountainCar's; {env} has none");
             }
         }
@@ -164,7 +185,9 @@ impl ExpertConfig {
     pub(crate) fn effective_shaping(&self, env: EnvSource) -> Shaping {
         match (self.shaping, env.id()) {
             (Some(s), _) => s,
-            (None, Some(EnvId::MountainCarV0)) => Shaping::Energy { scale: 1e4 },
+            (None, Some(EnvId::MountainCarV0 | EnvId::MountainCarContinuousV0)) => {
+                Shaping::Energy { scale: 1e4 }
+            }
             (None, _) => Shaping::None,
         }
     }
@@ -232,6 +255,28 @@ pub struct ExpertLogRow {
     pub time: IterTimes,
 }
 
+/// Where a Gaussian expert's policy is written: the model file cannot hold the Gaussian
+/// head yet (no format version has it), so the expert writes its shape and parameters as
+/// JSON next to the run's logs.
+pub const GAUSSIAN_POLICY_FILE: &str = "policy-gaussian.json";
+
+/// A Gaussian policy as [`GAUSSIAN_POLICY_FILE`] holds it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct GaussianPolicyFile {
+    /// The environment's name.
+    pub env: String,
+    /// The network's shape.
+    pub shape: gairl_core::gaussian::GaussianShape,
+    /// The parameters: the mean network's (the core's layout), then `log_std`.
+    pub params: Vec<f32>,
+    /// The training algorithm.
+    pub algorithm: String,
+    /// The run's seed.
+    pub seed: u64,
+    /// Iterations trained.
+    pub iterations: u64,
+}
+
 /// What a checkpoint of the expert holds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ExpertState {
@@ -280,6 +325,10 @@ impl run::Resumable<ExpertConfig> for ExpertState {
 pub struct ExpertSummary {
     /// Final evaluation with sampled actions (the paper's protocol).
     pub eval: EvalResult,
+    /// A Gaussian policy's evaluation with its mean action (SB3's and the zoo's
+    /// protocol), on the same episodes' streams; absent for discrete policies.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_mean_action: Option<EvalResult>,
     /// Wall time of training, in seconds.
     pub train_time_s: f64,
     /// Iterations run.
@@ -463,16 +512,36 @@ impl Expert<'_> {
         let iterations = state.log.len() as u64;
         let meta = model::meta("expert-trpo", config.seed, iterations);
         let t0 = std::time::Instant::now();
-        model::save_policy(&out.join("policy.gairl"), env, shape, params, meta)?;
-        let eval = eval::evaluate(
-            env,
-            &shape,
-            params,
-            config.eval_episodes,
-            config.seed,
-            false,
-        )
-        .with_context(|| format!("{}/policy.gairl", out.display()))?;
+        let (eval, eval_mean_action) = match &state.learner.gaussian {
+            Some(g) => {
+                let saved = GaussianPolicyFile {
+                    env: env.name().to_string(),
+                    shape: *g,
+                    params: params.to_vec(),
+                    algorithm: meta.algorithm,
+                    seed: config.seed,
+                    iterations,
+                };
+                fsio::write_json(&out.join(GAUSSIAN_POLICY_FILE), &saved)?;
+                let (n, seed) = (config.eval_episodes, config.seed);
+                let sampled = eval::evaluate_gaussian(env, g, params, n, seed, false)?;
+                let mean = eval::evaluate_gaussian(env, g, params, n, seed, true)?;
+                (sampled, Some(mean))
+            }
+            None => {
+                model::save_policy(&out.join("policy.gairl"), env, shape, params, meta)?;
+                let eval = eval::evaluate(
+                    env,
+                    &shape,
+                    params,
+                    config.eval_episodes,
+                    config.seed,
+                    false,
+                )
+                .with_context(|| format!("{}/policy.gairl", out.display()))?;
+                (eval, None)
+            }
+        };
         let (time, target) = target::summary_parts(
             &state.log,
             |r| (&r.time, r.return_mean),
@@ -481,6 +550,7 @@ impl Expert<'_> {
         );
         let summary = ExpertSummary {
             eval,
+            eval_mean_action,
             train_time_s,
             iterations,
             kept_iteration,
@@ -526,10 +596,17 @@ impl driver::Method for Expert<'_> {
         let (env, config) = (self.env, self.config);
         let mut laps = Laps::start();
         let l = &mut state.learner;
-        let actor = Actor::Policy {
-            shape: &l.shape,
-            params: &l.params,
-            greedy: false,
+        let actor = match &l.gaussian {
+            Some(g) => Actor::Gaussian {
+                shape: g,
+                params: &l.params,
+                deterministic: false,
+            },
+            None => Actor::Policy {
+                shape: &l.shape,
+                params: &l.params,
+                greedy: false,
+            },
         };
         let batch = BatchSize::MinSteps(config.batch_steps);
         let paths = rollout::collect_in(env, actor, &self.streams, Purpose::Rollout, it, batch)

@@ -10,4 +10,5 @@ pub mod baseline;
 pub mod expert;
 pub mod pg;
 pub mod trpo;
+pub mod trpo_gaussian;
 pub mod value;

@@ -7,10 +7,12 @@ use crate::env_source::EnvSource;
 use crate::grad::init;
 use crate::rl::baseline::{LinearBaseline, discounted_returns, gae, normalise};
 use crate::rl::trpo::{self, PolicyBatch, TrpoConfig, TrpoStats};
+use crate::rl::trpo_gaussian::{self, GaussianBatch};
 use crate::rl::value::{MlpBaseline, ValueConfig};
 use crate::rng::{Rng32, Streams};
 use crate::timing::{IterTimes, Laps};
 use gairl_core::env::EnvId;
+use gairl_core::gaussian::GaussianShape;
 use gairl_core::math::Activation;
 use gairl_core::policy::PolicyShape;
 use serde::{Deserialize, Serialize};
@@ -40,6 +42,10 @@ pub struct PolicyConfig {
     pub value: ValueConfig,
     /// TRPO settings.
     pub trpo: TrpoConfig,
+    /// The Gaussian head's initial `log_std` on continuous-action environments (none:
+    /// 0, a standard deviation of 1, rllab's `init_std`); unused on discrete ones.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_log_std: Option<f64>,
 }
 
 /// Which baseline estimates the values behind the advantages.
@@ -87,6 +93,7 @@ impl Default for PolicyConfig {
             baseline: BaselineKind::Auto,
             value: ValueConfig::default(),
             trpo: TrpoConfig::default(),
+            init_log_std: None,
         }
     }
 }
@@ -112,19 +119,41 @@ impl PolicyConfig {
                 self.gae_lambda
             ));
         }
+        if let Some(ls) = self.init_log_std
+            && !(ls.is_finite() && (-20.0..=2.0).contains(&ls))
+        {
+            return Err(format!("policy.init_log_std must be in [-20, 2], got {ls}"));
+        }
         self.value.validate()?;
         self.trpo.validate()
     }
 
-    /// The policy network for an environment.
+    /// The policy network for an environment: the categorical policy, or on a
+    /// continuous-action environment the Gaussian head's mean network (see
+    /// [`PolicyConfig::gaussian_shape`]).
     pub fn shape(&self, env: impl Into<EnvSource>) -> PolicyShape {
         let env = env.into();
-        PolicyShape {
+        match self.gaussian_shape(env) {
+            Some(g) => g.mean_net(),
+            None => PolicyShape {
+                obs_dim: env.obs_dim(),
+                hidden: self.hidden,
+                n_actions: env.n_actions(),
+                activation: self.activation,
+            },
+        }
+    }
+
+    /// The diagonal Gaussian policy for a continuous-action environment (`None` for a
+    /// discrete one).
+    pub fn gaussian_shape(&self, env: impl Into<EnvSource>) -> Option<GaussianShape> {
+        let env = env.into();
+        env.action_dim().map(|action_dim| GaussianShape {
             obs_dim: env.obs_dim(),
             hidden: self.hidden,
-            n_actions: env.n_actions(),
+            action_dim,
             activation: self.activation,
-        }
+        })
     }
 }
 
@@ -144,13 +173,23 @@ pub struct PolicyLearner {
     /// `baseline`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub value_net: Option<MlpBaseline>,
+    /// The Gaussian head on a continuous-action environment: `shape` is then its mean
+    /// network and `params` end with its `log_std`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gaussian: Option<GaussianShape>,
 }
 
 impl PolicyLearner {
     /// A freshly initialised policy for `env`.
     pub fn new(env: impl Into<EnvSource>, config: PolicyConfig, rng: &mut Rng32) -> Self {
+        let env = env.into();
         let shape = config.shape(env);
-        let params = init::init_policy(&shape, rng);
+        let gaussian = config.gaussian_shape(env);
+        let mut params = init::init_policy(&shape, rng);
+        if let Some(g) = gaussian {
+            let ls = config.init_log_std.unwrap_or(0.0) as f32;
+            params.extend(std::iter::repeat_n(ls, g.action_dim));
+        }
         // Drawn after the policy, and only for the MLP, so linear-baseline runs see exactly
         // the draws they always did.
         // `Auto` is linear here; adversarial runs resolve it first.
@@ -162,16 +201,27 @@ impl PolicyLearner {
             params,
             baseline: LinearBaseline::default(),
             value_net,
+            gaussian,
         }
+    }
+
+    /// The parameter count of the policy (the Gaussian's with its `log_std`).
+    pub fn param_count(&self) -> usize {
+        self.gaussian
+            .map_or(self.shape.param_count(), |g| g.param_count())
     }
 
     /// Checks restored state against the settings `config` that a fresh learner for `env`
     /// would get: shapes, parameter counts and the baseline's sizes.
     pub fn check(&self, env: impl Into<EnvSource>, config: &PolicyConfig) -> Result<(), String> {
-        if &self.config != config || self.shape != config.shape(env) {
+        let env = env.into();
+        if &self.config != config
+            || self.shape != config.shape(env)
+            || self.gaussian != config.gaussian_shape(env)
+        {
             return Err("policy settings differ from the configuration".into());
         }
-        let n = self.shape.param_count();
+        let n = self.param_count();
         if self.params.len() != n {
             return Err(format!(
                 "policy holds {} parameters, its shape needs {n}",
@@ -198,6 +248,7 @@ impl PolicyLearner {
         let d = self.shape.obs_dim;
         let c = &self.config;
         let mut batch = PolicyBatch::default();
+        let mut continuous = Vec::new();
         let mut returns = Vec::with_capacity(paths.len());
         for (path, r) in paths.iter().zip(rewards) {
             let values = match &self.value_net {
@@ -214,13 +265,24 @@ impl PolicyLearner {
                 .extend(gae(r, &values[..path.len()], tail, c.gamma, c.gae_lambda));
             batch.obs.extend_from_slice(&path.obs[..path.len() * d]);
             batch.actions.extend_from_slice(&path.actions);
+            continuous.extend_from_slice(&path.continuous);
             returns.push(discounted_returns(r, c.gamma, tail));
         }
         if c.normalise_advantages {
             normalise(&mut batch.advantages);
         }
         let advantages_s = laps.lap();
-        let (stats, mut times) = trpo::update_timed(&self.shape, &mut self.params, &batch, &c.trpo);
+        let (stats, mut times) = match &self.gaussian {
+            None => trpo::update_timed(&self.shape, &mut self.params, &batch, &c.trpo),
+            Some(g) => {
+                let batch = GaussianBatch {
+                    obs: batch.obs,
+                    actions: continuous,
+                    advantages: batch.advantages,
+                };
+                trpo_gaussian::update_timed(g, &mut self.params, &batch, &c.trpo)
+            }
+        };
         laps.lap();
         match &mut self.value_net {
             Some(v) => v.fit(paths, &returns),

@@ -346,6 +346,7 @@ mod tests {
         Path {
             obs,
             actions: vec![0; len],
+            continuous: Vec::new(),
             rewards: vec![0.0; len],
             probs: Vec::new(),
             terminated: false,

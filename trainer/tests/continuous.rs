@@ -1,0 +1,337 @@
+//! Continuous control in the trainer: Gaussian rollouts (their draw order), TRPO on the
+//! Gaussian head (thread-count independent, within the trust region, and learning), and
+//! the expert on Pendulum-v1 and MountainCarContinuous-v0 through the CLI's environments.
+
+use gairl_core::env::{Action, Env, EnvId, Environment, Pendulum, Trig};
+use gairl_core::gaussian::GaussianShape;
+use gairl_core::math::Activation;
+use gairl_trainer::data::rollout::{self, Actor, BatchSize};
+use gairl_trainer::grad::init;
+use gairl_trainer::par;
+use gairl_trainer::rl::expert::{self, ExpertConfig, ExpertSummary, GaussianPolicyFile};
+use gairl_trainer::rl::pg::{PolicyConfig, PolicyLearner};
+use gairl_trainer::rl::trpo::TrpoConfig;
+use gairl_trainer::rl::trpo_gaussian::{self, GaussianBatch};
+use gairl_trainer::rng::{Purpose, Streams};
+use std::path::PathBuf;
+
+fn tmp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("gairl-cont-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    p
+}
+
+/// A small Pendulum policy with initialised weights and `log_std`.
+fn pendulum_policy(log_std: f32) -> (GaussianShape, Vec<f32>) {
+    let shape = GaussianShape {
+        obs_dim: 3,
+        hidden: [16, 16],
+        action_dim: 1,
+        activation: Activation::Tanh,
+    };
+    let mut params = init::init_policy(
+        &shape.mean_net(),
+        &mut Streams::new(4).get(Purpose::Init, 0, 0),
+    );
+    params.push(log_std);
+    (shape, params)
+}
+
+#[test]
+fn names_parse_and_describe_the_continuous_tasks() {
+    for (s, id) in [
+        ("pendulum-v1", EnvId::PendulumV1),
+        ("Pendulum-v1", EnvId::PendulumV1),
+        ("mountaincar-continuous-v0", EnvId::MountainCarContinuousV0),
+        ("MountainCarContinuous-v0", EnvId::MountainCarContinuousV0),
+    ] {
+        assert_eq!(EnvId::parse(s), Some(id), "{s}");
+        assert_eq!(gairl_trainer::env::parse(s).unwrap(), id);
+    }
+    assert_eq!(EnvId::PendulumV1.action_dim(), Some(1));
+    assert_eq!(EnvId::PendulumV1.obs_dim(), 3);
+    assert_eq!(EnvId::MountainCarContinuousV0.max_episode_steps(), 999);
+    assert!(EnvId::DISCRETE.iter().all(|e| !e.is_continuous()));
+    // The registered environment is the task in its TimeLimit, bit for bit.
+    let mut env = Env::new(EnvId::PendulumV1);
+    let mut task = Pendulum::v1(Trig::LIBM);
+    env.reset_seeded(7);
+    task.reset_seeded(7);
+    let (mut a, mut b) = ([0.0f32; 3], [0.0f32; 3]);
+    for t in 0..200 {
+        let u = [((t % 7) as f32 - 3.0) * 0.9];
+        let (sa, sb) = (
+            env.step(Action::Continuous(&u), &mut a),
+            task.step(Action::Continuous(&u), &mut b),
+        );
+        assert_eq!(sa, sb);
+        assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits));
+    }
+    assert!(env.episode_over());
+    assert!(env.step(Action::Discrete(0), &mut a).is_err());
+}
+
+#[test]
+fn a_gaussian_step_draws_one_normal_per_dimension_from_the_episode_stream() {
+    let (shape, params) = pendulum_policy(-0.5);
+    let streams = Streams::new(9);
+    let sampled = Actor::Gaussian {
+        shape: &shape,
+        params: &params,
+        deterministic: false,
+    };
+    let path = rollout::run_episode(
+        EnvId::PendulumV1,
+        sampled,
+        &mut streams.get(Purpose::Rollout, 0, 0),
+    );
+    assert_eq!(path.len(), 200);
+    assert_eq!(path.continuous.len(), 200);
+    assert!(path.actions.is_empty() && path.probs.is_empty());
+    // By hand: the reset's draws, then per step z = normal() as f32 and mean + e^ls z.
+    let mut rng = streams.get(Purpose::Rollout, 0, 0);
+    let mut env = Env::new(EnvId::PendulumV1);
+    env.reset_with(&mut || rng.uniform_f64());
+    let mut obs = [0.0f32; 3];
+    env.observe(&mut obs).unwrap();
+    let mut scratch = vec![0.0; shape.scratch_len()];
+    let mut ret = 0.0;
+    for t in 0..200 {
+        let z = [rng.normal() as f32];
+        let mut a = [0.0f32];
+        shape
+            .sample(&params[..], &obs, &z, &mut scratch, &mut a)
+            .unwrap();
+        assert_eq!(a[0].to_bits(), path.continuous[t].to_bits(), "step {t}");
+        ret += env.step(Action::Continuous(&a), &mut obs).unwrap().reward;
+    }
+    assert_eq!(ret, path.true_return());
+    // The deterministic actor takes the mean, and draws as much (the same resets).
+    let mean_actor = Actor::Gaussian {
+        shape: &shape,
+        params: &params,
+        deterministic: true,
+    };
+    let det = rollout::run_episode(
+        EnvId::PendulumV1,
+        mean_actor,
+        &mut streams.get(Purpose::Rollout, 0, 0),
+    );
+    assert_eq!(det.obs[..3], path.obs[..3]);
+    let first_mean = shape
+        .mean(&params[..], &det.obs[..3], &mut scratch)
+        .unwrap()[0];
+    assert_eq!(det.continuous[0], first_mean);
+    assert_ne!(det.continuous, path.continuous);
+    // Batches do not depend on the thread count.
+    let car = GaussianShape {
+        obs_dim: 2,
+        ..shape
+    };
+    let mut car_params = init::init_policy(
+        &car.mean_net(),
+        &mut Streams::new(4).get(Purpose::Init, 0, 0),
+    );
+    car_params.push(0.0);
+    let actor = Actor::Gaussian {
+        shape: &car,
+        params: &car_params,
+        deterministic: false,
+    };
+    let batch = |threads| {
+        par::with_threads(threads, || {
+            let (env, size) = (EnvId::MountainCarContinuousV0, BatchSize::MinSteps(1000));
+            rollout::collect(env, actor, &Streams::new(3), Purpose::Rollout, 1, size)
+        })
+    };
+    let (one, two) = (batch(1), batch(2));
+    assert_eq!(one, two);
+    assert!(one.iter().all(|p| p.continuous.len() == p.len()));
+}
+
+#[test]
+fn non_finite_actions_are_refused_by_name() {
+    let (shape, mut params) = pendulum_policy(0.0);
+    let off = shape.log_std_offset();
+    params[off] = f32::INFINITY;
+    let actor = Actor::Gaussian {
+        shape: &shape,
+        params: &params,
+        deterministic: false,
+    };
+    let streams = Streams::new(1);
+    let paths = rollout::collect(
+        EnvId::PendulumV1,
+        actor,
+        &streams,
+        Purpose::Rollout,
+        0,
+        BatchSize::Episodes(2),
+    );
+    let err = rollout::check_finite(&paths, 0, 5).unwrap_err();
+    assert!(
+        err.contains("continuous action is not finite") && err.contains("episode 5"),
+        "{err}"
+    );
+}
+
+/// A batch of Pendulum observations whose advantage rewards actions above the mean.
+fn toy_batch(shape: &GaussianShape, params: &[f32], n: usize) -> GaussianBatch {
+    let mut rng = Streams::new(11).get(Purpose::Other, 0, 0);
+    let mut scratch = vec![0.0; shape.scratch_len()];
+    let mut b = GaussianBatch::default();
+    for i in 0..n {
+        let th = i as f32 * 0.37;
+        let o = [libm::cosf(th), libm::sinf(th), libm::sinf(i as f32 * 1.3)];
+        let z = [rng.normal() as f32];
+        let mut a = [0.0];
+        shape.sample(params, &o, &z, &mut scratch, &mut a).unwrap();
+        b.obs.extend_from_slice(&o);
+        b.actions.push(a[0]);
+        b.advantages.push(f64::from(z[0]));
+    }
+    b
+}
+
+#[test]
+fn trpo_on_the_gaussian_head_is_thread_independent_bounded_and_learns() {
+    let (shape, params) = pendulum_policy(0.0);
+    let batch = toy_batch(&shape, &params, 2 * par::CHUNK + 33);
+    for fvp_subsample in [1, 3] {
+        let cfg = TrpoConfig {
+            fvp_subsample,
+            ..TrpoConfig::default()
+        };
+        let run = |threads| {
+            let mut p = params.clone();
+            let s = par::with_threads(threads, || {
+                trpo_gaussian::update_timed(&shape, &mut p, &batch, &cfg).0
+            });
+            (p, s)
+        };
+        let ((p1, s1), (p2, s2)) = (run(1), run(2));
+        assert!(s1.accepted, "{s1:?}");
+        assert_eq!(s1, s2);
+        assert_eq!(
+            p1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            p2.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
+        assert!(s1.kl > 0.0 && s1.kl <= cfg.max_kl, "{s1:?}");
+        assert!(s1.surrogate_gain > 0.0);
+        // Actions above the mean had positive advantages: the mean moves up on them.
+        let mut scratch = vec![0.0; shape.scratch_len()];
+        let mut moved = 0.0;
+        for o in batch.obs.chunks_exact(3) {
+            let before = shape.mean(&params[..], o, &mut scratch).unwrap()[0];
+            let after = shape.mean(&p1[..], o, &mut scratch).unwrap()[0];
+            moved += f64::from(after - before);
+        }
+        assert!(moved > 0.0, "{moved}");
+    }
+    // A batch of the wrong sizes is rejected and leaves the parameters alone.
+    let mut bad = batch.clone();
+    bad.actions.pop();
+    let mut p = params.clone();
+    let s = trpo_gaussian::update_timed(&shape, &mut p, &bad, &TrpoConfig::default()).0;
+    assert!(!s.accepted);
+    assert_eq!(p, params);
+    // No advantage at all: no step improves the surrogate.
+    let mut flat = batch.clone();
+    flat.advantages.iter_mut().for_each(|a| *a = 0.0);
+    let s = trpo_gaussian::update_timed(&shape, &mut p, &flat, &TrpoConfig::default()).0;
+    assert!(!s.accepted, "{s:?}");
+    assert_eq!(p, params);
+    // The entropy bonus alone widens the policy.
+    let cfg = TrpoConfig {
+        entropy_coef: 0.1,
+        ..TrpoConfig::default()
+    };
+    let s = trpo_gaussian::update_timed(&shape, &mut p, &flat, &cfg).0;
+    assert!(s.accepted, "{s:?}");
+    assert!(p[shape.log_std_offset()] > params[shape.log_std_offset()]);
+}
+
+#[test]
+fn the_policy_learner_on_a_continuous_task_is_the_gaussian_head() {
+    let mut rng = Streams::new(1).get(Purpose::Init, 0, 0);
+    let config = PolicyConfig {
+        init_log_std: Some(-0.7),
+        ..PolicyConfig::default()
+    };
+    let l = PolicyLearner::new(EnvId::PendulumV1, config, &mut rng);
+    let g = l.gaussian.expect("a Gaussian head");
+    assert_eq!(g, GaussianShape::paper(3, 1));
+    assert_eq!(l.params.len(), g.param_count());
+    assert_eq!(l.params[g.log_std_offset()], -0.7);
+    l.check(EnvId::PendulumV1, &config).unwrap();
+    assert!(l.check(EnvId::CartPoleV0, &config).is_err());
+    // The categorical learner has none, and its draws are what they were.
+    let mut rng2 = Streams::new(1).get(Purpose::Init, 0, 0);
+    let d = PolicyLearner::new(EnvId::CartPoleV0, PolicyConfig::default(), &mut rng2);
+    assert!(d.gaussian.is_none());
+    let bad = PolicyConfig {
+        init_log_std: Some(f64::NAN),
+        ..PolicyConfig::default()
+    };
+    assert!(bad.validate().is_err());
+}
+
+fn tiny_expert(env: EnvId) -> ExpertConfig {
+    ExpertConfig {
+        iterations: 3,
+        batch_steps: 1000,
+        eval_episodes: 2,
+        ..ExpertConfig::for_env(env)
+    }
+}
+
+#[test]
+fn the_expert_trains_a_gaussian_policy_alike_on_one_and_two_threads() {
+    for env in [EnvId::PendulumV1, EnvId::MountainCarContinuousV0] {
+        let (a, b) = (
+            tmp(&format!("{}-1", env.name())),
+            tmp(&format!("{}-2", env.name())),
+        );
+        let c = tiny_expert(env);
+        let s1 = par::with_threads(1, || expert::run(&a, &c, false)).unwrap();
+        let s2 = par::with_threads(2, || expert::run(&b, &c, false)).unwrap();
+        let read = |d: &PathBuf, f: &str| std::fs::read(d.join(f)).unwrap();
+        let file = expert::GAUSSIAN_POLICY_FILE;
+        assert_eq!(read(&a, file), read(&b, file), "{env:?}");
+        assert_eq!(s1.eval, s2.eval);
+        let mean = s1
+            .eval_mean_action
+            .clone()
+            .expect("a mean-action evaluation");
+        assert!(mean.greedy && mean.episodes == 2);
+        let saved: GaussianPolicyFile = serde_json::from_slice(&read(&a, file)).unwrap();
+        assert_eq!(saved.env, env.name());
+        assert_eq!(saved.params.len(), saved.shape.param_count());
+        assert!(!a.join("policy.gairl").exists());
+        let summary: ExpertSummary = serde_json::from_slice(&read(&a, "summary.json")).unwrap();
+        assert_eq!(summary.iterations, 3);
+        for d in [a, b] {
+            std::fs::remove_dir_all(d).unwrap();
+        }
+    }
+}
+
+#[test]
+fn the_continuous_recipes_are_the_defaults_spelled_out() {
+    use gairl_trainer::cli::expert_config_from_bytes;
+    for (file, env) in [
+        ("expert-pendulum-v1.toml", EnvId::PendulumV1),
+        (
+            "expert-mountaincar-continuous-v0.toml",
+            EnvId::MountainCarContinuousV0,
+        ),
+    ] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../recipes")
+            .join(file);
+        let bytes = std::fs::read(&path).unwrap();
+        let c = expert_config_from_bytes(&bytes, &path, None).unwrap();
+        c.validate().unwrap();
+        assert_eq!(c, ExpertConfig::for_env(env), "{file}");
+    }
+}
