@@ -79,7 +79,8 @@ pub fn parse(name: &str) -> Result<EnvId> {
     EnvId::parse(name).ok_or_else(|| anyhow!("unknown environment '{name}' (expected {})", names()))
 }
 
-/// `cartpole-v0, cartpole-v1, mountaincar-v0 or acrobot-v1`, from [`EnvId::ALL`].
+/// `cartpole-v0, cartpole-v1, mountaincar-v0, acrobot-v1, pendulum-v1 or
+/// mountaincar-continuous-v0`, from [`EnvId::ALL`].
 fn names() -> String {
     let all: Vec<&str> = EnvId::ALL.iter().map(EnvId::name).collect();
     match all.split_last() {
@@ -99,7 +100,7 @@ mod tests {
         let e = parse("pong").unwrap_err().to_string();
         assert_eq!(
             e,
-            "unknown environment 'pong' (expected cartpole-v0, cartpole-v1, mountaincar-v0 or acrobot-v1)"
+            "unknown environment 'pong' (expected cartpole-v0, cartpole-v1, mountaincar-v0, acrobot-v1, pendulum-v1 or mountaincar-continuous-v0)"
         );
         assert_eq!(parse("Acrobot-v1").unwrap(), EnvId::AcrobotV1);
     }

@@ -387,7 +387,14 @@ mod tests {
             );
             assert_eq!(s.max_episode_steps(), id.max_episode_steps());
             assert_eq!(s.reward_threshold(), Some(id.reward_threshold()));
-            assert_eq!(s.step_reward_bound(), 1.0);
+            let bound = match id {
+                // pi^2 + 0.1 * 8^2 + 0.001 * 2^2: the largest cost of one step.
+                EnvId::PendulumV1 => 16.273_604_401_089_36,
+                EnvId::MountainCarContinuousV0 => f64::INFINITY,
+                _ => 1.0,
+            };
+            assert_eq!(s.step_reward_bound(), bound);
+            assert_eq!(s.action_dim(), id.action_dim());
             assert_eq!(s, id);
             assert!(s.is_model_env(&ModelEnvSpec::Registered(id)));
         }

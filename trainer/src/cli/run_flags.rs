@@ -10,8 +10,9 @@ use std::path::PathBuf;
 /// Flags of every TRPO run (`#[command(flatten)]` into a command's arguments).
 #[derive(Args, Debug)]
 pub struct RunFlags {
-    /// Environment: cartpole-v0, cartpole-v1, mountaincar-v0 or acrobot-v1 (defaults that
-    /// depend on it say so).
+    /// Environment: cartpole-v0, cartpole-v1, mountaincar-v0, acrobot-v1, or (expert only,
+    /// continuous actions) pendulum-v1 or mountaincar-continuous-v0 (defaults that depend
+    /// on it say so).
     #[arg(long)]
     pub env: Option<crate::env::EnvSetting>,
     /// Run seed.
