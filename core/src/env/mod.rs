@@ -501,7 +501,19 @@ mod tests {
 
     #[test]
     fn bad_action_is_refused_and_changes_nothing() {
-        for id in EnvId::ALL {
+        for id in [EnvId::PendulumV1, EnvId::MountainCarContinuousV0] {
+            let mut env = Env::new(id);
+            env.reset_seeded(0);
+            let before = env;
+            let mut obs = [0.0; MAX_OBS];
+            let obs = obs.get_mut(..id.obs_dim()).unwrap();
+            let kind = env.step(Action::Discrete(0), obs);
+            assert_eq!(kind, Err(EnvError::ActionKind));
+            let len = env.step(Action::Continuous(&[0.0, 0.0]), obs);
+            assert!(matches!(len, Err(EnvError::ActionLen { .. })), "{len:?}");
+            assert!(same_env(&env, &before));
+        }
+        for id in EnvId::DISCRETE {
             let mut env = Env::new(id);
             env.reset_seeded(0);
             let before = env;
