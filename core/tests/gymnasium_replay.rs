@@ -472,8 +472,12 @@ fn constants_and_specs_match_meta_json() {
         mc["goal_velocity"].as_f64(),
         Some(mountaincar::GOAL_VELOCITY)
     );
-    // Acrobot-v1's spec is in the classic-control reference (classic_control_replay.rs).
-    for id in EnvId::ALL.into_iter().filter(|&id| id != EnvId::AcrobotV1) {
+    // Acrobot-v1's, Pendulum-v1's and MountainCarContinuous-v0's specs are in the
+    // classic-control reference (classic_control_replay.rs).
+    for id in EnvId::DISCRETE
+        .into_iter()
+        .filter(|&id| id != EnvId::AcrobotV1)
+    {
         let spec = &meta["specs"][id.gym_id()];
         assert_eq!(
             spec["max_episode_steps"].as_u64(),
