@@ -323,6 +323,12 @@ fn registered_return(env: EnvId, steps: usize, terminated: bool) -> f64 {
         EnvId::MountainCarV0 => mountaincar::REWARD,
         EnvId::AcrobotV1 => gairl_core::env::acrobot::REWARD,
         EnvId::CartPoleV0 | EnvId::CartPoleV1 => cartpole::REWARD,
+        EnvId::PendulumV1 | EnvId::MountainCarContinuousV0 => {
+            return Err(value_err(format!(
+                "{}: demonstrations with continuous actions are not supported yet",
+                env.name()
+            )));
+        }
     };
     steps.saturating_sub(usize::from(terminated && env == EnvId::AcrobotV1)) as f64 * reward
 }

@@ -283,12 +283,23 @@ impl EnvSource {
         }
     }
 
-    /// Number of discrete actions.
+    /// Number of discrete actions (0 for a continuous action space).
     pub fn n_actions(&self) -> usize {
         match self.kind {
             Kind::Registered(id) => id.n_actions(),
             Kind::User(p) => p.n_actions,
         }
+    }
+
+    /// Dimensions of a continuous action (`None` for discrete actions; user environments
+    /// are discrete).
+    pub fn action_dim(&self) -> Option<usize> {
+        self.id().and_then(|id| id.action_dim())
+    }
+
+    /// `true` for a continuous action space.
+    pub fn is_continuous(&self) -> bool {
+        self.action_dim().is_some()
     }
 
     /// Where `TimeLimit` truncates.
@@ -309,10 +320,17 @@ impl EnvSource {
 
     /// The largest `|reward|` of one step (the registered tasks pay a constant).
     pub fn step_reward_bound(&self) -> f64 {
-        use gairl_core::env::{acrobot, cartpole, mountaincar};
+        use gairl_core::env::{acrobot, cartpole, mountaincar, pendulum};
         match self.kind {
             Kind::Registered(EnvId::MountainCarV0) => libm::fabs(mountaincar::REWARD),
             Kind::Registered(EnvId::AcrobotV1) => libm::fabs(acrobot::REWARD),
+            // The largest cost: an angle of pi, the speed limit and the torque limit.
+            Kind::Registered(EnvId::PendulumV1) => {
+                let pi = core::f64::consts::PI;
+                pi * pi + 0.1 * pendulum::MAX_SPEED * pendulum::MAX_SPEED + 0.001 * 4.0
+            }
+            // Unbounded: the action cost is of the unclipped action.
+            Kind::Registered(EnvId::MountainCarContinuousV0) => f64::INFINITY,
             Kind::Registered(_) => libm::fabs(cartpole::REWARD),
             Kind::User(p) => p.step_reward_bound,
         }
@@ -455,7 +473,14 @@ mod tests {
             );
             assert_eq!(s.max_episode_steps(), id.max_episode_steps());
             assert_eq!(s.reward_threshold(), Some(id.reward_threshold()));
-            assert_eq!(s.step_reward_bound(), 1.0);
+            let bound = match id {
+                // pi^2 + 0.1 * 8^2 + 0.001 * 2^2: the largest cost of one step.
+                EnvId::PendulumV1 => 16.273_604_401_089_36,
+                EnvId::MountainCarContinuousV0 => f64::INFINITY,
+                _ => 1.0,
+            };
+            assert_eq!(s.step_reward_bound(), bound);
+            assert_eq!(s.action_dim(), id.action_dim());
             assert_eq!(s, id);
             assert!(s.is_model_env(&ModelEnvSpec::Registered(id)));
         }
