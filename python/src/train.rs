@@ -292,7 +292,7 @@ fn demos_of(env: EnvSource, episodes: Vec<DemoIn>) -> anyhow::Result<Demos> {
     let mut out = Vec::with_capacity(episodes.len());
     for (k, (obs, actions, terminated, ret)) in episodes.into_iter().enumerate() {
         let ret = match (env.id(), ret) {
-            (Some(id), _) => registered_return(id, actions.len(), terminated),
+            (Some(id), _) => registered_return(id, actions.len(), terminated)?,
             (None, Some(r)) => r,
             (None, None) => anyhow::bail!(
                 "demos: episode {k} has no return; a Gymnasium environment's demonstrations need their rewards (.rews) or return (.ret)"
@@ -318,19 +318,19 @@ fn demos_of(env: EnvSource, episodes: Vec<DemoIn>) -> anyhow::Result<Demos> {
 
 /// A built-in task's return of `steps` steps: every step earns the same reward, but
 /// Acrobot's step reaching the goal (0).
-fn registered_return(env: EnvId, steps: usize, terminated: bool) -> f64 {
+fn registered_return(env: EnvId, steps: usize, terminated: bool) -> anyhow::Result<f64> {
     let reward = match env {
         EnvId::MountainCarV0 => mountaincar::REWARD,
         EnvId::AcrobotV1 => gairl_core::env::acrobot::REWARD,
         EnvId::CartPoleV0 | EnvId::CartPoleV1 => cartpole::REWARD,
         EnvId::PendulumV1 | EnvId::MountainCarContinuousV0 => {
-            return Err(value_err(format!(
+            anyhow::bail!(
                 "{}: demonstrations with continuous actions are not supported yet",
                 env.name()
-            )));
+            );
         }
     };
-    steps.saturating_sub(usize::from(terminated && env == EnvId::AcrobotV1)) as f64 * reward
+    Ok(steps.saturating_sub(usize::from(terminated && env == EnvId::AcrobotV1)) as f64 * reward)
 }
 
 /// The demonstrations of a call: a file (`.json`/`.npz`) or episodes, of `env`.

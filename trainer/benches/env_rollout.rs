@@ -152,11 +152,13 @@ mod before {
             actions: Vec::with_capacity(cap),
             rewards: Vec::with_capacity(cap),
             probs: Vec::new(),
+            continuous: Vec::new(),
             terminated: false,
         };
         let mut scratch = match actor {
             Actor::Policy { shape, .. } => vec![0.0; shape.scratch_len()],
-            Actor::Uniform => Vec::new(),
+            // The pre-trait code had no Gaussian head; the bench times discrete tasks only.
+            Actor::Uniform | Actor::Gaussian { .. } => Vec::new(),
         };
         loop {
             let action = match actor {
@@ -178,6 +180,7 @@ mod before {
                     }
                 }
                 Actor::Uniform => rng.below(n_actions as u64) as usize,
+                Actor::Gaussian { .. } => break,
             };
             let Ok(step) = env.step(action, current) else {
                 break;
