@@ -17,7 +17,7 @@ use crate::error::{LoadError, Section};
 use crate::header::Header;
 use crate::model::Model;
 use crate::schema;
-use crate::wire::{Bytes, EnvWire, MetaWire, Payload, PolicyWire, RewardWire};
+use crate::wire::{Body, Bytes, EnvWire, MetaWire, Payload, PolicyWire, RewardWire};
 
 /// A policy to write: its shape and its parameters in `gairl-core`'s layout.
 #[derive(Debug, Clone, PartialEq)]
@@ -244,8 +244,7 @@ pub fn encode(spec: &ModelSpec) -> Result<Vec<u8>, EncodeError> {
         }
         _ => None,
     };
-    let payload = Payload {
-        env: (),
+    let payload = Body {
         obs_dim: u32_of(env.obs_dim(), "obs_dim")?,
         n_actions: u32_of(env.n_actions(), "n_actions")?,
         meta: MetaWire {
@@ -284,17 +283,9 @@ pub fn encode(spec: &ModelSpec) -> Result<Vec<u8>, EncodeError> {
     Ok(file)
 }
 
-/// The postcard bytes of `payload` with its environment field set to `env`.
-fn body_of<E: serde::Serialize>(payload: Payload<'_, ()>, env: E) -> Result<Vec<u8>, EncodeError> {
-    let p = Payload {
-        env,
-        obs_dim: payload.obs_dim,
-        n_actions: payload.n_actions,
-        meta: payload.meta,
-        policy: payload.policy,
-        reward: payload.reward,
-    };
-    postcard::to_allocvec(&p).map_err(|_| EncodeError::Serialize)
+/// The postcard bytes of the environment field `env` followed by `body`.
+fn body_of<E: serde::Serialize>(body: Body<'_>, env: E) -> Result<Vec<u8>, EncodeError> {
+    postcard::to_allocvec(&Payload { env, body }).map_err(|_| EncodeError::Serialize)
 }
 
 impl Model<'_> {

@@ -80,10 +80,13 @@ impl Header {
     /// length and checksum are read but not checked (see [`Header::payload`]). Another
     /// version is refused naming the newest f32 version, 3.
     pub fn parse(bytes: &[u8]) -> Result<Header, LoadError> {
-        match Header::parse_as(bytes, VERSION, SCHEMA_HASH) {
-            Err(LoadError::UnsupportedVersion {
-                found: VERSION_ENV, ..
-            }) => Header::parse_as(bytes, VERSION_ENV, SCHEMA_V3_HASH),
+        // One reading of the header, with the schema hash of the version it names (a
+        // short or foreign file fails the same checks, in the same order, either way).
+        let (version, hash) = match u16::from_le_bytes(field(bytes, 8)) {
+            VERSION_ENV => (VERSION_ENV, SCHEMA_V3_HASH),
+            _ => (VERSION, SCHEMA_HASH),
+        };
+        match Header::parse_as(bytes, version, hash) {
             Err(LoadError::UnsupportedVersion { found, .. }) => {
                 Err(LoadError::UnsupportedVersion {
                     found,

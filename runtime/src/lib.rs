@@ -55,6 +55,7 @@
 extern crate alloc;
 
 pub mod crc;
+mod decode;
 #[cfg(feature = "alloc")]
 #[cfg_attr(docsrs, doc(cfg(feature = "alloc")))]
 pub mod encode;

@@ -10,6 +10,7 @@ use gairl_core::params::LeBytes;
 use gairl_core::policy::PolicyShape;
 use gairl_core::reward::{Combine, RewardForm, RewardShape};
 
+use crate::decode::Reader;
 use crate::env_desc::{ModelEnv, check_env_name};
 use crate::error::{LoadError, Section};
 use crate::header::Header;
@@ -17,7 +18,7 @@ use crate::policy::Policy;
 use crate::reward::Reward;
 use crate::schema::{self, MAX_META_LEN};
 use crate::sizes;
-use crate::wire::{self, EnvField, EnvWire, MetaWire, Payload, PolicyWire, RewardWire};
+use crate::wire::{Body, EnvWire, MetaWire, PolicyWire, RewardWire};
 
 /// Where a model came from. Informational only: nothing in the evaluation reads it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -93,53 +94,40 @@ impl<'a> Model<'a> {
 pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
     let header = Header::parse(bytes)?;
     let payload = header.payload(bytes)?;
-    if header.version == schema::VERSION_ENV {
-        let p = decode::<EnvWire<'_>>(payload)?;
-        let env = match p.env {
-            EnvWire::Registered(tag) => {
-                ModelEnv::Registered(schema::env_from_tag(tag).ok_or(LoadError::UnknownEnv(tag))?)
-            }
-            EnvWire::User(name) => {
-                check_env_name(name)?;
-                ModelEnv::User {
-                    name,
-                    obs_dim: dim(p.obs_dim),
-                    n_actions: dim(p.n_actions),
-                }
-            }
-        };
-        build(header, env, p)
-    } else {
-        let p = decode::<u8>(payload)?;
-        let id = schema::env_from_v1_tag(p.env).ok_or(LoadError::UnknownEnv(p.env))?;
-        build(header, ModelEnv::Registered(id), p)
-    }
-}
-
-/// The payload as postcard, with nothing after it, in canonical form.
-fn decode<'a, E>(payload: &'a [u8]) -> Result<Payload<'a, E>, LoadError>
-where
-    E: EnvField + serde::Deserialize<'a>,
-{
-    let (p, rest) = postcard::take_from_bytes::<Payload<'a, E>>(payload)
-        .map_err(|e| LoadError::Decode(e.into()))?;
-    if !rest.is_empty() {
+    let v3 = header.version == schema::VERSION_ENV;
+    let mut r = Reader::new(payload);
+    let (env, p) = r.payload(v3).map_err(LoadError::Decode)?;
+    if !r.rest().is_empty() {
         return Err(LoadError::TrailingBytes {
-            extra: rest.len() as u64,
+            extra: r.rest().len() as u64,
         });
     }
-    if !wire::is_canonical(&p, payload) {
+    if !r.is_canonical() {
         return Err(LoadError::NonCanonical);
     }
-    Ok(p)
+    let env = match env {
+        EnvWire::Registered(tag) => {
+            let id = if v3 {
+                schema::env_from_tag(tag)
+            } else {
+                schema::env_from_v1_tag(tag)
+            };
+            ModelEnv::Registered(id.ok_or(LoadError::UnknownEnv(tag))?)
+        }
+        EnvWire::User(name) => {
+            check_env_name(name)?;
+            ModelEnv::User {
+                name,
+                obs_dim: dim(p.obs_dim),
+                n_actions: dim(p.n_actions),
+            }
+        }
+    };
+    build(header, env, p)
 }
 
 /// The payload's meaning, once its environment is known: sizes, metadata, sections.
-fn build<'a, E>(
-    header: Header,
-    env: ModelEnv<'a>,
-    p: Payload<'a, E>,
-) -> Result<Model<'a>, LoadError> {
+fn build<'a>(header: Header, env: ModelEnv<'a>, p: Body<'a>) -> Result<Model<'a>, LoadError> {
     same_as_env("obs_dim", env.obs_dim(), p.obs_dim)?;
     same_as_env("n_actions", env.n_actions(), p.n_actions)?;
     let meta = meta(p.meta)?;

@@ -20,11 +20,23 @@ impl<'de: 'a, 'a> Deserialize<'de> for Bytes<'a> {
     }
 }
 
-/// The whole payload; its `env` field is a tag (`u8`, version 1) or an [`EnvWire`]
-/// (version 3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub(crate) struct Payload<'a, E = u8> {
+/// The whole payload: the environment field, a tag (`u8`, version 1) or an [`EnvWire`]
+/// (version 3), then the [`Body`] every version shares. postcard writes a nested struct as
+/// its fields one after the other, so this is the flat field list of `FORMAT.md`. The
+/// reader decodes the two parts one after the other, so that one copy of the body's
+/// decoder serves both versions (a generic payload linked two into every firmware).
+#[cfg(feature = "alloc")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub(crate) struct Payload<'a, E> {
     pub env: E,
+    pub body: Body<'a>,
+}
+
+/// Everything after the payload's environment field.
+// Decoded by `crate::decode` (postcard's decoder only in its tests, to compare).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(test, derive(Deserialize))]
+pub(crate) struct Body<'a> {
     pub obs_dim: u32,
     pub n_actions: u32,
     #[serde(borrow)]
@@ -37,33 +49,14 @@ pub(crate) struct Payload<'a, E = u8> {
 
 /// Version 3's environment field: postcard's enum (variant index as a varint, then the
 /// variant's content).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+// Decoded by `crate::decode` (postcard's decoder only in its tests, to compare).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(test, derive(Deserialize))]
 pub(crate) enum EnvWire<'a> {
     /// A registered environment's tag.
     Registered(u8),
     /// A user environment's name.
     User(&'a str),
-}
-
-/// The on-disk length of a payload's environment field, in canonical form.
-pub(crate) trait EnvField {
-    /// Bytes of the field's minimal encoding.
-    fn canonical_len(&self) -> usize;
-}
-
-impl EnvField for u8 {
-    fn canonical_len(&self) -> usize {
-        1
-    }
-}
-
-impl EnvField for EnvWire<'_> {
-    fn canonical_len(&self) -> usize {
-        match self {
-            EnvWire::Registered(_) => 1 + 1,
-            EnvWire::User(name) => 1 + bytes_len(name.len()),
-        }
-    }
 }
 
 /// Provenance.
@@ -76,7 +69,9 @@ pub(crate) struct MetaWire<'a> {
 }
 
 /// The policy section (its `obs_dim` and `n_actions` are the payload's).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+// Decoded by `crate::decode` (postcard's decoder only in its tests, to compare).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(test, derive(Deserialize))]
 pub(crate) struct PolicyWire<'a> {
     pub hidden: [u32; 2],
     pub activation: u8,
@@ -85,7 +80,9 @@ pub(crate) struct PolicyWire<'a> {
 }
 
 /// The reward section (its `obs_dim` is the payload's, each option has one output).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+// Decoded by `crate::decode` (postcard's decoder only in its tests, to compare).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(test, derive(Deserialize))]
 pub(crate) struct RewardWire<'a> {
     pub window: u32,
     pub filters: [u32; 2],
@@ -96,79 +93,4 @@ pub(crate) struct RewardWire<'a> {
     pub form: u8,
     #[serde(borrow)]
     pub weights: Bytes<'a>,
-}
-
-/// Bytes of the minimal LEB128 varint of `v`.
-const fn varint_len(v: u64) -> usize {
-    let mut n = 1;
-    let mut v = v >> 7;
-    while v != 0 {
-        n += 1;
-        v >>= 7;
-    }
-    n
-}
-
-/// A byte string's length on disk: its minimal count, then the bytes.
-const fn bytes_len(n: usize) -> usize {
-    varint_len(n as u64) + n
-}
-
-/// The length of `p`'s canonical (minimal-varint) encoding.
-fn canonical_len<E: EnvField>(p: &Payload<'_, E>) -> usize {
-    let v = |x: u32| varint_len(x as u64);
-    let m = &p.meta;
-    let mut n = p.env.canonical_len() + v(p.obs_dim) + v(p.n_actions);
-    n += bytes_len(m.algorithm.len()) + bytes_len(m.trainer_version.len());
-    n += varint_len(m.seed) + varint_len(m.iterations);
-    n += 2; // the two option tags
-    if let Some(w) = &p.policy {
-        n += v(w.hidden[0]) + v(w.hidden[1]) + 1 + bytes_len(w.weights.0.len());
-    }
-    if let Some(w) = &p.reward {
-        n += v(w.window) + v(w.filters[0]) + v(w.filters[1]) + 1 + v(w.hidden) + v(w.options);
-        n += 2 + bytes_len(w.weights.0.len());
-    }
-    n
-}
-
-/// Whether `payload`, which decoded to `p` with nothing left over, is `p`'s canonical
-/// encoding. Only varints can be longer than they need (every other field is raw bytes or
-/// a one-byte tag), and a longer varint decodes to the same value, so the payload is
-/// canonical exactly when its length is the minimal one: no re-encoding needed (which
-/// linked postcard's serializer into every firmware).
-pub(crate) fn is_canonical<E: EnvField>(p: &Payload<'_, E>, payload: &[u8]) -> bool {
-    canonical_len(p) == payload.len()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn varint_lengths_are_minimal_leb128() {
-        let mut buf = [0u8; 10];
-        let edges = (0..64).flat_map(|b| [(1u64 << b) - 1, 1u64 << b, (1u64 << b) + 1]);
-        for v in edges.chain([u64::MAX]) {
-            // postcard's own encoder writes the minimal form.
-            let n = postcard::to_slice(&v, &mut buf).unwrap().len();
-            assert_eq!(varint_len(v), n, "{v:#x}");
-        }
-        assert_eq!(bytes_len(300), 2 + 300);
-    }
-
-    #[test]
-    fn env_field_lengths_are_postcards() {
-        let mut buf = [0u8; 80];
-        let long = [b'x'; 70];
-        let long = core::str::from_utf8(&long).unwrap();
-        for e in [
-            EnvWire::Registered(3),
-            EnvWire::User("motor"),
-            EnvWire::User(long),
-        ] {
-            let n = postcard::to_slice(&e, &mut buf).unwrap().len();
-            assert_eq!(e.canonical_len(), n, "{e:?}");
-        }
-    }
 }
