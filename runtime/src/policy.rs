@@ -93,6 +93,30 @@ pub struct PolicyRunner<'a, const SCRATCH: usize> {
 impl<'a, const SCRATCH: usize> PolicyRunner<'a, SCRATCH> {
     /// A runner for `policy`; fails if `SCRATCH` is below [`Policy::scratch_len`].
     pub fn new(policy: Policy<'a>) -> Result<Self, EvalError> {
+        Self::check(&policy)?;
+        Ok(PolicyRunner {
+            policy,
+            scratch: [0.0; SCRATCH],
+        })
+    }
+
+    /// [`PolicyRunner::new`] built in `slot` (any runner there is replaced; on an error
+    /// the slot is left as it was). The buffers are written where they stay: a runner
+    /// returned by value is copied on its way (at opt-level "z" through `memcpy`, whose
+    /// code is 1 KB of a firmware), and firmware keeps runners in a static or `main`'s
+    /// frame anyway.
+    pub fn new_in<'s>(
+        slot: &'s mut Option<Self>,
+        policy: Policy<'a>,
+    ) -> Result<&'s mut Self, EvalError> {
+        Self::check(&policy)?;
+        Ok(slot.insert(PolicyRunner {
+            policy,
+            scratch: [0.0; SCRATCH],
+        }))
+    }
+
+    fn check(policy: &Policy<'a>) -> Result<(), EvalError> {
         let needed = policy.scratch_len();
         if SCRATCH < needed {
             return Err(EvalError::ScratchTooSmall {
@@ -100,10 +124,7 @@ impl<'a, const SCRATCH: usize> PolicyRunner<'a, SCRATCH> {
                 capacity: SCRATCH,
             });
         }
-        Ok(PolicyRunner {
-            policy,
-            scratch: [0.0; SCRATCH],
-        })
+        Ok(())
     }
 
     /// The policy evaluated.

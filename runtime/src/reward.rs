@@ -140,6 +140,31 @@ pub struct RewardRunner<'a, const WINDOW_CAP: usize, const SCRATCH: usize> {
 impl<'a, const WINDOW_CAP: usize, const SCRATCH: usize> RewardRunner<'a, WINDOW_CAP, SCRATCH> {
     /// A runner for `reward`, in the Empty state; fails if either capacity is too small.
     pub fn new(reward: Reward<'a>) -> Result<Self, EvalError> {
+        let window = Self::window_for(&reward)?;
+        Ok(RewardRunner {
+            reward,
+            window,
+            scratch: [0.0; SCRATCH],
+        })
+    }
+
+    /// [`RewardRunner::new`] built in `slot` (any runner there is replaced; on an error
+    /// the slot is left as it was), as [`crate::PolicyRunner::new_in`] and for the same
+    /// reason: no copy of the buffers on the way.
+    pub fn new_in<'s>(
+        slot: &'s mut Option<Self>,
+        reward: Reward<'a>,
+    ) -> Result<&'s mut Self, EvalError> {
+        let window = Self::window_for(&reward)?;
+        Ok(slot.insert(RewardRunner {
+            reward,
+            window,
+            scratch: [0.0; SCRATCH],
+        }))
+    }
+
+    /// The empty window of `reward`, once both capacities are known to suffice.
+    fn window_for(reward: &Reward<'a>) -> Result<StateWindow<WINDOW_CAP>, EvalError> {
         let needed = reward.scratch_len();
         if SCRATCH < needed {
             return Err(EvalError::ScratchTooSmall {
@@ -147,16 +172,9 @@ impl<'a, const WINDOW_CAP: usize, const SCRATCH: usize> RewardRunner<'a, WINDOW_
                 capacity: SCRATCH,
             });
         }
-        let window = StateWindow::new(reward.window(), reward.obs_dim()).map_err(|_| {
-            EvalError::WindowTooSmall {
-                needed: reward.window_len(),
-                capacity: WINDOW_CAP,
-            }
-        })?;
-        Ok(RewardRunner {
-            reward,
-            window,
-            scratch: [0.0; SCRATCH],
+        StateWindow::new(reward.window(), reward.obs_dim()).map_err(|_| EvalError::WindowTooSmall {
+            needed: reward.window_len(),
+            capacity: WINDOW_CAP,
         })
     }
 

@@ -53,12 +53,12 @@ fn load_model(file: &'static [u8]) -> Result<Model<'static>, LoadError> {
 
 #[inline(never)]
 fn make_policy_runner<'a>(slot: &mut Option<PaperPolicyRunner<'a>>, policy: Policy<'a>) {
-    *slot = PaperPolicyRunner::new(policy).ok();
+    let _ = PaperPolicyRunner::new_in(slot, policy);
 }
 
 #[inline(never)]
 fn make_reward_runner<'a>(slot: &mut Option<PaperRewardRunner<'a>>, reward: Reward<'a>) {
-    *slot = PaperRewardRunner::new(reward).ok();
+    let _ = PaperRewardRunner::new_in(slot, reward);
 }
 
 /// One control step: the policy's greedy action and the reward after observing `obs`.
@@ -110,7 +110,9 @@ fn main() -> ! {
     let mut out = Out::new();
     out.str("step probe on ").str(TARGET).str("\n");
     let fpu_ok = check_fpu(&mut out);
-    let Ok(model) = load_model(black_box(MODEL)) else {
+    // Used where it was returned: moving a `Model` out of its `Result` is a copy.
+    let loaded = load_model(black_box(MODEL));
+    let Ok(model) = &loaded else {
         out.str("model refused\n");
         exit(false)
     };
