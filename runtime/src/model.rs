@@ -195,7 +195,7 @@ fn policy<'a>(w: PolicyWire<'a>, env: ModelEnv<'_>) -> Result<Policy<'a>, LoadEr
     let section = Section::Policy;
     let shape = PolicyShape {
         obs_dim: env.obs_dim(),
-        hidden: w.hidden.map(dim),
+        hidden: [dim(w.hidden[0]), dim(w.hidden[1])],
         n_actions: env.n_actions(),
         activation: activation(w.activation)?,
     };
@@ -211,7 +211,7 @@ fn reward<'a>(w: RewardWire<'a>, env: ModelEnv<'_>) -> Result<Reward<'a>, LoadEr
     let disc = DiscShape {
         window: dim(w.window),
         obs_dim: env.obs_dim(),
-        filters: w.filters.map(dim),
+        filters: [dim(w.filters[0]), dim(w.filters[1])],
         conv_activation: activation(w.conv_activation)?,
         hidden: dim(w.hidden),
         outputs: 1,
