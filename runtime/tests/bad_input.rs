@@ -496,6 +496,51 @@ fn runners_too_small_for_the_network() {
     ));
 }
 
+/// `new_in` checks what `new` checks, leaves the slot as it was on an error, and builds a
+/// runner that gives `new`'s bits.
+#[test]
+fn runners_built_in_their_slot() {
+    let file = tiny_file();
+    let model = load(&file).unwrap();
+    let (p, r) = (model.policy().unwrap(), model.reward().unwrap());
+    let obs = [0.1, -0.2, 0.3, 0.05];
+    let mut slot = None;
+    assert_eq!(
+        PolicyRunner::<'_, 8>::new_in(&mut slot, p).err(),
+        Some(EvalError::ScratchTooSmall {
+            needed: 9,
+            capacity: 8
+        })
+    );
+    assert!(slot.is_none());
+    let mut pi = PolicyRunner::<'_, 9>::new(p).unwrap();
+    let mut slot = None;
+    let built = PolicyRunner::<'_, 9>::new_in(&mut slot, p).unwrap();
+    assert_eq!(built.probs(&obs).unwrap(), pi.probs(&obs).unwrap());
+    assert!(slot.is_some());
+
+    let mut slot = None;
+    assert!(matches!(
+        RewardRunner::<'_, 7, 64>::new_in(&mut slot, r).err(),
+        Some(EvalError::WindowTooSmall {
+            needed: 8,
+            capacity: 7
+        })
+    ));
+    assert!(slot.is_none());
+    let mut rr = RewardRunner::<'_, 8, 64>::new(r).unwrap();
+    let mut slot = None;
+    let built = RewardRunner::<'_, 8, 64>::new_in(&mut slot, r).unwrap();
+    for runner in [&mut rr, built] {
+        runner.observe(&obs).unwrap();
+    }
+    let in_slot = slot.as_mut().unwrap();
+    assert_eq!(in_slot.value().unwrap(), rr.value().unwrap());
+    // A runner already in the slot is replaced by an empty one.
+    let again = RewardRunner::<'_, 8, 64>::new_in(&mut slot, r).unwrap();
+    assert_eq!(again.value().err(), Some(EvalError::NoObservation));
+}
+
 #[test]
 fn errors_display_something() {
     let errors = [
