@@ -51,40 +51,26 @@ impl Out {
 
     /// Writes bytes.
     pub fn str(&mut self, s: &str) -> &mut Self {
-        if let Some(h) = self.stream.as_mut() {
-            let _ = h.write_all(s.as_bytes());
-        }
-        self
+        self.bytes(s.as_bytes())
     }
 
-    /// Writes `v` in decimal.
+    /// Writes `v` in decimal (most significant digit first, one write per digit: the
+    /// smallest code).
     pub fn u32(&mut self, v: u32) -> &mut Self {
-        let mut buf = [0u8; 10];
-        let mut i = buf.len();
-        let mut v = v;
-        loop {
-            i -= 1;
-            if let Some(b) = buf.get_mut(i) {
-                *b = b'0' + (v % 10) as u8;
-            }
-            v /= 10;
-            if v == 0 || i == 0 {
-                break;
-            }
+        if v >= 10 {
+            self.u32(v / 10);
         }
-        self.bytes(buf.get(i..).unwrap_or(&[]))
+        self.bytes(&[b'0' + (v % 10) as u8])
     }
 
     /// Writes `v` as `0x` and 8 hexadecimal digits.
     pub fn hex(&mut self, v: u32) -> &mut Self {
+        const DIGITS: &[u8; 16] = b"0123456789abcdef";
         let mut buf = *b"0x00000000";
-        for (k, b) in buf.iter_mut().skip(2).enumerate() {
-            let nib = (v >> (28 - 4 * k)) & 0xf;
-            *b = if nib < 10 {
-                b'0' + nib as u8
-            } else {
-                b'a' + (nib - 10) as u8
-            };
+        let mut v = v;
+        for b in buf.iter_mut().rev().take(8) {
+            *b = DIGITS[(v & 0xf) as usize];
+            v >>= 4;
         }
         self.bytes(&buf)
     }

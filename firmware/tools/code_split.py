@@ -5,7 +5,7 @@ Usage: code_split.py ELF [NM] [OBJDUMP]
 
 Builds the static call graph from the disassembly (every direct branch or call to another
 function symbol) and prints, in bytes of code (`t`/`T`/`W` symbols, `llvm-nm -S` sizes):
-  load:   functions reachable from `load_model` and the `make_*_runner` functions only,
+  load:   functions reachable from `load_model` and `make_runners` only,
   step:   functions reachable from `control_step` only,
   shared: reachable from both (memcpy, core helpers, ...),
   other:  everything else (start-up, semihosting, printing, stack painting, main).
@@ -28,7 +28,7 @@ for line in subprocess.run([nm, "-S", elf], capture_output=True, text=True, chec
 edges = {}
 cur = None
 head = re.compile(r"^[0-9a-f]+ <(.+)>:$")
-branch = re.compile(r"\s(?:bl|blx|b|b\.w|b\.n|beq|bne|bcs|bcc|bhs|blo|bmi|bpl|bhi|bls|bge|blt|bgt|ble|cbz|cbnz|j|jal|tail|call|beqz|bnez)\b[^<]*<([^>+]+)(?:\+0x[0-9a-f]+)?>")
+branch = re.compile(r"\s(?:bl|blx|b|b\.w|b\.n|beq|bne|bcs|bcc|bhs|blo|bmi|bpl|bhi|bls|bge|blt|bgt|ble|cbz|cbnz|j|jal|tail|call|beqz|bnez)\b[^<]*<([^>+]+)(\+0x[0-9a-f]+)?>")
 dis = subprocess.run([objdump, "-d", "--no-show-raw-insn", elf], capture_output=True, text=True, check=True).stdout
 for line in dis.splitlines():
     m = head.match(line)
@@ -39,7 +39,9 @@ for line in dis.splitlines():
             edges.setdefault(cur, set())
         continue
     m = branch.search(line)
-    if m and cur and m.group(1) in sizes and m.group(1) != cur:
+    # A branch into the middle of another function is a literal word decoded as an
+    # instruction (code only calls or tail-calls a function's start): not an edge.
+    if m and cur and m.group(1) in sizes and m.group(1) != cur and not m.group(2):
         edges[cur].add(m.group(1))
 
 
@@ -58,7 +60,7 @@ def find(pattern):
     return [s for s in sizes if re.search(pattern, s)]
 
 
-load = closure(find(r"load_model|make_policy_runner|make_reward_runner"))
+load = closure(find(r"load_model|make_runners"))
 step = closure(find(r"control_step"))
 shared = load & step
 groups = {

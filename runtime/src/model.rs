@@ -162,23 +162,25 @@ pub(crate) fn same_as_env(
 }
 
 pub(crate) fn meta(m: MetaWire<'_>) -> Result<Meta<'_>, LoadError> {
-    for (field, s) in [
-        ("algorithm", m.algorithm),
-        ("trainer_version", m.trainer_version),
-    ] {
-        if s.len() > MAX_META_LEN {
-            return Err(LoadError::MetaTooLong {
-                field,
-                len: s.len(),
-            });
-        }
-    }
+    meta_len("algorithm", m.algorithm)?;
+    meta_len("trainer_version", m.trainer_version)?;
     Ok(Meta {
         algorithm: m.algorithm,
         trainer_version: m.trainer_version,
         seed: m.seed,
         iterations: m.iterations,
     })
+}
+
+/// Refuses a metadata string longer than [`MAX_META_LEN`].
+fn meta_len(field: &'static str, s: &str) -> Result<(), LoadError> {
+    if s.len() > MAX_META_LEN {
+        return Err(LoadError::MetaTooLong {
+            field,
+            len: s.len(),
+        });
+    }
+    Ok(())
 }
 
 /// A file size as `usize`; one too large for this target saturates, and the core's

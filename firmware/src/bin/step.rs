@@ -18,10 +18,8 @@
 
 use core::hint::black_box;
 
-use gairl_firmware::{Out, TARGET, check_fpu, exit};
-use gairl_runtime::{
-    EvalError, LoadError, Model, PaperPolicyRunner, PaperRewardRunner, Policy, Reward, load,
-};
+use gairl_firmware::{Out, check_fpu, exit};
+use gairl_runtime::{EvalError, LoadError, Model, PaperPolicyRunner, PaperRewardRunner, load};
 
 /// The paper-sized model: policy 4-100-100-2 (tanh) and a GAIRL reward, window 4, placed so
 /// that both its weights fields are word-aligned (the kernel's aligned loads).
@@ -51,14 +49,20 @@ fn load_model(file: &'static [u8]) -> Result<Model<'static>, LoadError> {
     load(file)
 }
 
+/// Both runners, built in their slots (left `None` if the model lacks the network or a
+/// runner's buffers are too small).
 #[inline(never)]
-fn make_policy_runner<'a>(slot: &mut Option<PaperPolicyRunner<'a>>, policy: Policy<'a>) {
-    let _ = PaperPolicyRunner::new_in(slot, policy);
-}
-
-#[inline(never)]
-fn make_reward_runner<'a>(slot: &mut Option<PaperRewardRunner<'a>>, reward: Reward<'a>) {
-    let _ = PaperRewardRunner::new_in(slot, reward);
+fn make_runners<'a>(
+    pi_slot: &mut Option<PaperPolicyRunner<'a>>,
+    rr_slot: &mut Option<PaperRewardRunner<'a>>,
+    model: &Model<'a>,
+) {
+    if let Some(policy) = model.policy() {
+        let _ = PaperPolicyRunner::new_in(pi_slot, policy);
+    }
+    if let Some(reward) = model.reward() {
+        let _ = PaperRewardRunner::new_in(rr_slot, reward);
+    }
 }
 
 /// One control step: the policy's greedy action and the reward after observing `obs`.
@@ -84,17 +88,13 @@ fn control_step(
     Ok((action, reward))
 }
 
-/// Prints the stack used since the last paint: in all, and below `sp0` (the caller's
-/// frame), i.e. what the calls made from there needed.
+/// Prints `what` (the line's start) and the stack used since the last paint: in all, and
+/// below `sp0` (the caller's frame), i.e. what the calls made from there needed.
 #[cfg(target_arch = "arm")]
 fn stack_report(out: &mut Out, what: &str, sp0: usize, top: usize) {
     let used = gairl_firmware::stack::high_water();
     let below = used.saturating_sub(top.saturating_sub(sp0));
-    out.str("stack ")
-        .str(what)
-        .str(": peak ")
-        .u32(used as u32)
-        .str(" bytes, ");
+    out.str(what).u32(used as u32).str(" bytes, ");
     out.u32(below as u32).str(" below main's frame\n");
 }
 
@@ -108,7 +108,7 @@ fn main() -> ! {
     #[cfg(target_arch = "arm")]
     let sp0 = gairl_firmware::stack::sp();
     let mut out = Out::new();
-    out.str("step probe on ").str(TARGET).str("\n");
+    out.str(concat!("step probe on ", env!("FW_TARGET"), "\n"));
     let fpu_ok = check_fpu(&mut out);
     // Used where it was returned: moving a `Model` out of its `Result` is a copy.
     let loaded = load_model(black_box(MODEL));
@@ -116,24 +116,23 @@ fn main() -> ! {
         out.str("model refused\n");
         exit(false)
     };
-    let (Some(policy), Some(reward)) = (model.policy(), model.reward()) else {
+    let (Some(_), Some(_)) = (model.policy(), model.reward()) else {
         out.str("model needs a policy and a reward\n");
         exit(false)
     };
-    // The runners are built by out-of-line functions into slots of this frame: the
+    // The runners are built by an out-of-line function into slots of this frame: the
     // `Result` temporaries then live in the callee's frame, which is gone before the
     // control steps (at opt-level "z" rustc keeps a second copy of each runner otherwise).
     let mut pi_slot = None;
     let mut rr_slot = None;
-    make_policy_runner(&mut pi_slot, policy);
-    make_reward_runner(&mut rr_slot, reward);
+    make_runners(&mut pi_slot, &mut rr_slot, model);
     let (Some(pi), Some(rr)) = (pi_slot.as_mut(), rr_slot.as_mut()) else {
         out.str("runner buffers too small\n");
         exit(false)
     };
     #[cfg(target_arch = "arm")]
     {
-        stack_report(&mut out, "load + runners", sp0, top);
+        stack_report(&mut out, "stack load + runners: peak ", sp0, top);
         // Measure the control step alone: paint again below this frame (which holds the
         // runners' buffers, so they are counted).
         gairl_firmware::stack::paint();
@@ -145,19 +144,22 @@ fn main() -> ! {
     let first = control_step(pi, rr, &obs, false);
     let second = control_step(pi, rr, &obs, true);
     #[cfg(target_arch = "arm")]
-    stack_report(&mut out, "2 control steps", sp0, top);
+    stack_report(&mut out, "stack 2 control steps: peak ", sp0, top);
     let (Ok(_), Ok((action, reward))) = (first, second) else {
         out.str("evaluation failed\n");
         exit(false)
     };
-    out.str("action ").u32(black_box(action) as u32);
-    out.str(" reward ")
-        .hex(black_box(reward).to_bits())
-        .str("\n");
+    out.str("action ").u32(action as u32);
+    out.str(" reward ").hex(reward.to_bits());
+    #[cfg(not(target_arch = "arm"))]
+    out.str("\n");
     #[cfg(target_arch = "arm")]
     {
+        // The reward line's end and the next line's start in one write.
         let statics = gairl_firmware::stack::statics(0x2000_0000);
-        out.str("ram statics: ").u32(statics as u32).str(" bytes\n");
+        out.str("\nram statics: ")
+            .u32(statics as u32)
+            .str(" bytes\n");
         out.str("main's frame: ")
             .u32(top.saturating_sub(sp0) as u32)
             .str(" bytes\n");
