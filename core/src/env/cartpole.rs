@@ -38,6 +38,46 @@ pub const OBS_DIM: usize = 4;
 /// Number of actions: 0 pushes left, 1 pushes right.
 pub const N_ACTIONS: usize = 2;
 
+/// The physical constants of a CartPole: [`Params::GYMNASIUM`] is `CartPoleEnv`'s, other
+/// values make a variant (see [`super::variant`]) with the same formulas.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// Gravitational acceleration.
+    pub gravity: f64,
+    /// Mass of the cart.
+    pub masscart: f64,
+    /// Mass of the pole.
+    pub masspole: f64,
+    /// Half the pole's length.
+    pub length: f64,
+    /// Magnitude of the push on the cart.
+    pub force_mag: f64,
+    /// Seconds between state updates.
+    pub tau: f64,
+}
+
+impl Params {
+    /// Gymnasium's constants, exactly the module's.
+    pub const GYMNASIUM: Params = Params {
+        gravity: GRAVITY,
+        masscart: MASSCART,
+        masspole: MASSPOLE,
+        length: LENGTH,
+        force_mag: FORCE_MAG,
+        tau: TAU,
+    };
+
+    /// `masspole + masscart`, summed in float64 in Gymnasium's order.
+    pub fn total_mass(&self) -> f64 {
+        self.masspole + self.masscart
+    }
+
+    /// `masspole * length`, as Gymnasium computes it.
+    pub fn polemass_length(&self) -> f64 {
+        self.masspole * self.length
+    }
+}
+
 /// The CartPole state `[x, x_dot, theta, theta_dot]` in float64.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CartPole {
@@ -70,20 +110,32 @@ impl CartPole {
 
     /// [`CartPole::step`] with the given sine and cosine.
     pub fn step_with(&mut self, push_right: bool, trig: Trig) -> bool {
+        self.step_params(push_right, trig, &Params::GYMNASIUM)
+    }
+
+    /// [`CartPole::step_with`] with the given constants (Gymnasium's formulas, in its order).
+    pub fn step_params(&mut self, push_right: bool, trig: Trig, p: &Params) -> bool {
         let [x, x_dot, theta, theta_dot] = self.state;
-        let force = if push_right { FORCE_MAG } else { -FORCE_MAG };
+        // The derived constants are computed as Gymnasium's `__init__` does; for
+        // `Params::GYMNASIUM` they are the bits of `TOTAL_MASS` and `POLEMASS_LENGTH`.
+        let (total_mass, polemass_length) = (p.total_mass(), p.polemass_length());
+        let force = if push_right {
+            p.force_mag
+        } else {
+            -p.force_mag
+        };
         let costheta = (trig.cos)(theta);
         let sintheta = (trig.sin)(theta);
-        let temp = (force + POLEMASS_LENGTH * (theta_dot * theta_dot) * sintheta) / TOTAL_MASS;
-        let thetaacc = (GRAVITY * sintheta - costheta * temp)
-            / (LENGTH * (4.0 / 3.0 - MASSPOLE * (costheta * costheta) / TOTAL_MASS));
-        let xacc = temp - POLEMASS_LENGTH * thetaacc * costheta / TOTAL_MASS;
+        let temp = (force + polemass_length * (theta_dot * theta_dot) * sintheta) / total_mass;
+        let thetaacc = (p.gravity * sintheta - costheta * temp)
+            / (p.length * (4.0 / 3.0 - p.masspole * (costheta * costheta) / total_mass));
+        let xacc = temp - polemass_length * thetaacc * costheta / total_mass;
         // Euler: every update uses the velocities from before this step.
         self.state = [
-            x + TAU * x_dot,
-            x_dot + TAU * xacc,
-            theta + TAU * theta_dot,
-            theta_dot + TAU * thetaacc,
+            x + p.tau * x_dot,
+            x_dot + p.tau * xacc,
+            theta + p.tau * theta_dot,
+            theta_dot + p.tau * thetaacc,
         ];
         self.is_terminal()
     }
@@ -122,6 +174,13 @@ mod tests {
         assert_eq!(TAU.to_bits(), 0x3f94_7ae1_47ae_147b);
         assert_eq!(THETA_THRESHOLD_RADIANS.to_bits(), 0x3fca_cee9_f37b_ebd5);
         assert_eq!(X_THRESHOLD.to_bits(), 0x4003_3333_3333_3333);
+    }
+
+    #[test]
+    fn gymnasium_params_derive_the_module_constants() {
+        let p = Params::GYMNASIUM;
+        assert_eq!(p.total_mass().to_bits(), TOTAL_MASS.to_bits());
+        assert_eq!(p.polemass_length().to_bits(), POLEMASS_LENGTH.to_bits());
     }
 
     #[test]

@@ -6,7 +6,8 @@
 //! [`Acrobot`] are the raw float64 dynamics of the registered [`EnvId`]s, which [`Env`] builds.
 //! [`Pendulum`] and [`MountainCarContinuous`] are continuous-action [`Task`]s
 //! (`Space::Box`), each with its Gymnasium time limit (`Pendulum::v1`,
-//! `MountainCarContinuous::v0`); they are not registered [`EnvId`]s yet.
+//! `MountainCarContinuous::v0`); they are not registered [`EnvId`]s yet. [`variant`] holds
+//! the registered tasks with other constants (e.g. `cartpole-v0.long-pole`).
 //! Observations are written into a caller's `&mut [f32]`, so nothing allocates.
 
 pub mod acrobot;
@@ -17,6 +18,7 @@ pub mod mountaincar_continuous;
 pub mod pendulum;
 pub mod seeding;
 mod time_limit;
+pub mod variant;
 
 pub use acrobot::Acrobot;
 pub use cartpole::CartPole;

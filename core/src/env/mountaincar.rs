@@ -47,6 +47,24 @@ fn clip(v: f64, lo: f64, hi: f64) -> f64 {
     }
 }
 
+/// The physical constants of a MountainCar: [`Params::GYMNASIUM`] is `MountainCarEnv`'s,
+/// other values make a variant (see [`super::variant`]) with the same formulas.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// Acceleration per unit of action.
+    pub force: f64,
+    /// Gravity along the slope.
+    pub gravity: f64,
+}
+
+impl Params {
+    /// Gymnasium's constants, exactly the module's.
+    pub const GYMNASIUM: Params = Params {
+        force: FORCE,
+        gravity: GRAVITY,
+    };
+}
+
 /// The MountainCar state `[position, velocity]` in float64.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MountainCar {
@@ -77,6 +95,11 @@ impl MountainCar {
 
     /// [`MountainCar::step`] with the given cosine.
     pub fn step_with(&mut self, push: Push, trig: Trig) -> bool {
+        self.step_params(push, trig, &Params::GYMNASIUM)
+    }
+
+    /// [`MountainCar::step_with`] with the given constants (Gymnasium's formulas).
+    pub fn step_params(&mut self, push: Push, trig: Trig, p: &Params) -> bool {
         let [mut position, mut velocity] = self.state;
         let accel = match push {
             Push::Left => -1.0,
@@ -84,7 +107,7 @@ impl MountainCar {
             Push::Right => 1.0,
         };
         // As Python's `velocity += expr`: the whole right-hand side is summed first.
-        velocity += accel * FORCE + (trig.cos)(3.0 * position) * (-GRAVITY);
+        velocity += accel * p.force + (trig.cos)(3.0 * position) * (-p.gravity);
         velocity = clip(velocity, -MAX_SPEED, MAX_SPEED);
         position += velocity;
         position = clip(position, MIN_POSITION, MAX_POSITION);
