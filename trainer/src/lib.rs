@@ -61,3 +61,4 @@ pub mod rl;
 pub mod rng;
 pub mod run;
 pub mod timing;
+pub mod variants;

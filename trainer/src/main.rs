@@ -31,6 +31,8 @@ enum Command {
     Eval(cli::EvalArgs),
     /// Learn a reward and a policy from expert states: GAIRL, MixGan or OptionGan.
     Train(cli::TrainArgs),
+    /// Train a fresh TRPO policy on a frozen learned reward, in its task or a variant.
+    TrainOnReward(cli::TrainOnRewardArgs),
     /// Write a model file as a C header or a Rust source file for firmware.
     Export(cli::ExportArgs),
     /// Print what a model file holds and check it.
@@ -102,6 +104,7 @@ fn main() -> ExitCode {
             Command::Bc(a) => cli::bc(a),
             Command::Eval(a) => cli::eval(a),
             Command::Train(a) => cli::train(a),
+            Command::TrainOnReward(a) => cli::train_on_reward(a),
             Command::Export(a) => cli::export(a),
             Command::Quantize(a) => cli::quantize(a),
             Command::Experiment(a) => gairl_trainer::experiment::run_cli(a),

@@ -14,10 +14,12 @@
 //! By concern: `config` the settings ([`TrainConfig`]), `reward` the reward learner and its
 //! data, `disc_phase` the discriminator's updates within one iteration, `train` the run
 //! (its state and iteration step, driven by [`crate::run::driver`]), `logs` what a run
-//! records. [`schedule`] decides when each side learns.
+//! records. [`schedule`] decides when each side learns. [`frozen`] trains a fresh policy
+//! on a finished run's reward, frozen (`gairl train-on-reward`).
 
 mod config;
 mod disc_phase;
+pub mod frozen;
 mod logs;
 mod reward;
 pub mod schedule;

@@ -3,11 +3,12 @@
 use crate::data::eval::{self, EvalResult};
 use crate::env::EnvSetting;
 use crate::formats::model;
+use crate::variants;
 use crate::{limits, quantize};
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use gairl_core::env::EnvId;
-use gairl_runtime::{LoadError, int8};
+use gairl_core::env::{EnvId, variant};
+use gairl_runtime::{LoadError, ModelEnvSpec, int8};
 use std::path::PathBuf;
 
 /// `gairl eval`.
@@ -19,6 +20,17 @@ pub struct EvalArgs {
     /// Environment (defaults to the model's; must have the same sizes).
     #[arg(long)]
     pub env: Option<EnvSetting>,
+    /// Variant of the environment to act in (defaults to the model's own). Variants, named
+    /// `<env>.<variant>` in model files: cartpole-v0 and cartpole-v1: long-pole (pole twice
+    /// as long), heavy-cart (cart twice as heavy); mountaincar-v0: weak-engine (engine 20%
+    /// weaker).
+    #[arg(long)]
+    pub variant: Option<String>,
+    /// Run a policy trained on another variant of the same task (or on the task itself)
+    /// unchanged in this one: the transfer test. Without it a model acts only in the
+    /// environment it was trained on.
+    #[arg(long)]
+    pub transfer: bool,
     /// Episodes (at most 1000000).
     #[arg(long, default_value_t = 20)]
     pub episodes: usize,
@@ -45,7 +57,13 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     let (r, numbers) = match gairl_runtime::load(&bytes) {
         // The int8 format is its own version: only then is the int8 loader the judge.
         Err(LoadError::UnsupportedVersion { found, .. }) if found == int8::VERSION => {
+            if a.variant.is_some() || a.transfer {
+                bail!("--variant and --transfer take a float model, not an int8 one");
+            }
             (eval_int8(&a, &bytes, env)?, " (int8 weights)")
+        }
+        Ok(m) if a.variant.is_some() || a.transfer || is_variant(&m.to_spec().env) => {
+            (eval_variant(&a, &m.to_spec().env, env)?, "")
         }
         _ => {
             let (env, p) = model::load_policy(&a.model, env)?;
@@ -60,6 +78,40 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         println!("{r}{numbers}");
     }
     Ok(())
+}
+
+/// Whether a model was trained on a variant.
+fn is_variant(env: &ModelEnvSpec) -> bool {
+    matches!(env, ModelEnvSpec::User { name, .. } if variant::by_env_name(name).is_some())
+}
+
+/// A float policy in a variant (or, with `--transfer`, in another variant of its task).
+fn eval_variant(a: &EvalArgs, trained: &ModelEnvSpec, env: Option<EnvId>) -> Result<EvalResult> {
+    let path = a.model.display();
+    let Some(base) = env.or_else(|| variants::base_task(trained)) else {
+        bail!(
+            "{path}: the model is for the user environment '{}'; run it through the library",
+            trained.as_model_env().name()
+        );
+    };
+    let own = match trained {
+        ModelEnvSpec::User { name, .. } if env.is_none() => {
+            variant::by_env_name(name).map(|v| v.name)
+        }
+        _ => None,
+    };
+    let target = variants::resolve(base, a.variant.as_deref().or(own))?;
+    let p = if a.transfer {
+        variants::transfer_policy(&a.model, target)?
+    } else {
+        model::load_policy_for(&a.model, target).map_err(|e| {
+            anyhow::anyhow!(
+                "{e} (to run it unchanged in another variant of its task, add --transfer)"
+            )
+        })?
+    };
+    eval::evaluate(target, &p.shape, &p.weights, a.episodes, a.seed, a.greedy)
+        .with_context(|| path.to_string())
 }
 
 /// The int8 policy of a version-2 file, evaluated with the core's int8 kernels.

@@ -16,6 +16,7 @@ mod quantize;
 mod quickstart;
 mod run_flags;
 mod train;
+mod train_on_reward;
 
 pub use bc::{BcArgs, bc};
 pub use demos::{DemosArgs, demos};
@@ -27,6 +28,7 @@ pub use quantize::{QuantizeArgs, quantize};
 pub use quickstart::{QuickstartArgs, quickstart};
 pub use run_flags::RunFlags;
 pub use train::{RewardFormArg, ScheduleArg, TrainArgs, train};
+pub use train_on_reward::{TrainOnRewardArgs, train_on_reward};
 
 use crate::formats::outputs::Files;
 use crate::limits;
@@ -156,6 +158,9 @@ pub fn with_defaults(cmd: clap::Command) -> clap::Command {
             flags::show_defaults(c, &ExpertArgs::defaults())
         })
         .mut_subcommand("bc", |c| flags::show_defaults(c, &BcArgs::defaults()))
+        .mut_subcommand("train-on-reward", |c| {
+            flags::show_defaults(c, &TrainOnRewardArgs::defaults())
+        })
 }
 
 /// Lays `top` over `base`: tables merge key by key, anything else replaces.
@@ -215,6 +220,7 @@ mod tests {
             sub("bc", BcArgs::augment_args),
             sub("eval", EvalArgs::augment_args),
             sub("train", TrainArgs::augment_args),
+            sub("train-on-reward", TrainOnRewardArgs::augment_args),
             sub("export", ExportArgs::augment_args),
             sub("quantize", QuantizeArgs::augment_args),
             sub(
@@ -244,6 +250,9 @@ mod tests {
         ("demos", "from"),
         ("demos", "env"),
         ("eval", "env"),
+        ("eval", "variant"),
+        ("train-on-reward", "config"),
+        ("train-on-reward", "variant"),
         ("export", "c_header"),
         ("export", "rust"),
         ("quantize", "golden"),
