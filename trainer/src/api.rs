@@ -63,6 +63,7 @@
 //! # Ok::<(), anyhow::Error>(())
 //! ```
 
+pub use crate::adversarial::frozen::{RewardTrainConfig, RewardTrainSummary};
 pub use crate::adversarial::{Algo, TrainConfig, TrainSummary};
 pub use crate::bc::{BcConfig, BcResult};
 pub use crate::data::demos::Demos;
@@ -178,6 +179,44 @@ pub fn evaluate(
     }
     limits::check_count("episodes", episodes, limits::MAX_EVAL_EPISODES)?;
     let p = model::load_policy_for(model, env)?;
+    eval::evaluate(env, &p.shape, &p.weights, episodes, seed, greedy)
+        .with_context(|| model.display().to_string())
+}
+
+/// Trains a fresh TRPO policy on the reward of `reward_model` (a GAIRL, MixGan or
+/// OptionGan model file), frozen, in `env` (the task the reward was learned on or a
+/// variant of it, see [`crate::variants`]), into `out` (as `gairl train-on-reward`; the
+/// config's `env` and `variant` are replaced by `env`): `out/model.gairl` (the policy and
+/// the frozen reward, recording `env`), the logs with the true return of every batch, and
+/// its evaluation on `env`'s true reward.
+pub fn train_on_reward(
+    out: &Path,
+    env: EnvSource,
+    config: &RewardTrainConfig,
+    reward_model: &Path,
+) -> Result<RewardTrainSummary> {
+    config.validate_for(env)?;
+    let reward = adversarial::frozen::load_reward(reward_model, env)?;
+    fresh_run(out, || {
+        adversarial::frozen::run_in(out, env, config, &reward, false)
+    })
+}
+
+/// Evaluates the policy in `model` unchanged in `env`, which may be another variant of the
+/// task it was trained on (or that task itself): the transfer test, asked for by name so
+/// that it is never an accident; a model of another task is refused.
+pub fn evaluate_transfer(
+    model: &Path,
+    env: EnvSource,
+    episodes: usize,
+    seed: u64,
+    greedy: bool,
+) -> Result<EvalResult> {
+    if episodes == 0 {
+        bail!("episodes must be at least 1");
+    }
+    limits::check_count("episodes", episodes, limits::MAX_EVAL_EPISODES)?;
+    let p = crate::variants::transfer_policy(model, env)?;
     eval::evaluate(env, &p.shape, &p.weights, episodes, seed, greedy)
         .with_context(|| model.display().to_string())
 }

@@ -29,6 +29,7 @@ pub mod mesh;
 pub mod plan;
 pub mod report;
 pub mod slurm;
+pub mod transfer;
 
 use crate::adversarial::{self, TrainConfig, TrainLogRow, TrainSummary};
 use crate::bc::{self, BcConfig};
@@ -54,7 +55,7 @@ pub use plan::{ExpertKey, Name, Scale};
 #[derive(Args, Debug, Clone)]
 pub struct ExperimentArgs {
     /// Which experiment: table1, frames, importance, mountaincar, options, schedule, acrobot,
-    /// or all.
+    /// transfer, or all (all but transfer).
     #[arg(value_enum)]
     pub name: Name,
     /// Output folder (each experiment writes `DIR/<name>/`, experts go to `DIR/experts/`).
@@ -173,6 +174,11 @@ impl ExperimentArgs {
             }
             if self.name == Name::All {
                 bail!("--slurm: one experiment at a time, not 'all'");
+            }
+            if self.name == Name::Transfer {
+                bail!(
+                    "--slurm: transfer runs in the process only (its variant runs follow its source runs)"
+                );
             }
             let resources = Box::new(self.slurm.resources(self.name, scale)?);
             return Ok(Unit::Slurm {
@@ -752,15 +758,26 @@ fn queue(name: Name, opts: &Options) -> Result<ExperimentReport> {
     if run::interrupted() {
         bail!("interrupted; run the same command again to continue");
     }
+    // 3b. The transfer experiment's runs in the variants, on its finished source runs.
+    let mut ran = todo.len();
+    if name == Name::Transfer {
+        let results = finished_results(root, name, &jobs)?;
+        ran += on_runs_pool(opts, || transfer::run_variants(&exp_dir, scale, &results))?;
+    }
     // 4. Aggregate.
-    aggregate(
-        name,
-        opts,
-        &experts,
-        &jobs,
-        t0,
-        [todo.len(), skipped, reused],
-    )
+    aggregate(name, opts, &experts, &jobs, t0, [ran, skipped, reused])
+}
+
+/// The results of `jobs`, every one finished (in its folder or reused from another).
+fn finished_results(root: &Path, name: Name, jobs: &[Job]) -> Result<Vec<RunResult>> {
+    let exp_dir = root.join(name.as_str());
+    jobs.iter()
+        .map(|j| match status(root, name, j)? {
+            Status::Done => load_result(j, &exp_dir.join(&j.name)),
+            Status::Reused(p) => load_result(j, &p),
+            _ => bail!("{}: not finished", j.name),
+        })
+        .collect()
 }
 
 /// Runs `f` where the runs train: the current rayon pool (`--threads`), or with `--jobs J`

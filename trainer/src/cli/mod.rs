@@ -284,6 +284,19 @@ mod tests {
         }
     }
 
+    /// `gairl eval --help` names every variant with its task (the list is written out).
+    #[test]
+    fn eval_help_lists_every_variant() {
+        let h = help("eval", "variant");
+        for v in &gairl_core::env::variant::ALL {
+            assert!(
+                h.contains(v.name) && h.contains(v.base.name()),
+                "{}: {h}",
+                v.env_name
+            );
+        }
+    }
+
     /// `gairl train --help` shows [`TrainConfig::default`]'s values.
     #[test]
     fn train_help_shows_the_config_defaults() {

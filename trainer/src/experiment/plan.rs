@@ -27,6 +27,9 @@ pub enum Name {
     /// Acrobot-v1 (issue 12): a TRPO expert per seed, GAIRL, MixGan and OptionGan from 20 of
     /// its demonstrations' states.
     Acrobot,
+    /// Issue 18: Table 1's CartPole rewards and policies in changed dynamics (variants),
+    /// against TRPO on the variant's true reward. Not part of `all`.
+    Transfer,
     /// Every experiment, one after the other.
     All,
 }
@@ -53,6 +56,7 @@ impl Name {
             Name::Options => "options",
             Name::Schedule => "schedule",
             Name::Acrobot => "acrobot",
+            Name::Transfer => "transfer",
             Name::All => "all",
         }
     }
@@ -419,6 +423,11 @@ pub fn jobs(name: Name, scale: &Scale) -> Vec<Job> {
             irl(format!("{name}-s{seed}"), name.into(), c, scale)
         }),
         Name::Acrobot => acrobot_jobs(scale),
+        // The source runs: Table 1's on CartPole-v0 (the variant runs are the experiment's own).
+        Name::Transfer => table1_jobs(scale)
+            .into_iter()
+            .filter(|j| j.env() == EnvId::CartPoleV0)
+            .collect(),
     }
 }
 

@@ -211,6 +211,10 @@ pub fn write(
         Name::Acrobot => {
             return acrobot::write(&mut out, scale, experts, results).map(|()| out.files);
         }
+        Name::Transfer => {
+            let w = super::transfer::write(&mut out, dir, scale, results);
+            return w.map(|()| out.files);
+        }
         Name::Frames => frames(scale),
         Name::Importance => importance(scale),
         Name::Mountaincar => mountaincar(scale, experts)?,

@@ -1,0 +1,416 @@
+//! `gairl experiment transfer` (issue 18): does a learned reward transfer to changed
+//! dynamics better than a policy does, and does decomposition (MixGan, OptionGan) transfer
+//! better than one discriminator (GAIRL)?
+//!
+//! The source runs are Table 1's CartPole-v0 runs (BC, GAIRL, MixGan, OptionGan per seed,
+//! from the one expert's demonstrations; reused from `DIR/table1/` when finished there).
+//! Then, in each CartPole-v0 variant ([`gairl_core::env::variant`]) and for each seed, the
+//! true return of
+//! - (a) `trpo`: TRPO on the variant's true reward (the ceiling),
+//! - (b) `<algo>-reward`: a fresh TRPO policy on each source run's reward, frozen
+//!   ([`crate::adversarial::frozen`]),
+//! - (c) `<algo>-policy`: each source run's policy, unchanged in the variant,
+//! - (d) `bc-policy`: the BC policy, unchanged (greedy, its Table-1 protocol).
+//!
+//! (a) and (b) train with the source runs' policy settings, budget and seed (the policy
+//! side of Table 1: 30 iterations of 4000 steps), (a) keeping its last iterate as (b) must.
+//! Every evaluation uses the source runs' episode count and the run's seed; (c) and (d) are
+//! computed when the report is written (deterministic, a few seconds).
+
+use super::plan::{ALGOS, Scale};
+use super::report::Written;
+use super::report::curves::display_name;
+use super::report::stats::{curve_of, pm};
+use super::{JobKind, RunResult};
+use crate::adversarial::frozen::{self, RewardTrainConfig, RewardTrainSummary};
+use crate::adversarial::{Algo, TrainLogRow};
+use crate::data::eval::{self, EvalResult};
+use crate::env_source::EnvSource;
+use crate::formats::{fsio, plot};
+use crate::rl::expert::{self, ExpertConfig, ExpertLogRow, ExpertSummary, Keep};
+use crate::variants;
+use anyhow::{Context, Result, bail};
+use gairl_core::env::{EnvId, variant};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The task whose variants the experiment runs on.
+pub const TASK: EnvId = EnvId::CartPoleV0;
+
+/// The variants of [`TASK`], in [`variant::ALL`] order.
+pub fn variant_names() -> Vec<&'static str> {
+    variant::ALL
+        .iter()
+        .filter(|v| v.base == TASK)
+        .map(|v| v.name)
+        .collect()
+}
+
+/// One trained run in a variant: the ceiling or a frozen reward's policy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Trained {
+    Ceiling,
+    Reward(Algo),
+}
+
+impl Trained {
+    fn all() -> Vec<Trained> {
+        let mut v = vec![Trained::Ceiling];
+        v.extend(ALGOS.iter().map(|&a| Trained::Reward(a)));
+        v
+    }
+
+    fn dir_name(self, seed: u64) -> String {
+        match self {
+            Trained::Ceiling => format!("trpo-s{seed}"),
+            Trained::Reward(a) => format!("{}-reward-s{seed}", a.name()),
+        }
+    }
+}
+
+/// The source run of `method` (`bc` or an algorithm) with `seed` among `results`.
+fn source<'a>(results: &'a [RunResult], method: &str, seed: u64) -> Result<&'a RunResult> {
+    results
+        .iter()
+        .find(|r| r.job.seed == seed && r.job.name == format!("cartpole-{method}-s{seed}"))
+        .ok_or_else(|| anyhow::anyhow!("no source run cartpole-{method}-s{seed}"))
+}
+
+fn irl_config(r: &RunResult) -> Result<&crate::adversarial::TrainConfig> {
+    match &r.job.kind {
+        JobKind::Irl(c) => Ok(c),
+        JobKind::Bc(_) => bail!("{}: not an adversarial run", r.job.name),
+    }
+}
+
+/// The settings of (a) and (b) in `env`, from the GAIRL source run of the seed.
+fn settings(results: &[RunResult], name: &str, seed: u64) -> Result<RewardTrainConfig> {
+    let c = irl_config(source(results, "gairl", seed)?)?;
+    Ok(RewardTrainConfig {
+        env: TASK.into(),
+        variant: Some(name.into()),
+        seed,
+        iterations: c.iterations,
+        batch_steps: c.batch_steps,
+        policy: c.policy,
+        eval_episodes: c.eval_episodes,
+    })
+}
+
+/// Trains every missing run of (a) and (b) into `exp_dir/<variant env>/`, several at a
+/// time on the current pool (each is seeded by its own settings and writes only its own
+/// folder, so neither the pool nor the order changes a bit): a folder with a
+/// `summary.json` is done; an unfinished one is started again (variant runs start fresh,
+/// as user-environment runs do). Returns the runs trained.
+pub fn run_variants(exp_dir: &Path, scale: &Scale, results: &[RunResult]) -> Result<usize> {
+    let mut todo = Vec::new();
+    for name in variant_names() {
+        let env = variants::source(TASK, name)?;
+        for &seed in &scale.seeds {
+            for t in Trained::all() {
+                let dir = exp_dir.join(env.name()).join(t.dir_name(seed));
+                if !dir.join("summary.json").exists() {
+                    todo.push((env, settings(results, name, seed)?, t, dir));
+                }
+            }
+        }
+    }
+    let pb = crate::run::progress(todo.len() as u64, "transfer runs");
+    let failures: Vec<String> = todo
+        .par_iter()
+        .with_max_len(1)
+        .filter_map(|(env, c, t, dir)| {
+            if crate::run::interrupted() {
+                return None;
+            }
+            let r = train_fresh(dir, *env, c, *t, results);
+            pb.inc(1);
+            match r {
+                Ok(ev) => {
+                    pb.suspend(|| {
+                        eprintln!("{}: return {:.1} +/- {:.1}", dir.display(), ev.mean, ev.std)
+                    });
+                    None
+                }
+                Err(e) => Some(format!("{}: {}", dir.display(), crate::cli::one_line(&e))),
+            }
+        })
+        .collect();
+    pb.finish_and_clear();
+    if !failures.is_empty() {
+        bail!(
+            "{} transfer run(s) failed: {}",
+            failures.len(),
+            failures.join("; ")
+        );
+    }
+    if crate::run::interrupted() {
+        bail!("interrupted; run the same command again to continue");
+    }
+    Ok(todo.len())
+}
+
+/// [`train_one`] into a fresh `dir` (what an interrupted run left is removed first).
+fn train_fresh(
+    dir: &Path,
+    env: EnvSource,
+    c: &RewardTrainConfig,
+    t: Trained,
+    results: &[RunResult],
+) -> Result<EvalResult> {
+    if dir.exists() {
+        std::fs::remove_dir_all(dir)
+            .with_context(|| format!("{}: cannot remove", dir.display()))?;
+    }
+    train_one(dir, env, c, t, results)
+}
+
+fn train_one(
+    dir: &Path,
+    env: EnvSource,
+    c: &RewardTrainConfig,
+    t: Trained,
+    results: &[RunResult],
+) -> Result<EvalResult> {
+    match t {
+        Trained::Ceiling => {
+            let e = ExpertConfig {
+                env: TASK.into(),
+                seed: c.seed,
+                iterations: c.iterations,
+                batch_steps: c.batch_steps,
+                policy: c.policy_for(env),
+                shaping: None,
+                eval_episodes: c.eval_episodes,
+                keep: Keep::Last,
+                target: None,
+            };
+            Ok(expert::run_in(dir, env, &e, false, None)?.eval)
+        }
+        Trained::Reward(algo) => {
+            let src = source(results, algo.name(), c.seed)?;
+            let reward = frozen::load_reward(&src.dir.join("model.gairl"), env)?;
+            Ok(frozen::run_in(dir, env, c, &reward, false)?.eval)
+        }
+    }
+}
+
+/// One cell of the table: per-seed evaluations of one method in one environment.
+struct Cell {
+    method: String,
+    evals: Vec<(u64, EvalResult)>,
+    /// Per-seed `(iteration, batch mean true return)` logs (trained methods only).
+    logs: Vec<Vec<(u64, f64)>>,
+}
+
+impl Cell {
+    fn means(&self) -> Vec<f64> {
+        self.evals.iter().map(|(_, e)| e.mean).collect()
+    }
+
+    fn text(&self) -> String {
+        let v = self.means();
+        let (m, s, _, _) = eval::stats(&v);
+        let each: Vec<String> = v.iter().map(|x| format!("{x:.1}")).collect();
+        format!("{} ({})", pm(m, s), each.join(", "))
+    }
+}
+
+/// The cells of one variant: (a), (b) per algorithm, (c) per algorithm, (d).
+fn variant_cells(
+    exp_dir: &Path,
+    env: EnvSource,
+    scale: &Scale,
+    results: &[RunResult],
+) -> Result<Vec<Cell>> {
+    let mut cells = Vec::new();
+    for t in Trained::all() {
+        let method = match t {
+            Trained::Ceiling => "(a) TRPO, true reward".to_string(),
+            Trained::Reward(a) => format!("(b) {} reward", display_name(a.name())),
+        };
+        let mut cell = Cell {
+            method,
+            evals: Vec::new(),
+            logs: Vec::new(),
+        };
+        for &seed in &scale.seeds {
+            let dir = exp_dir.join(env.name()).join(t.dir_name(seed));
+            let (ev, log) = read_trained(&dir, t)?;
+            cell.evals.push((seed, ev));
+            cell.logs.push(log);
+        }
+        cells.push(cell);
+    }
+    let mut unchanged = |label: String, method: &str, greedy: bool| -> Result<()> {
+        let mut cell = Cell {
+            method: label,
+            evals: Vec::new(),
+            logs: Vec::new(),
+        };
+        for &seed in &scale.seeds {
+            let src = source(results, method, seed)?;
+            let file = if method == "bc" {
+                "policy.gairl"
+            } else {
+                "model.gairl"
+            };
+            let path = src.dir.join(file);
+            let p = variants::transfer_policy(&path, env)?;
+            let episodes = src.eval.returns.len().max(1);
+            let ev = eval::evaluate(env, &p.shape, &p.weights, episodes, seed, greedy)
+                .with_context(|| path.display().to_string())?;
+            cell.evals.push((seed, ev));
+        }
+        cells.push(cell);
+        Ok(())
+    };
+    for a in ALGOS {
+        unchanged(
+            format!("(c) {} policy, unchanged", display_name(a.name())),
+            a.name(),
+            false,
+        )?;
+    }
+    unchanged("(d) BC policy, unchanged".into(), "bc", true)?;
+    Ok(cells)
+}
+
+fn read_trained(dir: &Path, t: Trained) -> Result<(EvalResult, Vec<(u64, f64)>)> {
+    let text = std::fs::read_to_string(dir.join("log.jsonl"))
+        .with_context(|| format!("{}: not finished (no log.jsonl)", dir.display()))?;
+    let lines = text.lines().filter(|l| !l.trim().is_empty());
+    Ok(match t {
+        Trained::Ceiling => {
+            let s: ExpertSummary = fsio::read_json(&dir.join("summary.json"))?;
+            let log = lines
+                .map(|l| {
+                    serde_json::from_str::<ExpertLogRow>(l).map(|r| (r.iteration, r.return_mean))
+                })
+                .collect::<Result<_, _>>()?;
+            (s.eval, log)
+        }
+        Trained::Reward(_) => {
+            let s: RewardTrainSummary = fsio::read_json(&dir.join("summary.json"))?;
+            let log = lines
+                .map(|l| {
+                    serde_json::from_str::<TrainLogRow>(l).map(|r| (r.iteration, r.return_mean))
+                })
+                .collect::<Result<_, _>>()?;
+            (s.eval, log)
+        }
+    })
+}
+
+/// The source runs' own evaluations in the original task, as a reference row.
+fn original_cells(scale: &Scale, results: &[RunResult]) -> Result<Vec<Cell>> {
+    let mut cells = Vec::new();
+    for (label, method) in ALGOS
+        .iter()
+        .map(|a| {
+            (
+                format!("{} (original task)", display_name(a.name())),
+                a.name(),
+            )
+        })
+        .chain([("BC (original task)".to_string(), "bc")])
+    {
+        let mut cell = Cell {
+            method: label,
+            evals: Vec::new(),
+            logs: Vec::new(),
+        };
+        for &seed in &scale.seeds {
+            cell.evals
+                .push((seed, source(results, method, seed)?.eval.clone()));
+        }
+        cells.push(cell);
+    }
+    Ok(cells)
+}
+
+/// Writes `transfer.md`, `transfer.csv` and `transfer-curves.svg`.
+pub fn write(
+    out: &mut Written<'_>,
+    exp_dir: &Path,
+    scale: &Scale,
+    results: &[RunResult],
+) -> Result<()> {
+    let mut md = String::new();
+    let mut csv = String::from("env,method,seed,mean,std,episodes\n");
+    let _ = writeln!(
+        md,
+        "# Transfer to changed dynamics (issue 18)\n\nRewards and policies learned on {} (Table 1's CartPole setting, seeds {:?}), then run in each variant. Per cell: mean ± std across seeds of the per-seed mean true return (per-seed means in brackets); sampled actions except BC (greedy).\n",
+        TASK.name(),
+        scale.seeds
+    );
+    let mut panels = Vec::new();
+    let mut sections = vec![(TASK.name().to_string(), original_cells(scale, results)?)];
+    for name in variant_names() {
+        let env = variants::source(TASK, name)?;
+        let cells = variant_cells(exp_dir, env, scale, results)?;
+        panels.push(curve_panel(env.name(), &cells));
+        sections.push((env.name().to_string(), cells));
+    }
+    for (env, cells) in &sections {
+        let _ = writeln!(md, "## {env}\n\n| Method | Return |\n|---|---|");
+        for c in cells {
+            let _ = writeln!(md, "| {} | {} |", c.method, c.text());
+            for (seed, e) in &c.evals {
+                let _ = writeln!(
+                    csv,
+                    "{env},{},{seed},{},{},{}",
+                    c.method,
+                    e.mean,
+                    e.std,
+                    e.returns.len()
+                );
+            }
+        }
+        md.push('\n');
+    }
+    out.text("transfer.md", &md)?;
+    out.text("transfer.csv", &csv)?;
+    let fig = plot::Figure {
+        title:
+            "Transfer: TRPO in each variant on the true reward and on each frozen learned reward"
+                .into(),
+        panels,
+        columns: 2,
+    };
+    out.figure("transfer-curves.svg", &fig)
+}
+
+/// One variant's learning curves: (a) and (b), mean over seeds, band lowest to highest;
+/// the unchanged policies' mean returns as lines.
+fn curve_panel(env: &str, cells: &[Cell]) -> plot::Panel {
+    let series = cells
+        .iter()
+        .filter(|c| !c.logs.is_empty())
+        .enumerate()
+        .map(|(k, c)| {
+            let curve = curve_of(&c.logs);
+            plot::Series {
+                name: c.method.clone(),
+                x: curve.x,
+                y: curve.mean,
+                band: Some((curve.min, curve.max)),
+                dashed: k == 0,
+            }
+        })
+        .collect();
+    let hlines = cells
+        .iter()
+        .filter(|c| c.logs.is_empty())
+        .map(|c| (c.method.clone(), eval::stats(&c.means()).0))
+        .collect();
+    plot::Panel {
+        title: env.into(),
+        x_label: "iteration".into(),
+        y_label: "true return (batch mean)".into(),
+        series,
+        hlines,
+        y_range: None,
+    }
+}

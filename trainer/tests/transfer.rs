@@ -1,0 +1,141 @@
+//! Issue 18: environment variants, `train-on-reward` through the library, and
+//! `gairl experiment transfer --quick`.
+
+use gairl_core::env::EnvId;
+use gairl_runtime::ModelEnvSpec;
+use gairl_trainer::api::{self, EnvSource, RewardTrainConfig, TrainConfig};
+use gairl_trainer::experiment::{self, Name, Options, Scale, transfer};
+use gairl_trainer::formats::model;
+use gairl_trainer::variants;
+use std::path::PathBuf;
+
+fn tmp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("gairl-transfer-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    p
+}
+
+/// A tiny expert, its demonstrations and a GAIRL model on CartPole-v0.
+fn tiny_gairl(dir: &std::path::Path) -> PathBuf {
+    let env = EnvSource::from(EnvId::CartPoleV0);
+    let expert = api::ExpertConfig {
+        iterations: 2,
+        batch_steps: 300,
+        eval_episodes: 2,
+        ..api::ExpertConfig::default()
+    };
+    api::train_expert(&dir.join("expert"), env, &expert).unwrap();
+    let demos = api::record_demos(&dir.join("expert/policy.gairl"), env, 4, 0).unwrap();
+    let c = TrainConfig {
+        iterations: 2,
+        batch_steps: 300,
+        n_demos: 4,
+        eval_episodes: 2,
+        ..TrainConfig::default()
+    };
+    api::train_adversarial(&dir.join("gairl"), env, &c, &demos).unwrap();
+    dir.join("gairl/model.gairl")
+}
+
+#[test]
+fn train_on_reward_trains_in_a_variant_and_records_it() {
+    let dir = tmp("api");
+    let reward = tiny_gairl(&dir);
+    let long_pole = variants::source(EnvId::CartPoleV0, "long-pole").unwrap();
+    let c = RewardTrainConfig {
+        iterations: 2,
+        batch_steps: 300,
+        eval_episodes: 3,
+        ..RewardTrainConfig::default()
+    };
+    let s = api::train_on_reward(&dir.join("tor"), long_pole, &c, &reward).unwrap();
+    assert_eq!(s.env, "cartpole-v0.long-pole");
+    assert_eq!(s.reward_learned_on, "cartpole-v0");
+    assert_eq!((s.iterations, s.eval.returns.len()), (2, 3));
+    let spec = model::load(&dir.join("tor/model.gairl")).unwrap();
+    assert_eq!(
+        spec.env,
+        ModelEnvSpec::User {
+            name: "cartpole-v0.long-pole".into(),
+            obs_dim: 4,
+            n_actions: 2
+        }
+    );
+    assert!(spec.reward.is_some());
+    // The same run again gives the same bits (the frozen reward, the seeded streams).
+    let again = api::train_on_reward(&dir.join("tor2"), long_pole, &c, &reward).unwrap();
+    assert_eq!(again.eval.returns, s.eval.returns);
+    // The trained policy acts in its variant; elsewhere only when asked for by name.
+    let cartpole = EnvSource::from(EnvId::CartPoleV0);
+    let tor = dir.join("tor/model.gairl");
+    let e = api::evaluate(&tor, cartpole, 1, 0, false).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("the model is for cartpole-v0.long-pole"),
+        "{e}"
+    );
+    assert!(api::evaluate_transfer(&tor, cartpole, 2, 0, false).is_ok());
+    let weak = variants::source(EnvId::MountainCarV0, "weak-engine").unwrap();
+    let e = api::evaluate_transfer(&tor, weak, 1, 0, false).unwrap_err();
+    assert!(
+        e.to_string().contains("not mountaincar-v0.weak-engine"),
+        "{e}"
+    );
+    // No reward in the file, or one of another task: one clear error, nothing written.
+    let policy_only = dir.join("expert/policy.gairl");
+    let e = api::train_on_reward(&dir.join("bad"), long_pole, &c, &policy_only).unwrap_err();
+    assert!(e.to_string().contains("holds no reward"), "{e}");
+    let e = api::train_on_reward(&dir.join("bad"), weak, &c, &reward).unwrap_err();
+    assert!(e.to_string().contains("learned on cartpole-v0"), "{e}");
+    assert!(!dir.join("bad").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
+    let out = tmp("exp");
+    let opts = Options {
+        out: out.clone(),
+        scale: Scale::quick(2, 1),
+        jobs: 0,
+        plan_only: false,
+        command: "test".into(),
+        unit: experiment::Unit::Queue,
+    };
+    let r = experiment::run(Name::Transfer, &opts).unwrap();
+    let variants = transfer::variant_names();
+    // 4 source runs per seed, then 4 trained runs per variant and seed.
+    assert_eq!(r[0].total, 8);
+    assert_eq!(r[0].ran, 8 + variants.len() * 2 * 4);
+    let dir = out.join("transfer");
+    let md = std::fs::read_to_string(dir.join("transfer.md")).unwrap();
+    for v in &variants {
+        assert!(md.contains(&format!("## cartpole-v0.{v}")), "{md}");
+    }
+    for method in [
+        "(a) TRPO",
+        "(b) GAIRL reward",
+        "(b) OptionGan reward",
+        "(c) MixGan policy",
+        "(d) BC policy",
+    ] {
+        assert!(md.contains(method), "{method}: {md}");
+    }
+    let csv = std::fs::read_to_string(dir.join("transfer.csv")).unwrap();
+    // Original task: 4 methods; each variant: 1 + 3 + 3 + 1; 2 seeds each.
+    assert_eq!(csv.lines().count(), 1 + (4 + variants.len() * 8) * 2);
+    assert!(!csv.contains("NaN"));
+    let svg = std::fs::read_to_string(dir.join("transfer-curves.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("long-pole"));
+    let spec =
+        model::load(&dir.join("cartpole-v0.heavy-cart/mixgan-reward-s1/model.gairl")).unwrap();
+    assert_eq!(spec.env.as_model_env().name(), "cartpole-v0.heavy-cart");
+    // Invoked again: nothing trains, the same table.
+    let again = experiment::run(Name::Transfer, &opts).unwrap();
+    assert_eq!(again[0].ran, 0);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("transfer.md")).unwrap(),
+        md
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
