@@ -7,7 +7,8 @@
 //! [`Pendulum`] and [`MountainCarContinuous`] are continuous-action [`Task`]s
 //! (`Space::Box`), each with its Gymnasium time limit (`Pendulum::v1`,
 //! `MountainCarContinuous::v0`), registered as [`EnvId::PendulumV1`] and
-//! [`EnvId::MountainCarContinuousV0`].
+//! [`EnvId::MountainCarContinuousV0`]. [`variant`] holds the registered discrete tasks with
+//! other constants (e.g. `cartpole-v0.long-pole`).
 //! Observations are written into a caller's `&mut [f32]`, so nothing allocates.
 
 pub mod acrobot;
@@ -18,6 +19,7 @@ pub mod mountaincar_continuous;
 pub mod pendulum;
 pub mod seeding;
 mod time_limit;
+pub mod variant;
 
 pub use acrobot::Acrobot;
 pub use cartpole::CartPole;
