@@ -9,7 +9,7 @@ Both learn from 20 demonstrations of an expert on `gymnasium.make("CartPole-v1")
   `gairl.train.train("gairl", env=<the Python CartPole>, ...)` (every rollout calls the
   Python environment) with `target=475`: the figure is the log's wall time of training at
   the first iteration whose batch mean true return reaches 475.
-* imitation 1.0.1 GAIL: `/work/shared/peers/gail_bc.py` (its docs' configuration, PPO
+* imitation 1.0.1 GAIL: the peers' `gail_bc.py` (its docs' configuration, PPO
   generator, 8 envs) from 20 deterministic episodes of an sb3-contrib TRPO expert
   (`train_trpo.py`, 100k steps, saved); the figure is its training wall time (evaluations
   excluded) at the first round whose deterministic 20-episode evaluation reaches 475.
@@ -18,8 +18,8 @@ The two stop criteria differ as the README says (a batch mean of sampled actions
 greedy evaluation); both are each library's own. One thread each (`NT=1`, `--threads` is
 not needed: gairl's rollouts hold the GIL, and RAYON_NUM_THREADS=1 is set).
 
-Usage: python bench_gail.py --imitation-python /work/venvs/imitation/bin/python \
-           --peers /work/shared/peers --work runs/bench_gail [--seeds 0 1] [--json out.json]
+Usage: python bench_gail.py --imitation-python "$IMITATION_VENV/bin/python" \
+           --peers "$PEERS" --work runs/bench_gail [--seeds 0 1] [--json out.json]
 (run with a Python that imports gairl and gymnasium.)
 """
 
