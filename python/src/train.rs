@@ -124,12 +124,18 @@ fn value_err(e: impl std::fmt::Display) -> PyErr {
 }
 
 /// The trainer's environment for a Gymnasium id.
+/// The continuous tasks are refused: no model file format holds their Gaussian policy yet,
+/// so a run could not hand its model back.
 fn env_id(env: &str) -> PyResult<EnvId> {
-    EnvId::parse(env).ok_or_else(|| {
-        value_err(format!(
+    match EnvId::parse(env) {
+        Some(id) if id.is_continuous() => Err(value_err(format!(
+            "env: {env:?} has continuous actions, which gairl does not train from Python yet (no model file format holds a Gaussian policy; the CLI's `gairl expert` writes policy-gaussian.json); gairl trains on CartPole-v0, CartPole-v1, MountainCar-v0 and Acrobot-v1"
+        ))),
+        Some(id) => Ok(id),
+        None => Err(value_err(format!(
             "env: unknown training environment {env:?}; gairl trains on CartPole-v0, CartPole-v1, MountainCar-v0 and Acrobot-v1"
-        ))
-    })
+        ))),
+    }
 }
 
 /// `overlay` (TOML text) laid over `base`, table by table, as the CLI lays a config file

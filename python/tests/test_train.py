@@ -70,8 +70,11 @@ def test_bad_input_is_refused(expert, tmp_path):
     episodes = rollouts(expert[0], 3)
     with pytest.raises(ValueError, match="unknown field `iteration`"):
         gairl.train.expert("CartPole-v0", tmp_path / "a", config={"iteration": 3})
-    with pytest.raises(ValueError, match="unknown training environment \"Pendulum-v1\""):
+    with pytest.raises(ValueError, match="unknown training environment \"Walker-v9\""):
+        gairl.train.expert("Walker-v9", tmp_path / "b")
+    with pytest.raises(ValueError, match="\"Pendulum-v1\" has continuous actions"):
         gairl.train.expert("Pendulum-v1", tmp_path / "b")
+    assert not (tmp_path / "b").exists()
     with pytest.raises(ValueError, match="algo: gairl, mixgan or optiongan"):
         gairl.train.train("gail", "CartPole-v0", episodes, tmp_path / "c")
     obs, acts, term = episodes[0]
