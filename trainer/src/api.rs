@@ -174,13 +174,7 @@ pub fn evaluate(
     seed: u64,
     greedy: bool,
 ) -> Result<EvalResult> {
-    if episodes == 0 {
-        bail!("episodes must be at least 1");
-    }
-    limits::check_count("episodes", episodes, limits::MAX_EVAL_EPISODES)?;
-    let p = model::load_policy_for(model, env)?;
-    eval::evaluate(env, &p.shape, &p.weights, episodes, seed, greedy)
-        .with_context(|| model.display().to_string())
+    evaluate_with(model::load_policy_for, model, env, episodes, seed, greedy)
 }
 
 /// Trains a fresh TRPO policy on the reward of `reward_model` (a GAIRL, MixGan or
@@ -212,11 +206,31 @@ pub fn evaluate_transfer(
     seed: u64,
     greedy: bool,
 ) -> Result<EvalResult> {
+    evaluate_with(
+        crate::variants::transfer_policy,
+        model,
+        env,
+        episodes,
+        seed,
+        greedy,
+    )
+}
+
+/// [`evaluate`] and [`evaluate_transfer`]: the count checked before the file is read, then
+/// the policy `load` accepts for `env` evaluated on `env`'s true reward.
+fn evaluate_with(
+    load: fn(&Path, EnvSource) -> Result<model::PolicySpec>,
+    model: &Path,
+    env: EnvSource,
+    episodes: usize,
+    seed: u64,
+    greedy: bool,
+) -> Result<EvalResult> {
     if episodes == 0 {
         bail!("episodes must be at least 1");
     }
     limits::check_count("episodes", episodes, limits::MAX_EVAL_EPISODES)?;
-    let p = crate::variants::transfer_policy(model, env)?;
+    let p = load(model, env)?;
     eval::evaluate(env, &p.shape, &p.weights, episodes, seed, greedy)
         .with_context(|| model.display().to_string())
 }
