@@ -131,6 +131,44 @@ fn tanh_dense(x: &[f64], w: &[f32], b: &[f32], out: &mut [f64]) {
     }
 }
 
+/// `d1[i] = (1 - h1[i]^2) * sum_j W[i][j] d2[j]` (the sum over `j` in order): the error
+/// back through a dense layer of `W` (`h1.len()` rows of `d2.len()`) and the tanh that made
+/// `h1`.
+///
+/// Rows go four at a time: four independent sums, each still over `j` in order (the bits
+/// of one row at a time), so the adds overlap instead of each waiting on the last; one
+/// row's chain of dependent adds was most of a fit's time.
+fn tanh_back(w: &[f32], d2: &[f64], h1: &[f64], d1: &mut [f64]) {
+    let out = d2.len();
+    let rows = h1.len().min(d1.len());
+    let grouped = rows / 4 * 4;
+    let (w4, w1) = w[..rows * out].split_at(grouped * out);
+    for (r, wr) in w4.chunks_exact(4 * out).enumerate() {
+        let (r0, rest) = wr.split_at(out);
+        let (r1, rest) = rest.split_at(out);
+        let (r2, r3) = rest.split_at(out);
+        let mut s = [0.0f64; 4];
+        for ((((&dj, &a), &b), &c), &e) in d2.iter().zip(r0).zip(r1).zip(r2).zip(r3) {
+            s[0] += a as f64 * dj;
+            s[1] += b as f64 * dj;
+            s[2] += c as f64 * dj;
+            s[3] += e as f64 * dj;
+        }
+        for (k, sk) in s.into_iter().enumerate() {
+            let i = 4 * r + k;
+            d1[i] = sk * (1.0 - h1[i] * h1[i]);
+        }
+    }
+    for (k, row) in w1.chunks_exact(out.max(1)).enumerate() {
+        let i = grouped + k;
+        let back = row
+            .iter()
+            .zip(d2)
+            .fold(0.0f64, |acc, (&wij, &dj)| acc + wij as f64 * dj);
+        d1[i] = back * (1.0 - h1[i] * h1[i]);
+    }
+}
+
 impl MlpBaseline {
     /// A fresh network (small random weights drawn from `streams`).
     pub fn new(config: ValueConfig, obs_dim: usize, streams: &Streams) -> Self {
@@ -234,15 +272,14 @@ impl MlpBaseline {
             d2[j] = e * p[o_w3 + j] as f64 * (1.0 - h2[j] * h2[j]);
         }
         grad[o_w3 + h] += e;
-        // Second hidden layer.
-        for i in 0..h {
-            let mut back = 0.0;
-            for j in 0..h {
-                grad[o_w2 + i * h + j] += h1[i] * d2[j];
-                back += p[o_w2 + i * h + j] as f64 * d2[j];
+        // Second hidden layer: its weight gradients, then the errors back to `h1`.
+        for (i, &hi) in h1.iter().enumerate() {
+            let row = &mut grad[o_w2 + i * h..o_w2 + (i + 1) * h];
+            for (g, &dj) in row.iter_mut().zip(d2.iter()) {
+                *g += hi * dj;
             }
-            d1[i] = back * (1.0 - h1[i] * h1[i]);
         }
+        tanh_back(&p[o_w2..o_w2 + h * h], d2, h1, d1);
         for j in 0..h {
             grad[o_w2 + h * h + j] += d2[j];
         }
@@ -350,6 +387,31 @@ mod tests {
             rewards: vec![0.0; len],
             probs: Vec::new(),
             terminated: false,
+        }
+    }
+
+    #[test]
+    fn tanh_back_in_fours_equals_one_row_at_a_time() {
+        for (rows, out) in [(1, 1), (3, 5), (4, 4), (7, 3), (64, 64), (65, 9)] {
+            let w: Vec<f32> = (0..rows * out)
+                .map(|k| ((k * 37 % 101) as f32 - 50.0) / 37.0)
+                .collect();
+            let d2: Vec<f64> = (0..out)
+                .map(|j| ((j * 13 % 17) as f64 - 8.0) / 3.0)
+                .collect();
+            let h1: Vec<f64> = (0..rows)
+                .map(|i| ((i * 7 % 11) as f64 - 5.0) / 6.0)
+                .collect();
+            let mut d1 = vec![0.0; rows];
+            tanh_back(&w, &d2, &h1, &mut d1);
+            for i in 0..rows {
+                let mut back = 0.0;
+                for j in 0..out {
+                    back += w[i * out + j] as f64 * d2[j];
+                }
+                let want = back * (1.0 - h1[i] * h1[i]);
+                assert_eq!(d1[i].to_bits(), want.to_bits(), "{rows}x{out} row {i}");
+            }
         }
     }
 
