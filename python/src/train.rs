@@ -307,6 +307,7 @@ fn demos_of(env: EnvSource, episodes: Vec<DemoIn>) -> anyhow::Result<Demos> {
         out.push(DemoEpisode {
             obs,
             actions,
+            continuous: vec![],
             ret,
             terminated,
         });

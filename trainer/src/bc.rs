@@ -94,6 +94,11 @@ pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
     demos.validate()?;
     cfg.validate()?;
     let env = demos.env;
+    if env.is_continuous() {
+        bail!(
+            "{env}: behavioural cloning learns discrete actions only for now; these demonstrations hold continuous ones"
+        );
+    }
     let shape = cfg.policy.shape(env);
     let streams = Streams::new(cfg.seed);
     let mut params = init::init_policy(&shape, &mut streams.get(Purpose::Init, 0, 0));

@@ -54,6 +54,7 @@ fn demos(env: EnvId) -> Demos {
     let episode = |steps: usize, k: f32| DemoEpisode {
         obs: (0..(steps + 1) * d).map(|i| i as f32 * 0.25 - k).collect(),
         actions: (0..steps).map(|t| (t % env.n_actions()) as u32).collect(),
+        continuous: vec![],
         ret: steps as f64,
         terminated: k > 0.5,
     };

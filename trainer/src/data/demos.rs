@@ -11,12 +11,20 @@
 //! `return` is the sum of the true rewards. f32 values are written in their shortest
 //! round-trip decimal form, so a file read back gives the same bits.
 //!
+//! ## Continuous actions (`.json`, version 2)
+//! Demonstrations of a continuous-action task (Pendulum-v1, MountainCarContinuous-v0) are
+//! version 2: the header adds `"act_dim"` (and `n_actions` is 0), and each episode holds
+//! `"continuous_actions"`, `T` vectors of `act_dim` values as the policy drew them (the
+//! environment clips them to its bounds), instead of `actions`. Discrete demonstrations are
+//! still written as version 1, byte for byte as before.
+//!
 //! ## NumPy (`.npz`)
 //! Arrays `obs` (float32, `[sum(T_k + 1), obs_dim]`), `acts` (int64, `[sum(T_k)]`),
 //! `ep_lengths` (int64, `[episodes]`, the `T_k`), and optionally `returns` (float64) and
 //! `terminated` (bool), one per episode, and `env_id` (uint8, the environment's name in
 //! UTF-8; without it the observation size and episode lengths decide). This is the layout
-//! of `imitation`'s trajectories concatenated.
+//! of `imitation`'s trajectories concatenated. For continuous actions `acts` is float32
+//! `[sum(T_k), act_dim]` and `returns` is required (the reward depends on the actions).
 //!
 //! The adversarial methods use only `obs`; behavioural cloning uses `actions` too.
 
@@ -27,6 +35,7 @@ use crate::formats::npz::{self, NpyArray, NpyData};
 use crate::rng::{Purpose, Streams};
 use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
+use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
@@ -37,8 +46,15 @@ use std::path::Path as FsPath;
 pub struct DemoEpisode {
     /// `T + 1` observations, flattened.
     pub obs: Vec<f32>,
-    /// `T` actions.
+    /// `T` discrete actions (empty for continuous actions).
     pub actions: Vec<u32>,
+    /// `T` continuous actions of `act_dim` values each (empty for discrete actions).
+    #[serde(
+        default,
+        rename = "continuous_actions",
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub continuous: Vec<Vec<f32>>,
     /// Sum of true rewards.
     #[serde(rename = "return")]
     pub ret: f64,
@@ -48,14 +64,14 @@ pub struct DemoEpisode {
 }
 
 impl DemoEpisode {
-    /// Steps `T`.
+    /// Steps `T` (one action per step, discrete or continuous).
     pub fn len(&self) -> usize {
-        self.actions.len()
+        self.actions.len().max(self.continuous.len())
     }
 
     /// `true` without steps.
     pub fn is_empty(&self) -> bool {
-        self.actions.is_empty()
+        self.len() == 0
     }
 }
 
@@ -78,25 +94,22 @@ struct DemoFile {
     env: String,
     obs_dim: usize,
     n_actions: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    act_dim: Option<usize>,
     #[serde(default)]
     source: String,
     episodes: Vec<DemoEpisode>,
 }
 
 const FORMAT: &str = "gairl-demos";
-const VERSION: u32 = 1;
+/// The newest version this reads; discrete demonstrations are still written as version 1.
+const VERSION: u32 = 2;
 
 impl Demos {
     /// Checks sizes, finiteness and actions; names the first problem found.
     pub fn validate(&self) -> Result<()> {
         if self.episodes.is_empty() {
             bail!("no episodes");
-        }
-        if self.env.is_continuous() {
-            bail!(
-                "{}: demonstrations with continuous actions are not supported yet (discrete actions only)",
-                self.env
-            );
         }
         let d = self.env.obs_dim();
         for (k, ep) in self.episodes.iter().enumerate() {
@@ -118,17 +131,7 @@ impl Demos {
                     ep.obs[i]
                 );
             }
-            if let Some(a) = ep
-                .actions
-                .iter()
-                .find(|&&a| a as usize >= self.env.n_actions())
-            {
-                bail!(
-                    "episode {k}: action {a} out of range for {} ({} actions)",
-                    self.env.name(),
-                    self.env.n_actions()
-                );
-            }
+            self.check_actions(k, ep)?;
             let max_steps = self.env.max_episode_steps() as usize;
             if ep.len() > max_steps {
                 bail!(
@@ -150,6 +153,42 @@ impl Demos {
                     ep.len(),
                     self.env.name()
                 );
+            }
+        }
+        Ok(())
+    }
+
+    /// Episode `k`'s actions fit the environment's action space: discrete ones in range,
+    /// or continuous vectors of its size with finite values.
+    fn check_actions(&self, k: usize, ep: &DemoEpisode) -> Result<()> {
+        let env = self.env;
+        let Some(dim) = env.action_dim() else {
+            if !ep.continuous.is_empty() {
+                bail!("episode {k}: continuous actions, but {env} has discrete actions");
+            }
+            if let Some(a) = ep.actions.iter().find(|&&a| a as usize >= env.n_actions()) {
+                bail!(
+                    "episode {k}: action {a} out of range for {} ({} actions)",
+                    env.name(),
+                    env.n_actions()
+                );
+            }
+            return Ok(());
+        };
+        if !ep.actions.is_empty() {
+            bail!(
+                "episode {k}: discrete actions, but {env} has continuous actions of {dim} values"
+            );
+        }
+        for (t, a) in ep.continuous.iter().enumerate() {
+            if a.len() != dim {
+                bail!(
+                    "episode {k}: step {t}'s action has {} values, {env} takes {dim}",
+                    a.len()
+                );
+            }
+            if let Some(v) = a.iter().find(|v| !v.is_finite()) {
+                bail!("episode {k}: step {t}'s action is {v} (not finite)");
             }
         }
         Ok(())
@@ -209,6 +248,11 @@ impl Demos {
             ep.actions
                 .iter()
                 .for_each(|a| bytes.extend_from_slice(&a.to_le_bytes()));
+            // Only when there are any, so discrete demonstrations keep their fingerprints.
+            ep.continuous
+                .iter()
+                .flatten()
+                .for_each(|a| bytes.extend_from_slice(&a.to_bits().to_le_bytes()));
             bytes.extend_from_slice(&ep.ret.to_bits().to_le_bytes());
             bytes.push(ep.terminated as u8);
         }
@@ -222,7 +266,7 @@ impl Demos {
             .map(|e| Path {
                 obs: e.obs.clone(),
                 actions: e.actions.clone(),
-                continuous: vec![],
+                continuous: e.continuous.concat(),
                 rewards: vec![0.0; e.len()],
                 probs: vec![],
                 terminated: e.terminated,
@@ -238,12 +282,14 @@ impl Demos {
                 path.display()
             )
         })?;
+        let act_dim = self.env.action_dim();
         let file = DemoFile {
             format: FORMAT.into(),
-            version: VERSION,
+            version: if act_dim.is_some() { 2 } else { 1 },
             env: self.env.name().into(),
             obs_dim: self.env.obs_dim(),
             n_actions: self.env.n_actions(),
+            act_dim,
             source: self.source.clone(),
             episodes: self.episodes.clone(),
         };
@@ -325,6 +371,15 @@ impl Demos {
 
     /// The demonstrations of a parsed file of `env`, checked against its sizes.
     fn from_file(f: DemoFile, env: EnvSource, path: &FsPath) -> Result<Demos> {
+        if f.act_dim != env.action_dim() {
+            bail!(
+                "{}: act_dim {:?} does not fit {} ({:?}; none for discrete actions)",
+                path.display(),
+                f.act_dim,
+                env.name(),
+                env.action_dim()
+            );
+        }
         if f.obs_dim != env.obs_dim() || f.n_actions != env.n_actions() {
             bail!(
                 "{}: obs_dim {} / n_actions {} do not fit {} ({} / {})",
@@ -378,7 +433,8 @@ impl Demos {
         let lens = lens
             .to_i64_vec()
             .map_err(|e| anyhow::anyhow!("{}: 'ep_lengths': {e}", path.display()))?;
-        let env = npz_env(&arrays, d, &lens, path)?;
+        let float_acts = matches!(acts.data, NpyData::F32(_) | NpyData::F64(_));
+        let env = npz_env(&arrays, d, &lens, float_acts, path)?;
         if !matches!(obs.data, NpyData::F32(_) | NpyData::F64(_)) {
             bail!(
                 "{}: 'obs' must be float32 or float64, is {}",
@@ -387,18 +443,24 @@ impl Demos {
             );
         }
         let obs = obs.to_f32_vec();
-        let acts = acts
-            .to_i64_vec()
-            .map_err(|e| anyhow::anyhow!("{}: 'acts': {e}", path.display()))?;
+        let acts = NpzActs::read(acts, env, path)?;
         let (returns, terminated) = npz_episode_records(&arrays, lens.len(), path)?;
-        npz_check_steps(&lens, acts.len(), obs.len(), d, path)?;
+        if env.is_continuous() && returns.is_none() {
+            bail!(
+                "{}: continuous-action demonstrations need a 'returns' array (the reward depends on the actions)",
+                path.display()
+            );
+        }
+        npz_check_steps(&lens, acts.steps(), obs.len(), d, path)?;
         let mut episodes = Vec::with_capacity(lens.len());
         let (mut o, mut a) = (0, 0);
         for (k, &l) in lens.iter().enumerate() {
             let l = l as usize;
+            let (actions, continuous) = acts.episode(a, l, env, k, path)?;
             episodes.push(DemoEpisode {
                 obs: obs[o * d..(o + l + 1) * d].to_vec(),
-                actions: npz_actions(&acts[a..a + l], env, k, path)?,
+                actions,
+                continuous,
                 // Without stored returns, the dynamics' reward per step gives them.
                 ret: returns.as_ref().map_or_else(
                     || imported_return(env, l, terminated.as_ref().is_some_and(|t| t[k])),
@@ -434,18 +496,7 @@ impl Demos {
                     data: NpyData::F32(obs),
                 },
             ),
-            (
-                "acts",
-                NpyArray {
-                    shape: vec![self.steps()],
-                    data: NpyData::I64(
-                        self.episodes
-                            .iter()
-                            .flat_map(|e| e.actions.iter().map(|&a| a as i64))
-                            .collect(),
-                    ),
-                },
-            ),
+            ("acts", self.npz_acts()),
             (
                 "ep_lengths",
                 NpyArray {
@@ -474,12 +525,117 @@ impl Demos {
     }
 }
 
+impl Demos {
+    /// The `acts` array: int64 `[steps]`, or float32 `[steps, act_dim]` for continuous
+    /// actions.
+    fn npz_acts(&self) -> NpyArray {
+        match self.env.action_dim() {
+            None => NpyArray {
+                shape: vec![self.steps()],
+                data: NpyData::I64(
+                    self.episodes
+                        .iter()
+                        .flat_map(|e| e.actions.iter().map(|&a| a as i64))
+                        .collect(),
+                ),
+            },
+            Some(dim) => NpyArray {
+                shape: vec![self.steps(), dim],
+                data: NpyData::F32(
+                    self.episodes
+                        .iter()
+                        .flat_map(|e| e.continuous.iter().flatten().copied())
+                        .collect(),
+                ),
+            },
+        }
+    }
+}
+
+/// The `acts` array of a `.npz` file, read for its environment's action space.
+enum NpzActs {
+    /// One integer per step.
+    Discrete(Vec<i64>),
+    /// `dim` values per step, row-major.
+    Continuous { values: Vec<f32>, dim: usize },
+}
+
+impl NpzActs {
+    /// Reads `acts` as `env`'s actions: integers, or floats `[steps, act_dim]` (`[steps]`
+    /// when `act_dim` is 1).
+    fn read(acts: &NpyArray, env: EnvId, path: &FsPath) -> Result<NpzActs> {
+        let Some(dim) = env.action_dim() else {
+            return acts
+                .to_i64_vec()
+                .map(NpzActs::Discrete)
+                .map_err(|e| anyhow::anyhow!("{}: 'acts': {e}", path.display()));
+        };
+        if !matches!(acts.data, NpyData::F32(_) | NpyData::F64(_)) {
+            bail!(
+                "{}: 'acts' of {} must be float32 or float64, is {}",
+                path.display(),
+                env.name(),
+                acts.data.dtype_name()
+            );
+        }
+        let fits = match acts.shape[..] {
+            [_, c] => c == dim,
+            [_] => dim == 1,
+            _ => false,
+        };
+        if !fits {
+            bail!(
+                "{}: 'acts' must be [steps, {dim}] for {}, has shape {:?}",
+                path.display(),
+                env.name(),
+                acts.shape
+            );
+        }
+        Ok(NpzActs::Continuous {
+            values: acts.to_f32_vec(),
+            dim,
+        })
+    }
+
+    /// Steps held.
+    fn steps(&self) -> usize {
+        match self {
+            NpzActs::Discrete(v) => v.len(),
+            NpzActs::Continuous { values, dim } => values.len() / (*dim).max(1),
+        }
+    }
+
+    /// Episode `k`'s `len` actions from step `from`: discrete (checked against `env`) or
+    /// continuous (checked by [`Demos::validate`]).
+    fn episode(
+        &self,
+        from: usize,
+        len: usize,
+        env: EnvId,
+        k: usize,
+        path: &FsPath,
+    ) -> Result<(Vec<u32>, Vec<Vec<f32>>)> {
+        Ok(match self {
+            NpzActs::Discrete(v) => (npz_actions(&v[from..from + len], env, k, path)?, vec![]),
+            NpzActs::Continuous { values, dim } => (
+                vec![],
+                values[from * dim..(from + len) * dim]
+                    .chunks_exact(*dim)
+                    .map(<[f32]>::to_vec)
+                    .collect(),
+            ),
+        })
+    }
+}
+
 /// The environment of `.npz` arrays whose observations have `d` values: the one `env_id`
-/// names, else the one the size (and the episode lengths `lens`) tell.
+/// names, else the one the size (and the episode lengths `lens`, the actions' type
+/// `float_acts`) tell.
 fn npz_env(
     arrays: &std::collections::BTreeMap<String, NpyArray>,
     d: usize,
     lens: &[i64],
+    float_acts: bool,
     path: &FsPath,
 ) -> Result<EnvId> {
     let env = match arrays.get("env_id").map(npz_string) {
@@ -490,7 +646,9 @@ fn npz_env(
         ),
         // Without a name, the observation size tells the task (and the lengths the limit).
         None => match d {
+            2 if float_acts => EnvId::MountainCarContinuousV0,
             2 => EnvId::MountainCarV0,
+            3 => EnvId::PendulumV1,
             6 => EnvId::AcrobotV1,
             4 if lens.iter().any(|&l| l > 200) => EnvId::CartPoleV1,
             4 => EnvId::CartPoleV0,
@@ -633,12 +791,43 @@ pub fn record(
     greedy: bool,
     source: String,
 ) -> Result<Demos> {
-    let env = env.into();
     let actor = Actor::Policy {
         shape,
         params,
         greedy,
     };
+    record_with(env.into(), actor, shape.n_actions, episodes, seed, source)
+}
+
+/// [`record`] for a diagonal Gaussian policy (continuous actions; its mean action instead
+/// of a sample when `deterministic`). The actions are recorded as the policy drew them.
+pub fn record_gaussian(
+    env: impl Into<EnvSource>,
+    shape: &GaussianShape,
+    params: &[f32],
+    episodes: usize,
+    seed: u64,
+    deterministic: bool,
+    source: String,
+) -> Result<Demos> {
+    let actor = Actor::Gaussian {
+        shape,
+        params,
+        deterministic,
+    };
+    record_with(env.into(), actor, 0, episodes, seed, source)
+}
+
+/// `episodes` episodes of `actor` (of `n_actions` discrete actions, 0 for a Gaussian) from
+/// the `(Eval, 0, k)` streams of `seed`.
+fn record_with(
+    env: EnvSource,
+    actor: Actor<'_>,
+    n_actions: usize,
+    episodes: usize,
+    seed: u64,
+    source: String,
+) -> Result<Demos> {
     let paths = rollout::collect_in(
         env,
         actor,
@@ -648,11 +837,17 @@ pub fn record(
         BatchSize::Episodes(episodes),
     )
     .map_err(anyhow::Error::msg)?;
-    rollout::check_finite(&paths, shape.n_actions, 0).map_err(anyhow::Error::msg)?;
+    rollout::check_finite(&paths, n_actions, 0).map_err(anyhow::Error::msg)?;
+    let dim = env.action_dim().unwrap_or(1);
     let episodes = paths
         .into_iter()
         .map(|p| DemoEpisode {
             ret: p.true_return(),
+            continuous: p
+                .continuous
+                .chunks_exact(dim)
+                .map(<[f32]>::to_vec)
+                .collect(),
             obs: p.obs,
             actions: p.actions,
             terminated: p.terminated,
@@ -676,10 +871,100 @@ mod tests {
             episodes: vec![DemoEpisode {
                 obs: vec![0.0; (steps + 1) * env.obs_dim()],
                 actions: vec![0; steps],
+                continuous: vec![],
                 ret,
                 terminated: false,
             }],
         }
+    }
+
+    /// 3 episodes of an untrained Gaussian policy on `env`.
+    fn gaussian_demos(env: EnvId) -> Demos {
+        let mut rng = Streams::new(5).get(Purpose::Init, 0, 0);
+        let l = crate::rl::pg::PolicyLearner::new(env, Default::default(), &mut rng);
+        let g = l.gaussian.expect("a continuous task has a Gaussian head");
+        record_gaussian(env, &g, &l.params, 3, 7, false, "test".into()).unwrap()
+    }
+
+    fn temp_dir(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("gairl-demos-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn continuous_demos_round_trip_through_json_and_npz() {
+        for env in [EnvId::PendulumV1, EnvId::MountainCarContinuousV0] {
+            let demos = gaussian_demos(env);
+            let ep = &demos.episodes[0];
+            assert!(ep.actions.is_empty() && ep.len() == env.max_episode_steps() as usize);
+            assert!(ep.continuous.iter().all(|a| a.len() == 1));
+            let dir = temp_dir(env.name());
+            for name in ["d.json", "d.npz"] {
+                let path = dir.join(name);
+                if name.ends_with("npz") {
+                    demos.save_npz(&path).unwrap();
+                } else {
+                    demos.save(&path).unwrap();
+                }
+                let back = Demos::load(&path).unwrap();
+                assert_eq!(back.episodes, demos.episodes, "{name}");
+                assert_eq!(back.fingerprint(), demos.fingerprint(), "{name}");
+                let paths = back.to_paths();
+                assert_eq!(paths[0].continuous, ep.continuous.concat());
+            }
+            let text = std::fs::read_to_string(dir.join("d.json")).unwrap();
+            assert!(text.contains("\"version\": 2") && text.contains("\"act_dim\": 1"));
+            std::fs::remove_dir_all(dir).unwrap();
+        }
+    }
+
+    #[test]
+    fn continuous_actions_are_checked() {
+        let mut d = gaussian_demos(EnvId::PendulumV1);
+        d.episodes[1].continuous[4] = vec![0.5, 0.5];
+        let err = d.validate().unwrap_err().to_string();
+        assert!(
+            err.contains("episode 1: step 4's action has 2 values"),
+            "{err}"
+        );
+        d.episodes[1].continuous[4] = vec![f32::NAN];
+        let err = d.validate().unwrap_err().to_string();
+        assert!(err.contains("not finite"), "{err}");
+        d.episodes[1].continuous[4] = vec![0.0];
+        d.episodes[2].actions = vec![0];
+        let err = d.validate().unwrap_err().to_string();
+        assert!(err.contains("discrete actions, but"), "{err}");
+        // Continuous actions in a discrete task, and a file saying so, are refused.
+        let mut c = one(EnvId::CartPoleV0, 3, 3.0);
+        c.episodes[0].continuous = vec![vec![0.0]; 3];
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.contains("continuous actions, but"), "{err}");
+        let dir = temp_dir("wrong-dim");
+        let path = dir.join("d.json");
+        gaussian_demos(EnvId::PendulumV1).save(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, text.replace("\"act_dim\": 1", "\"act_dim\": 2")).unwrap();
+        let err = format!("{:#}", Demos::load(&path).unwrap_err());
+        assert!(
+            err.contains("act_dim Some(2) does not fit pendulum-v1"),
+            "{err}"
+        );
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn discrete_demos_are_still_version_1() {
+        let dir = temp_dir("v1");
+        let path = dir.join("d.json");
+        one(EnvId::CartPoleV0, 3, 3.0).save(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("\"version\": 1"), "{text}");
+        assert!(
+            !text.contains("act_dim") && !text.contains("continuous"),
+            "{text}"
+        );
+        std::fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]
