@@ -3,8 +3,13 @@
 //! Cross-entropy on the policy's logits is the default; the authors' mean squared error
 //! between the softmax output and the one-hot action is an option. Every step of every
 //! demonstration is a sample, so episodes of any length mix freely.
+//!
+//! Continuous actions ([`train_gaussian`]) fit a diagonal Gaussian policy by its negative
+//! log-likelihood, `-log pi(a | s)`: the mean network and the state-independent `log_std`
+//! together, so the policy's spread ends at the demonstrations' (the MLE).
 
 use crate::data::demos::Demos;
+use crate::grad::gaussian::GaussianGrad;
 use crate::grad::init;
 use crate::grad::policy::PolicyGrad;
 use crate::par;
@@ -12,6 +17,7 @@ use crate::rl::adam::{Adam, AdamConfig};
 use crate::rl::pg::PolicyConfig;
 use crate::rng::{Purpose, Streams};
 use anyhow::{Result, bail};
+use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
 use serde::{Deserialize, Serialize};
 
@@ -96,7 +102,7 @@ pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
     let env = demos.env;
     if env.is_continuous() {
         bail!(
-            "{env}: behavioural cloning learns discrete actions only for now; these demonstrations hold continuous ones"
+            "{env}: continuous actions; bc::train_gaussian clones them (bc::train learns discrete actions)"
         );
     }
     let shape = cfg.policy.shape(env);
@@ -146,6 +152,108 @@ pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
         curve,
         train_accuracy,
     })
+}
+
+/// A cloned Gaussian policy and its training curve.
+#[derive(Debug, Clone)]
+pub struct BcGaussianResult {
+    /// Network shape.
+    pub shape: GaussianShape,
+    /// Trained parameters: the mean network's, then `log_std`.
+    pub params: Vec<f32>,
+    /// `(step, mean minibatch negative log-likelihood)` every 100 steps.
+    pub curve: Vec<(usize, f64)>,
+    /// Mean squared distance between the policy's mean action and the demonstrated one,
+    /// over all demonstrated steps.
+    pub train_mse: f64,
+}
+
+/// Clones demonstrations of continuous actions into a diagonal Gaussian policy (negative
+/// log-likelihood; `cfg.loss` is for discrete actions and not used). The initial `log_std`
+/// is `cfg.policy.init_log_std` (0 without one); minibatches are drawn as [`train`] draws
+/// them.
+pub fn train_gaussian(demos: &Demos, cfg: &BcConfig) -> Result<BcGaussianResult> {
+    demos.validate()?;
+    cfg.validate()?;
+    let env = demos.env;
+    let Some(shape) = cfg.policy.gaussian_shape(env) else {
+        bail!("{env}: discrete actions; bc::train clones them");
+    };
+    let streams = Streams::new(cfg.seed);
+    let mut params = init::init_policy(&shape.mean_net(), &mut streams.get(Purpose::Init, 0, 0));
+    let ls = cfg.policy.init_log_std.unwrap_or(0.0) as f32;
+    params.extend(std::iter::repeat_n(ls, shape.action_dim));
+    let (d, a_n) = (env.obs_dim(), shape.action_dim);
+    let (obs, acts) = continuous_pairs(demos, d);
+    let n = acts.len() / a_n;
+    let mut adam = Adam::new(cfg.adam, params.len());
+    let (mut curve, mut running) = (Vec::new(), 0.0);
+    let np = params.len();
+    for step in 0..cfg.steps {
+        let mut rng = streams.get(Purpose::Shuffle, step as u64, 0);
+        let batch: Vec<usize> = (0..cfg.batch_size)
+            .map(|_| rng.below(n as u64) as usize)
+            .collect();
+        let g = GaussianGrad::new(&shape, &params);
+        let mut sums = par::chunked_sum(batch.len(), np + 1, |range| {
+            let (mut o, mut a) = (Vec::new(), Vec::new());
+            for &i in &batch[range] {
+                o.extend_from_slice(&obs[i * d..(i + 1) * d]);
+                a.extend_from_slice(&acts[i * a_n..(i + 1) * a_n]);
+            }
+            let chunk = g.chunk(&o);
+            let mut grad = vec![0.0; np + 1];
+            let ones = vec![1.0; chunk.len()];
+            g.log_prob_backward(&chunk, &a, &ones, &mut grad[..np]);
+            grad[np] = g.log_probs(&chunk, &a).iter().sum();
+            grad
+        });
+        // Minimise the mean negative log-likelihood.
+        let inv = -1.0 / batch.len() as f64;
+        sums.iter_mut().for_each(|v| *v *= inv);
+        running += sums[np];
+        adam.step(&mut params, &sums[..np]);
+        if (step + 1) % 100 == 0 || step + 1 == cfg.steps {
+            curve.push((step + 1, running / ((step % 100) + 1) as f64));
+            running = 0.0;
+        }
+    }
+    let train_mse = mean_action_mse(&shape, &params, &obs, &acts);
+    Ok(BcGaussianResult {
+        shape,
+        params,
+        curve,
+        train_mse,
+    })
+}
+
+/// Every (observation, action vector) pair of every episode, both flattened.
+fn continuous_pairs(demos: &Demos, d: usize) -> (Vec<f32>, Vec<f32>) {
+    let mut obs = Vec::with_capacity(demos.steps() * d);
+    let mut acts = Vec::new();
+    for ep in &demos.episodes {
+        obs.extend_from_slice(&ep.obs[..ep.len() * d]);
+        ep.continuous.iter().for_each(|a| acts.extend_from_slice(a));
+    }
+    (obs, acts)
+}
+
+/// Mean over the pairs of `|mean(s) - a|^2`, summed in pair order.
+fn mean_action_mse(shape: &GaussianShape, params: &[f32], obs: &[f32], acts: &[f32]) -> f64 {
+    let (d, a_n) = (shape.obs_dim, shape.action_dim);
+    let mut s = vec![0.0f32; shape.scratch_len()];
+    let n = acts.len() / a_n;
+    let mut total = 0.0;
+    for i in 0..n {
+        let Ok(m) = shape.mean(params, &obs[i * d..(i + 1) * d], &mut s) else {
+            return f64::NAN;
+        };
+        for (mj, aj) in m.iter().zip(&acts[i * a_n..(i + 1) * a_n]) {
+            let e = f64::from(*mj) - f64::from(*aj);
+            total += e * e;
+        }
+    }
+    total / n.max(1) as f64
 }
 
 /// Every (observation, action) pair of every episode: observations flattened, `d` each.
