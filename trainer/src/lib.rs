@@ -38,7 +38,7 @@
 //!   figures as many resumable runs, in process or on Slurm), [`fixtures`] (the golden
 //!   models and expected outputs of `fixtures/`), [`quantize`] (int8 model files calibrated
 //!   on demonstration states, and what quantisation costs).
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 #![deny(missing_docs)]
 
 pub mod adversarial;

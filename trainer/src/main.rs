@@ -3,6 +3,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
+use gairl_trainer::grad::cpu;
 use gairl_trainer::{cli, limits, par};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -13,6 +14,11 @@ struct Cli {
     /// Worker threads (0 = one per core; at most 256). Results do not depend on it.
     #[arg(long, global = true, default_value_t = 0)]
     threads: usize,
+    /// Instruction set of the batched kernels: auto (the widest this CPU runs), portable
+    /// or avx2; overrides the GAIRL_CPU environment variable. Results do not depend on it.
+    /// [default: auto]
+    #[arg(long, global = true, value_name = "PATH", value_parser = ["auto", "portable", "avx2"])]
+    cpu: Option<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -96,7 +102,10 @@ fn main() -> ExitCode {
         .unwrap_or_else(|e| exit_on_parse_error(e));
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let threads = limits::check_count("--threads", cli.threads, limits::MAX_THREADS);
-    let result: Result<()> = threads.and_then(|()| {
+    let cpu = cpu::choose(cli.cpu.as_deref())
+        .map(drop)
+        .map_err(anyhow::Error::msg);
+    let result: Result<()> = threads.and(cpu).and_then(|()| {
         par::with_threads(cli.threads, || match cli.command {
             Command::Quickstart(a) => cli::quickstart(a),
             Command::Expert(a) => cli::expert(a),

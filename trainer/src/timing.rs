@@ -88,6 +88,10 @@ pub struct RunTimes {
     pub logs_s: f64,
     /// The final evaluation.
     pub eval_s: f64,
+    /// The instruction set the batched kernels ran on (`null` in summaries written before
+    /// it was recorded). Both paths give the same bits, so it sits here with the times,
+    /// outside every bit comparison.
+    pub cpu: Option<crate::grad::cpu::CpuPath>,
 }
 
 /// Seconds since the last lap (or the start): one clock read per call.

@@ -19,43 +19,26 @@
 //! Matrices are row-major slices with a leading dimension (`lda` = distance between rows),
 //! so a product can read or write a block of a larger matrix.
 
+use crate::grad::cpu::{self, CpuPath, Kernel};
 use core::ops::{Add, Mul};
 
 /// The element types of the products: `f32` (forward passes, bit-identical to the core's)
 /// and `f64` (tangent and backward passes).
 pub trait Real:
-    Copy + PartialEq + core::fmt::Debug + Add<Output = Self> + Mul<Output = Self> + Send + Sync
+    Copy
+    + PartialEq
+    + core::fmt::Debug
+    + Add<Output = Self>
+    + Mul<Output = Self>
+    + Send
+    + Sync
+    + PackBuffers
 {
     /// `0.0`.
     const ZERO: Self;
 
-    /// `C += A B` for this type's register block (see [`gemm_nn`]).
-    #[allow(clippy::too_many_arguments)]
-    fn gemm_nn<A: Widen<Self>>(
-        m: usize,
-        n: usize,
-        k: usize,
-        a: &[A],
-        lda: usize,
-        b: &[Self],
-        ldb: usize,
-        c: &mut [Self],
-        ldc: usize,
-    );
-
-    /// `C += A^T B` for this type's register block (see [`gemm_tn`]).
-    #[allow(clippy::too_many_arguments)]
-    fn gemm_tn<A: Widen<Self>>(
-        m: usize,
-        n: usize,
-        k: usize,
-        a: &[A],
-        lda: usize,
-        b: &[Self],
-        ldb: usize,
-        c: &mut [Self],
-        ldc: usize,
-    );
+    /// Runs `p` with this type's register blocks for the path `on` (see [`gemm_nn`]).
+    fn product<A: Widen<Self>>(on: CpuPath, p: Product<'_, A, Self>);
 }
 
 /// An exact conversion into `T` (`f32 -> f32`, `f32 -> f64`, `f64 -> f64`): the left
@@ -94,7 +77,15 @@ impl Widen<f64> for f64 {
 // 2 x 8 and 4 x 4 f64 within noise of each other (2 x 8 needs half the broadcasts), 4 x 6
 // spills; the packed broadcasts gained 15-30% in the product benchmarks. Outputs of at most 2
 // columns (the logits) use the narrow paths instead of padding to NR.
+//
+// With AVX2 (16 256-bit registers) a register holds 4 f64 or 8 f32: 4 x 8 f64 is 8 of them,
+// 4 x 16 f32 also 8, and the copies of A fill a whole register (4 and 8 of them). Block
+// sizes only choose which outputs are computed together, so both paths' sums are the same.
 const MR_F64: usize = 2;
+const MR_F64_AVX2: usize = 4;
+const DUP_F64_AVX2: usize = 4;
+const NR_F32_AVX2: usize = 16;
+const DUP_F32_AVX2: usize = 8;
 const MR_F32: usize = 4;
 const NR_F64: usize = 8;
 const DUP_F64: usize = 2;
@@ -106,43 +97,11 @@ const MR_NARROW: usize = 8;
 impl Real for f64 {
     const ZERO: f64 = 0.0;
 
-    fn gemm_nn<A: Widen<f64>>(
-        m: usize,
-        n: usize,
-        k: usize,
-        a: &[A],
-        lda: usize,
-        b: &[f64],
-        ldb: usize,
-        c: &mut [f64],
-        ldc: usize,
-    ) {
-        if n <= NR_NARROW {
-            narrow_nn::<A, f64, MR_NARROW>(m, n, k, a, lda, b, ldb, c, ldc);
-        } else {
-            blocked::<A, f64, MR_F64, NR_F64, { NR_F64 / 2 }, DUP_F64>(
-                false, m, n, k, a, lda, b, ldb, c, ldc,
-            );
-        }
-    }
-
-    fn gemm_tn<A: Widen<f64>>(
-        m: usize,
-        n: usize,
-        k: usize,
-        a: &[A],
-        lda: usize,
-        b: &[f64],
-        ldb: usize,
-        c: &mut [f64],
-        ldc: usize,
-    ) {
-        if n <= NR_NARROW {
-            narrow_tn::<A, f64, MR_NARROW>(m, n, k, a, lda, b, ldb, c, ldc);
-        } else {
-            blocked::<A, f64, MR_F64, NR_F64, { NR_F64 / 2 }, DUP_F64>(
-                true, m, n, k, a, lda, b, ldb, c, ldc,
-            );
+    #[inline(always)]
+    fn product<A: Widen<f64>>(on: CpuPath, p: Product<'_, A, f64>) {
+        match on {
+            CpuPath::Portable => p.compute::<MR_F64, NR_F64, { NR_F64 / 2 }, DUP_F64>(),
+            CpuPath::Avx2 => p.compute::<MR_F64_AVX2, NR_F64, { NR_F64 / 2 }, DUP_F64_AVX2>(),
         }
     }
 }
@@ -150,44 +109,119 @@ impl Real for f64 {
 impl Real for f32 {
     const ZERO: f32 = 0.0;
 
-    fn gemm_nn<A: Widen<f32>>(
-        m: usize,
-        n: usize,
-        k: usize,
-        a: &[A],
-        lda: usize,
-        b: &[f32],
-        ldb: usize,
-        c: &mut [f32],
-        ldc: usize,
-    ) {
-        if n <= NR_NARROW {
-            narrow_nn::<A, f32, MR_NARROW>(m, n, k, a, lda, b, ldb, c, ldc);
-        } else {
-            blocked::<A, f32, MR_F32, NR_F32, { NR_F32 / 2 }, DUP_F32>(
-                false, m, n, k, a, lda, b, ldb, c, ldc,
-            );
+    #[inline(always)]
+    fn product<A: Widen<f32>>(on: CpuPath, p: Product<'_, A, f32>) {
+        match on {
+            CpuPath::Portable => p.compute::<MR_F32, NR_F32, { NR_F32 / 2 }, DUP_F32>(),
+            CpuPath::Avx2 => p.compute::<MR_F32, NR_F32_AVX2, { NR_F32_AVX2 / 2 }, DUP_F32_AVX2>(),
         }
     }
+}
 
-    fn gemm_tn<A: Widen<f32>>(
-        m: usize,
-        n: usize,
-        k: usize,
-        a: &[A],
-        lda: usize,
-        b: &[f32],
-        ldb: usize,
-        c: &mut [f32],
-        ldc: usize,
-    ) {
-        if n <= NR_NARROW {
-            narrow_tn::<A, f32, MR_NARROW>(m, n, k, a, lda, b, ldb, c, ldc);
-        } else {
-            blocked::<A, f32, MR_F32, NR_F32, { NR_F32 / 2 }, DUP_F32>(
-                true, m, n, k, a, lda, b, ldb, c, ldc,
-            );
+/// One product's operands (see [`gemm_nn`] and [`gemm_tn`]), and the packing buffers of
+/// the wide products: a [`Kernel`] run on the chosen [`CpuPath`].
+#[derive(Debug)]
+pub struct Product<'a, A, T> {
+    transposed_a: bool,
+    m: usize,
+    n: usize,
+    k: usize,
+    a: &'a [A],
+    lda: usize,
+    b: &'a [T],
+    ldb: usize,
+    c: &'a mut [T],
+    ldc: usize,
+    buffers: Option<(&'a mut Vec<T>, &'a mut Vec<T>)>,
+}
+
+impl<A: Widen<T>, T: Real> Product<'_, A, T> {
+    /// The product with `R x C` register blocks (`D` packed copies of each value of `A`),
+    /// or the narrow paths for at most [`NR_NARROW`] columns.
+    #[inline(always)]
+    fn compute<const R: usize, const C: usize, const CH: usize, const D: usize>(self) {
+        let Product {
+            transposed_a,
+            m,
+            n,
+            k,
+            a,
+            lda,
+            b,
+            ldb,
+            c,
+            ldc,
+            buffers,
+        } = self;
+        match (buffers, transposed_a) {
+            (Some((ap, bp)), t) => {
+                blocked::<A, T, R, C, CH, D>(t, m, n, k, a, lda, b, ldb, c, ldc, ap, bp);
+            }
+            (None, false) => narrow_nn::<A, T, MR_NARROW>(m, n, k, a, lda, b, ldb, c, ldc),
+            (None, true) => narrow_tn::<A, T, MR_NARROW>(m, n, k, a, lda, b, ldb, c, ldc),
         }
+    }
+}
+
+impl<A: Widen<T>, T: Real> Kernel for Product<'_, A, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self, on: CpuPath) {
+        T::product(on, self);
+    }
+}
+
+/// `C += A B` (or `A^T B`) on the chosen [`CpuPath`]: the wide products get this thread's
+/// packing buffers, the narrow ones need none.
+#[allow(clippy::too_many_arguments)]
+fn product<A: Widen<T>, T: Real>(
+    transposed_a: bool,
+    m: usize,
+    n: usize,
+    k: usize,
+    a: &[A],
+    lda: usize,
+    b: &[T],
+    ldb: usize,
+    c: &mut [T],
+    ldc: usize,
+) {
+    if m == 0 || n == 0 || k == 0 {
+        return;
+    }
+    if n <= NR_NARROW {
+        let p = Product {
+            transposed_a,
+            m,
+            n,
+            k,
+            a,
+            lda,
+            b,
+            ldb,
+            c,
+            ldc,
+            buffers: None,
+        };
+        cpu::run(p);
+    } else {
+        T::with_buffers(|ap, bp| {
+            let p = Product {
+                transposed_a,
+                m,
+                n,
+                k,
+                a,
+                lda,
+                b,
+                ldb,
+                c,
+                ldc,
+                buffers: Some((ap, bp)),
+            };
+            cpu::run(p);
+        });
     }
 }
 
@@ -209,7 +243,7 @@ pub fn gemm_nn<A: Widen<T>, T: Real>(
     c: &mut [T],
     ldc: usize,
 ) {
-    T::gemm_nn(m, n, k, a, lda, b, ldb, c, ldc);
+    product(false, m, n, k, a, lda, b, ldb, c, ldc);
 }
 
 /// `C += A^T B`: `A` is `k x m` (row `p` at `a[p * lda..]`), so `C[i][j] += sum_p A[p][i]
@@ -230,7 +264,7 @@ pub fn gemm_tn<A: Widen<T>, T: Real>(
     c: &mut [T],
     ldc: usize,
 ) {
-    T::gemm_tn(m, n, k, a, lda, b, ldb, c, ldc);
+    product(true, m, n, k, a, lda, b, ldb, c, ldc);
 }
 
 /// The `R x C` register block: `acc[r][c] += a[p][r] * b[p][c]` for `p` ascending, with
@@ -294,6 +328,7 @@ impl PackBuffers for f32 {
 }
 
 /// `v` with at least `len` values (contents unspecified: the caller overwrites them).
+#[inline(always)]
 fn sized<T: Real>(v: &mut Vec<T>, len: usize) -> &mut [T] {
     if v.len() < len {
         v.resize(len, T::ZERO);
@@ -306,9 +341,10 @@ fn sized<T: Real>(v: &mut Vec<T>, len: usize) -> &mut [T] {
 /// one [`micro`] call per block of outputs. Padding only ever feeds outputs that are not
 /// stored, so every stored output sees exactly its own `k` products in order.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn blocked<
     A: Widen<T>,
-    T: Real + PackBuffers,
+    T: Real,
     const R: usize,
     const C: usize,
     const CH: usize,
@@ -324,62 +360,59 @@ fn blocked<
     ldb: usize,
     c: &mut [T],
     ldc: usize,
+    ap: &mut Vec<T>,
+    bp: &mut Vec<T>,
 ) {
-    if m == 0 || n == 0 || k == 0 {
-        return;
-    }
-    T::with_buffers(|ap, bp| {
-        let mb = m.div_ceil(R);
-        let rd = R * D;
-        let ap = sized(ap, mb * k * rd);
-        if transposed_a {
-            // A is k x m: row p holds R consecutive values of each block.
-            for p in 0..k {
-                let row = &a[p * lda..p * lda + m];
-                for ib in 0..mb {
-                    let dst = &mut ap[(ib * k + p) * rd..(ib * k + p + 1) * rd];
-                    let vals = &row[ib * R..m.min(ib * R + R)];
-                    for (r, d) in dst.chunks_exact_mut(D).enumerate() {
-                        let v = vals.get(r).map_or(T::ZERO, |&v| v.widen());
-                        d.fill(v);
-                    }
-                }
-            }
-        } else {
+    let mb = m.div_ceil(R);
+    let rd = R * D;
+    let ap = sized(ap, mb * k * rd);
+    if transposed_a {
+        // A is k x m: row p holds R consecutive values of each block.
+        for p in 0..k {
+            let row = &a[p * lda..p * lda + m];
             for ib in 0..mb {
-                let block = &mut ap[ib * k * rd..(ib + 1) * k * rd];
-                for r in 0..R {
-                    let i = ib * R + r;
-                    if i < m {
-                        let row = &a[i * lda..i * lda + k];
-                        for (dst, &v) in block.chunks_exact_mut(rd).zip(row) {
-                            let v = v.widen();
-                            for d in &mut dst[r * D..r * D + D] {
-                                *d = v;
-                            }
+                let dst = &mut ap[(ib * k + p) * rd..(ib * k + p + 1) * rd];
+                let vals = &row[ib * R..m.min(ib * R + R)];
+                for (r, d) in dst.chunks_exact_mut(D).enumerate() {
+                    let v = vals.get(r).map_or(T::ZERO, |&v| v.widen());
+                    d.fill(v);
+                }
+            }
+        }
+    } else {
+        for ib in 0..mb {
+            let block = &mut ap[ib * k * rd..(ib + 1) * k * rd];
+            for r in 0..R {
+                let i = ib * R + r;
+                if i < m {
+                    let row = &a[i * lda..i * lda + k];
+                    for (dst, &v) in block.chunks_exact_mut(rd).zip(row) {
+                        let v = v.widen();
+                        for d in &mut dst[r * D..r * D + D] {
+                            *d = v;
                         }
-                    } else {
-                        for dst in block.chunks_exact_mut(rd) {
-                            for d in &mut dst[r * D..r * D + D] {
-                                *d = T::ZERO;
-                            }
+                    }
+                } else {
+                    for dst in block.chunks_exact_mut(rd) {
+                        for d in &mut dst[r * D..r * D + D] {
+                            *d = T::ZERO;
                         }
                     }
                 }
             }
         }
-        let ap = &ap[..];
-        let mut j0 = 0;
-        while j0 < n {
-            let w = C.min(n - j0);
-            if w <= CH {
-                panel::<T, R, CH, D>(j0, w, m, k, ap, bp, b, ldb, c, ldc);
-            } else {
-                panel::<T, R, C, D>(j0, w, m, k, ap, bp, b, ldb, c, ldc);
-            }
-            j0 += C;
+    }
+    let ap = &ap[..];
+    let mut j0 = 0;
+    while j0 < n {
+        let w = C.min(n - j0);
+        if w <= CH {
+            panel::<T, R, CH, D>(j0, w, m, k, ap, bp, b, ldb, c, ldc);
+        } else {
+            panel::<T, R, C, D>(j0, w, m, k, ap, bp, b, ldb, c, ldc);
         }
-    });
+        j0 += C;
+    }
 }
 
 /// The outputs in columns `j0..j0 + w` (`w <= C`): packs that panel of `B`, then one
@@ -451,6 +484,7 @@ fn panel<T: Real, const R: usize, const C: usize, const D: usize>(
 /// once or twice, so packing would cost as much as the products): blocks of `R` rows, the
 /// two columns of a row in one vector.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn narrow_nn<A: Widen<T>, T: Real, const R: usize>(
     m: usize,
     n: usize,
@@ -517,6 +551,7 @@ fn narrow_nn_block<A: Widen<T>, T: Real, const R: usize>(
 /// vectorised across `R` consecutive output rows (which are consecutive values of each row
 /// of `A`), without packing.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn narrow_tn<A: Widen<T>, T: Real, const R: usize>(
     m: usize,
     n: usize,
@@ -630,6 +665,82 @@ mod tests {
         (0..n)
             .map(|i| libm::sin(i as f64 * 0.917 + seed) * libm::exp(libm::cos(i as f64 * 3.1)))
             .collect()
+    }
+
+    fn bits<T: Real + Into<f64>>(v: &[T]) -> Vec<u64> {
+        v.iter().map(|&x| x.into().to_bits()).collect()
+    }
+
+    /// One product on `path`: `C += A B` (or `A^T B`) onto `c0`, with leading dimensions
+    /// larger than the shapes (blocks of larger matrices).
+    #[allow(clippy::too_many_arguments)]
+    fn on_path<A: Widen<T>, T: Real>(
+        path: CpuPath,
+        tn: bool,
+        (m, n, k): (usize, usize, usize),
+        a: &[A],
+        lda: usize,
+        b: &[T],
+        ldb: usize,
+        c0: &[T],
+        ldc: usize,
+    ) -> Vec<T> {
+        let mut c = c0.to_vec();
+        cpu::with_path(path, || {
+            if tn {
+                gemm_tn(m, n, k, a, lda, b, ldb, &mut c, ldc);
+            } else {
+                gemm_nn(m, n, k, a, lda, b, ldb, &mut c, ldc);
+            }
+        });
+        c
+    }
+
+    /// Random shapes (odd sizes, every remainder of the register blocks, the narrow paths),
+    /// random values over a wide range, in all three type pairings: every path gives the
+    /// naive loop's bits.
+    #[test]
+    fn every_cpu_path_gives_the_naive_loops_bits_on_random_shapes() {
+        use crate::rng::{Purpose, Streams};
+        if !CpuPath::Avx2.available() {
+            println!("note: this CPU lacks AVX2; only the portable path is compared");
+        }
+        let mut r = Streams::new(20).get(Purpose::Other, 2, 0);
+        let mut wide = |len: usize| -> Vec<f64> {
+            (0..len)
+                .map(|_| r.normal() * libm::exp2(r.uniform_range(-20.0, 20.0)))
+                .collect()
+        };
+        for case in 0..300u64 {
+            let mut dims = Streams::new(20).get(Purpose::Other, 3, case);
+            let m = 1 + dims.below(if case % 3 == 0 { 70 } else { 13 }) as usize;
+            let n = 1 + dims.below(if case % 4 == 0 { 70 } else { 21 }) as usize;
+            let k = 1 + dims.below(40) as usize;
+            let tn = case % 2 == 1;
+            let (lda, ldb, ldc) = (if tn { m } else { k } + (case % 3) as usize, n + 1, n + 2);
+            let a64 = wide(if tn { k * lda } else { m * lda });
+            let b64 = wide(k * ldb);
+            let c64 = wide(m * ldc);
+            let a32: Vec<f32> = a64.iter().map(|&v| v as f32).collect();
+            let b32: Vec<f32> = b64.iter().map(|&v| v as f32).collect();
+            let c32: Vec<f32> = c64.iter().map(|&v| v as f32).collect();
+            let shape = (m, n, k);
+            let mut want64 = c64.clone();
+            naive(tn, m, n, k, &a64, lda, &b64, ldb, &mut want64, ldc);
+            let mut want_mixed = c64.clone();
+            naive(tn, m, n, k, &a32, lda, &b64, ldb, &mut want_mixed, ldc);
+            let mut want32 = c32.clone();
+            naive(tn, m, n, k, &a32, lda, &b32, ldb, &mut want32, ldc);
+            for path in CpuPath::ALL.into_iter().filter(|p| p.available()) {
+                let what = format!("{} {m}x{n}x{k} tn={tn}", path.name());
+                let got = on_path(path, tn, shape, &a64, lda, &b64, ldb, &c64, ldc);
+                assert_eq!(bits(&got), bits(&want64), "f64 {what}");
+                let got = on_path(path, tn, shape, &a32, lda, &b64, ldb, &c64, ldc);
+                assert_eq!(bits(&got), bits(&want_mixed), "f32 x f64 {what}");
+                let got = on_path(path, tn, shape, &a32, lda, &b32, ldb, &c32, ldc);
+                assert_eq!(bits(&got), bits(&want32), "f32 {what}");
+            }
+        }
     }
 
     #[test]

@@ -7,11 +7,15 @@
 //!   [`crate::par::chunked_sum`] in a fixed order;
 //! * samples are processed in index order.
 //!
+//! [`cpu`] chooses the instruction set the batched kernels run on (the same bits on each).
 //! [`policy`] is the categorical policy's, [`gaussian`] the diagonal Gaussian policy's (on
 //! the same MLP passes). [`linalg`] holds the batched matrix products in one fixed summation
 //! order and [`init`] the networks' initial parameters. Depends only on the core and
 //! [`crate::par`]/[`crate::rng`].
 
+// The one module with `unsafe`: the calls into the AVX2 builds of the kernels.
+#[allow(unsafe_code)]
+pub mod cpu;
 pub mod disc;
 pub mod gaussian;
 pub mod init;

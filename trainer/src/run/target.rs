@@ -52,6 +52,7 @@ pub fn summary_parts<R>(
         iterations: IterTimes::sum(rows.iter().map(|r| row(r).0)),
         logs_s,
         eval_s,
+        cpu: Some(crate::grad::cpu::chosen()),
     };
     let stop = target.map(|t| TargetStop::new(t, rows.iter().map(|r| row(r).1)));
     (time, stop)
