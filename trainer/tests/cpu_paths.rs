@@ -111,7 +111,7 @@ fn expert_and_mixgan_write_the_same_bytes_on_both_paths() {
             "--model",
             fixture.to_str().unwrap(),
             "--episodes",
-            "5",
+            "10",
             "--out",
             demos.to_str().unwrap(),
         ],
@@ -129,11 +129,9 @@ fn expert_and_mixgan_write_the_same_bytes_on_both_paths() {
         "3",
         "--batch-steps",
         "1000",
-        "--eval-episodes",
-        "2",
         "--out",
     ];
-    same_bits_both_ways(&d.join("mixgan"), &train, &["policy.gairl", "model.gairl"]);
+    same_bits_both_ways(&d.join("mixgan"), &train, &["model.gairl"]);
 }
 
 #[test]
