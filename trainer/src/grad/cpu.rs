@@ -150,7 +150,7 @@ pub fn chosen() -> CpuPath {
     })
 }
 
-/// Runs `f` with this thread's kernels on `path` (others threads keep theirs), then
+/// Runs `f` with this thread's kernels on `path` (other threads keep theirs), then
 /// restores the previous choice. A path the CPU lacks runs portable.
 pub fn with_path<R>(path: CpuPath, f: impl FnOnce() -> R) -> R {
     struct Restore(Option<CpuPath>);

@@ -81,6 +81,7 @@ impl Widen<f64> for f64 {
 // With AVX2 (16 256-bit registers) a register holds 4 f64 or 8 f32: 4 x 8 f64 is 8 of them,
 // 4 x 16 f32 also 8, and the copies of A fill a whole register (4 and 8 of them). Block
 // sizes only choose which outputs are computed together, so both paths' sums are the same.
+// (Only this one AVX2 configuration has been measured; it is not tuned further.)
 const MR_F64: usize = 2;
 const MR_F64_AVX2: usize = 4;
 const DUP_F64_AVX2: usize = 4;
