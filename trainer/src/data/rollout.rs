@@ -12,6 +12,7 @@
 
 use crate::env_source::EnvSource;
 use crate::par;
+use crate::rl::obs_norm::InputMap;
 use crate::rng::{Purpose, Rng32, Streams};
 use gairl_core::env::{Action, Env, EnvId, Environment};
 use gairl_core::gaussian::GaussianShape;
@@ -111,6 +112,18 @@ pub enum Actor<'a> {
         /// The mean action instead of a sample.
         deterministic: bool,
     },
+    /// A policy network that sees its observations through `input` (observation
+    /// normalisation, [`crate::rl::obs_norm`]); the path keeps the raw observations.
+    NormalisedPolicy {
+        /// Network shape.
+        shape: &'a PolicyShape,
+        /// Network parameters.
+        params: &'a [f32],
+        /// The map from raw to normalised observations, frozen for the batch.
+        input: &'a InputMap,
+        /// Most likely action instead of a sample.
+        greedy: bool,
+    },
     /// Uniformly random actions (noise paths for the discriminator).
     Uniform,
 }
@@ -119,11 +132,62 @@ impl Actor<'_> {
     /// Scratch values the actor's forward pass needs.
     fn scratch_len(&self) -> usize {
         match self {
-            Actor::Policy { shape, .. } => shape.scratch_len(),
+            Actor::Policy { shape, .. } | Actor::NormalisedPolicy { shape, .. } => {
+                shape.scratch_len()
+            }
             Actor::Gaussian { shape, .. } => shape.scratch_len(),
             Actor::Uniform => 0,
         }
     }
+
+    /// A categorical actor's network, parameters, input map and greediness.
+    fn categorical(&self) -> Option<Categorical<'_>> {
+        match *self {
+            Actor::Policy {
+                shape,
+                params,
+                greedy,
+            } => Some((shape, params, None, greedy)),
+            Actor::NormalisedPolicy {
+                shape,
+                params,
+                input,
+                greedy,
+            } => Some((shape, params, Some(input), greedy)),
+            Actor::Gaussian { .. } | Actor::Uniform => None,
+        }
+    }
+}
+
+/// What a categorical actor acts with: network, parameters, input map, greediness.
+type Categorical<'a> = (&'a PolicyShape, &'a [f32], Option<&'a InputMap>, bool);
+
+/// A categorical actor's action in `obs`, its probabilities appended to `path_probs`:
+/// one uniform draw from `rng` per step even when greedy, so that streams stay aligned.
+/// `normed` holds the mapped observation when the actor has an input map.
+fn categorical_action(
+    (shape, params, input, greedy): Categorical<'_>,
+    obs: &[f32],
+    (scratch, normed): (&mut [f32], &mut Vec<f32>),
+    rng: &mut Rng32,
+    path_probs: &mut Vec<f32>,
+) -> Result<usize, gairl_core::Error> {
+    let x = match input {
+        Some(map) => {
+            normed.resize(obs.len(), 0.0);
+            map.apply(obs, normed);
+            &normed[..]
+        }
+        None => obs,
+    };
+    let probs = shape.forward(params, x, scratch)?;
+    path_probs.extend_from_slice(probs);
+    let u = rng.uniform_f32();
+    Ok(if greedy {
+        policy::greedy(probs)
+    } else {
+        policy::sample(probs, u)
+    })
 }
 
 /// One continuous action of a Gaussian actor into `action`: `action_dim` normal draws from
@@ -177,6 +241,7 @@ pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng
         terminated: false,
     };
     let mut scratch = vec![0.0; actor.scratch_len()];
+    let mut normed = Vec::new();
     if let Actor::Gaussian {
         shape,
         params,
@@ -187,28 +252,15 @@ pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng
         return path;
     }
     loop {
-        let action = match actor {
-            Actor::Policy {
-                shape,
-                params,
-                greedy,
-            } => {
-                let probs = match shape.forward(params, current, &mut scratch) {
-                    Ok(p) => p,
-                    Err(_) => break,
-                };
-                path.probs.extend_from_slice(probs);
-                // One uniform draw per step even when greedy, so streams stay aligned.
-                let u = rng.uniform_f32();
-                if greedy {
-                    policy::greedy(probs)
-                } else {
-                    policy::sample(probs, u)
-                }
-            }
-            Actor::Uniform if n_actions == 0 => break,
-            Actor::Uniform => rng.below(n_actions as u64) as usize,
-            Actor::Gaussian { .. } => break,
+        let bufs = (&mut scratch[..], &mut normed);
+        let action = match (actor.categorical(), actor) {
+            (Some(c), _) => match categorical_action(c, current, bufs, rng, &mut path.probs) {
+                Ok(a) => a,
+                Err(_) => break,
+            },
+            (None, Actor::Uniform) if n_actions == 0 => break,
+            (None, Actor::Uniform) => rng.below(n_actions as u64) as usize,
+            (None, _) => break,
         };
         let Ok(step) = env.step(Action::Discrete(action), current) else {
             break;
@@ -304,27 +356,14 @@ pub fn run_episode_checked(
     check_observation(&current, 0)?;
     path.obs.extend_from_slice(&current);
     let mut scratch = vec![0.0; actor.scratch_len()];
+    let mut normed = Vec::new();
     for t in 0..limits.max_steps {
-        let action = match actor {
-            Actor::Policy {
-                shape,
-                params,
-                greedy,
-            } => {
-                let probs = shape
-                    .forward(params, &current, &mut scratch)
-                    .map_err(|e| format!("policy at step {t}: {e}"))?;
-                path.probs.extend_from_slice(probs);
-                // One uniform draw per step even when greedy, as in `run_episode_on`.
-                let u = rng.uniform_f32();
-                if greedy {
-                    policy::greedy(probs)
-                } else {
-                    policy::sample(probs, u)
-                }
-            }
-            Actor::Uniform => rng.below(limits.n_actions as u64) as usize,
-            Actor::Gaussian { .. } => {
+        let bufs = (&mut scratch[..], &mut normed);
+        let action = match (actor.categorical(), actor) {
+            (Some(c), _) => categorical_action(c, &current, bufs, rng, &mut path.probs)
+                .map_err(|e| format!("policy at step {t}: {e}"))?,
+            (None, Actor::Uniform) => rng.below(limits.n_actions as u64) as usize,
+            (None, _) => {
                 return Err("a Gaussian (continuous-action) policy cannot act in a user environment with discrete actions".into());
             }
         };

@@ -185,6 +185,7 @@ fn train_one(
                 eval_episodes: c.eval_episodes,
                 keep: Keep::Last,
                 target: None,
+                obs_norm: false,
             };
             Ok(expert::run_in(dir, env, &e, false, None)?.eval)
         }

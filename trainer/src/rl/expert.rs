@@ -67,6 +67,11 @@ pub struct ExpertConfig {
     /// every iteration); see [`run::target`].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target: Option<f64>,
+    /// Let the policy see its observations normalised by their running mean and
+    /// variance ([`crate::rl::obs_norm`]; categorical policies only). The written policy
+    /// is still the runtime's plain MLP: the normalisation is folded into its first layer.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub obs_norm: bool,
 }
 
 /// Which iterate an expert run keeps.
@@ -91,6 +96,7 @@ impl Default for ExpertConfig {
             eval_episodes: 20,
             keep: Keep::BestBatch,
             target: None,
+            obs_norm: false,
         }
     }
 }
@@ -170,6 +176,11 @@ impl ExpertConfig {
             }
         }
         self.policy.validate().map_err(anyhow::Error::msg)?;
+        if self.obs_norm && env.action_dim().is_some() {
+            bail!(
+                "obs_norm is for categorical policies; {env} has continuous actions (its policy file has no input scaling)"
+            );
+        }
         run::target::validate(self.target).map_err(anyhow::Error::msg)?;
         limits::check_count(
             "eval_episodes",
@@ -284,7 +295,8 @@ pub struct ExpertState {
     pub learner: PolicyLearner,
     /// Log rows so far.
     pub log: Vec<ExpertLogRow>,
-    /// The best iterate so far: (batch mean return, iteration, parameters).
+    /// The best iterate so far: (batch mean return, iteration, parameters as written, i.e.
+    /// with the observation normalisation of its batch folded in, if any).
     pub best: Option<(f64, u64, Vec<f32>)>,
 }
 
@@ -299,6 +311,7 @@ impl ExpertState {
     ) -> Result<(), String> {
         run::check_progress(iteration, config.iterations, self.log.len())?;
         self.learner.check(env, &config.policy)?;
+        self.learner.check_obs_norm(config.obs_norm)?;
         match &self.best {
             Some((_, it, p)) if *it >= iteration || p.len() != self.learner.params.len() => {
                 Err(format!(
@@ -495,11 +508,15 @@ struct Expert<'a> {
 }
 
 impl Expert<'_> {
-    /// The policy kept (the last iterate or the best batch's) and its iteration.
-    fn kept<'s>(&self, state: &'s ExpertState) -> (&'s [f32], u64) {
+    /// The policy kept (the last iterate or the best batch's) as written (any observation
+    /// normalisation folded in) and its iteration.
+    fn kept(&self, state: &ExpertState) -> (Vec<f32>, u64) {
         match (&self.config.keep, &state.best) {
-            (Keep::BestBatch, Some((_, it, best))) => (best, *it),
-            _ => (&state.learner.params, state.log.len() as u64),
+            (Keep::BestBatch, Some((_, it, best))) => (best.clone(), *it),
+            _ => {
+                let l = &state.learner;
+                (l.exported(&l.params), state.log.len() as u64)
+            }
         }
     }
 
@@ -507,6 +524,7 @@ impl Expert<'_> {
     fn finish(&self, state: &ExpertState, train_time_s: f64, logs_s: f64) -> Result<ExpertSummary> {
         let (config, out, env) = (self.config, self.out, self.env);
         let (params, kept_iteration) = self.kept(state);
+        let params = &params[..];
         let shape = state.learner.shape;
         // Iterations run: the configured count, unless the target stopped the run early.
         let iterations = state.log.len() as u64;
@@ -528,6 +546,9 @@ impl Expert<'_> {
                 let mean = eval::evaluate_gaussian(env, g, params, n, seed, true)?;
                 (sampled, Some(mean))
             }
+            // The file's plain MLP on raw observations is evaluated, as the runtime runs it;
+            // with normalisation it differs from the trained function only by rounding
+            // (see `InputMap::fold`).
             None => {
                 model::save_policy(&out.join("policy.gairl"), env, shape, params, meta)?;
                 let eval = eval::evaluate(
@@ -586,7 +607,8 @@ impl driver::Method for Expert<'_> {
     fn initial_state(&self) -> ExpertState {
         let rng = &mut self.streams.get(Purpose::Init, 0, 0);
         ExpertState {
-            learner: PolicyLearner::new(self.env, self.config.policy, rng),
+            learner: PolicyLearner::new(self.env, self.config.policy, rng)
+                .with_obs_norm(self.config.obs_norm),
             log: Vec::new(),
             best: None,
         }
@@ -596,17 +618,15 @@ impl driver::Method for Expert<'_> {
         let (env, config) = (self.env, self.config);
         let mut laps = Laps::start();
         let l = &mut state.learner;
+        // Frozen for the batch: the statistics change in the update, after the rollouts.
+        let input = l.input_map();
         let actor = match &l.gaussian {
             Some(g) => Actor::Gaussian {
                 shape: g,
                 params: &l.params,
                 deterministic: false,
             },
-            None => Actor::Policy {
-                shape: &l.shape,
-                params: &l.params,
-                greedy: false,
-            },
+            None => l.actor(input.as_ref(), false),
         };
         let batch = BatchSize::MinSteps(config.batch_steps);
         let paths = rollout::collect_in(env, actor, &self.streams, Purpose::Rollout, it, batch)
@@ -621,7 +641,8 @@ impl driver::Method for Expert<'_> {
         let returns: Vec<f64> = paths.iter().map(Path::true_return).collect();
         let (mean, std, min, max) = eval::stats(&returns);
         if state.best.as_ref().is_none_or(|(m, _, _)| mean >= *m) {
-            state.best = Some((mean, it, l.params.clone()));
+            // The policy that collected this batch, with the map it saw folded in.
+            state.best = Some((mean, it, l.exported(&l.params)));
         }
         let shaping_s = laps.lap();
         let (stats, mut time) = l.update_timed(&paths, &rewards);

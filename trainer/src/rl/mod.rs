@@ -8,6 +8,7 @@
 pub mod adam;
 pub mod baseline;
 pub mod expert;
+pub mod obs_norm;
 pub mod pg;
 pub mod trpo;
 pub mod trpo_gaussian;

@@ -2,10 +2,11 @@
 //! baseline refit. The expert trains it on the true reward, GAIRL and friends on a learned
 //! one.
 
-use crate::data::rollout::Path;
+use crate::data::rollout::{Actor, Path};
 use crate::env_source::EnvSource;
 use crate::grad::init;
 use crate::rl::baseline::{LinearBaseline, discounted_returns, gae, normalise};
+use crate::rl::obs_norm::{InputMap, ObsNorm};
 use crate::rl::trpo::{self, PolicyBatch, TrpoConfig, TrpoStats};
 use crate::rl::trpo_gaussian::{self, GaussianBatch};
 use crate::rl::value::{MlpBaseline, ValueConfig};
@@ -177,6 +178,10 @@ pub struct PolicyLearner {
     /// network and `params` end with its `log_std`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gaussian: Option<GaussianShape>,
+    /// The running statistics of the observations, when the policy sees them normalised
+    /// ([`PolicyLearner::with_obs_norm`]); a checkpoint keeps them with the policy.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obs_norm: Option<ObsNorm>,
 }
 
 impl PolicyLearner {
@@ -202,6 +207,67 @@ impl PolicyLearner {
             baseline: LinearBaseline::default(),
             value_net,
             gaussian,
+            obs_norm: None,
+        }
+    }
+
+    /// This learner with its policy seeing normalised observations (if `on`): rollouts
+    /// through [`PolicyLearner::actor`], updates on the batch mapped as it was collected,
+    /// the statistics updated after each update, and the written policy
+    /// [`PolicyLearner::exported`]. Only for categorical policies (the validations of the
+    /// configs refuse it for a Gaussian one).
+    pub fn with_obs_norm(mut self, on: bool) -> Self {
+        self.obs_norm = on.then(|| ObsNorm::new(self.shape.obs_dim));
+        self
+    }
+
+    /// The map the policy sees its observations through now, if it normalises them.
+    pub fn input_map(&self) -> Option<InputMap> {
+        self.obs_norm.as_ref().map(ObsNorm::input_map)
+    }
+
+    /// The categorical actor of the current policy, seeing observations through `input`
+    /// ([`PolicyLearner::input_map`]).
+    pub fn actor<'a>(&'a self, input: Option<&'a InputMap>, greedy: bool) -> Actor<'a> {
+        let (shape, params) = (&self.shape, &self.params[..]);
+        match input {
+            Some(input) => Actor::NormalisedPolicy {
+                shape,
+                params,
+                input,
+                greedy,
+            },
+            None => Actor::Policy {
+                shape,
+                params,
+                greedy,
+            },
+        }
+    }
+
+    /// The parameters to write as the runtime's plain MLP for `params` of this learner's
+    /// network: the current input map folded into the first layer ([`InputMap::fold`]),
+    /// or `params` as they are without normalisation.
+    pub fn exported(&self, params: &[f32]) -> Vec<f32> {
+        match self.input_map() {
+            Some(map) => map.fold(&self.shape, params),
+            None => params.to_vec(),
+        }
+    }
+
+    /// Checks that restored statistics are present exactly when `obs_norm` is set, and fit.
+    pub fn check_obs_norm(&self, obs_norm: bool) -> Result<(), String> {
+        match (&self.obs_norm, obs_norm) {
+            (Some(n), true) => n.check(self.shape.obs_dim),
+            (None, false) => Ok(()),
+            (Some(_), false) => Err(
+                "the checkpoint has observation statistics, the configuration has obs_norm off"
+                    .into(),
+            ),
+            (None, true) => Err(
+                "the checkpoint has no observation statistics, the configuration has obs_norm on"
+                    .into(),
+            ),
         }
     }
 
@@ -243,7 +309,24 @@ impl PolicyLearner {
 
     /// [`PolicyLearner::update`], and the wall time of its parts (advantages, the TRPO
     /// step's parts, the baseline fit); the same bits.
+    ///
+    /// With observation normalisation, the update (advantages, TRPO step, baseline fit)
+    /// sees the batch's observations through the map it was collected with, and the
+    /// statistics then take in the batch's raw observations.
     pub fn update_timed(&mut self, paths: &[Path], rewards: &[Vec<f64>]) -> (TrpoStats, IterTimes) {
+        let Some(map) = self.input_map() else {
+            return self.update_on(paths, rewards);
+        };
+        let mapped: Vec<Path> = paths.iter().map(|p| map.path(p)).collect();
+        let out = self.update_on(&mapped, rewards);
+        if let Some(norm) = &mut self.obs_norm {
+            norm.observe(paths);
+        }
+        out
+    }
+
+    /// [`PolicyLearner::update_timed`] on `paths` as the policy sees them.
+    fn update_on(&mut self, paths: &[Path], rewards: &[Vec<f64>]) -> (TrpoStats, IterTimes) {
         let mut laps = Laps::start();
         let d = self.shape.obs_dim;
         let c = &self.config;
