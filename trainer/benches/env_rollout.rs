@@ -157,8 +157,9 @@ mod before {
         };
         let mut scratch = match actor {
             Actor::Policy { shape, .. } => vec![0.0; shape.scratch_len()],
-            // The pre-trait code had no Gaussian head; the bench times discrete tasks only.
-            Actor::Uniform | Actor::Gaussian { .. } => Vec::new(),
+            // The pre-trait code had no Gaussian head and no input normalisation; the bench
+            // times plain discrete policies only.
+            Actor::Uniform | Actor::Gaussian { .. } | Actor::NormalisedPolicy { .. } => Vec::new(),
         };
         loop {
             let action = match actor {
@@ -180,7 +181,7 @@ mod before {
                     }
                 }
                 Actor::Uniform => rng.below(n_actions as u64) as usize,
-                Actor::Gaussian { .. } => break,
+                Actor::Gaussian { .. } | Actor::NormalisedPolicy { .. } => break,
             };
             let Ok(step) = env.step(action, current) else {
                 break;

@@ -1,5 +1,6 @@
 //! The expert end to end: it solves CartPole, its results do not depend on the thread count,
-//! and an interrupted run resumed from its checkpoint ends with the same bytes.
+//! and an interrupted run resumed from its checkpoint ends with the same bytes (also with
+//! observation normalisation).
 
 use gairl_trainer::par;
 use gairl_trainer::rl::expert::{self, ExpertConfig};
@@ -134,4 +135,76 @@ fn mlp_baseline_is_used_deterministic_and_resumable() {
     for d in [one, two, parts, linear] {
         std::fs::remove_dir_all(d).unwrap();
     }
+}
+
+/// With observation normalisation the run is the same bits on one and two threads and
+/// when interrupted and resumed (the checkpoint keeps the statistics), the statistics have
+/// taken in every step the policy acted in, and the written policy is a plain MLP that
+/// differs from the unnormalised run's. Without it, nothing new is written to the config.
+#[test]
+fn obs_norm_is_deterministic_resumable_and_checkpointed() {
+    // The last iterate: its written policy folds in the statistics of every batch.
+    let c = ExpertConfig {
+        obs_norm: true,
+        keep: expert::Keep::Last,
+        ..small()
+    };
+    assert!(!toml::to_string(&small()).unwrap().contains("obs_norm"));
+    assert!(toml::to_string(&c).unwrap().contains("obs_norm = true"));
+    let (one, two, parts, plain) = (tmp("n1"), tmp("n2"), tmp("nparts"), tmp("nplain"));
+    par::with_threads(1, || expert::run(&one, &c, false)).unwrap();
+    par::with_threads(2, || expert::run(&two, &c, false)).unwrap();
+    assert!(expert::run_until(&parts, &c, false, Some(2)).is_err());
+    let off = ExpertConfig {
+        obs_norm: false,
+        ..c.clone()
+    };
+    assert!(
+        expert::run(&parts, &off, true).is_err(),
+        "resuming with obs_norm off must be refused"
+    );
+    expert::run(&parts, &c, true).unwrap();
+    expert::run(&plain, &small(), false).unwrap();
+    let model = |d: &PathBuf| std::fs::read(d.join("policy.gairl")).unwrap();
+    assert!(model(&one) == model(&two), "1 and 2 threads differ");
+    assert!(model(&one) == model(&parts), "resumed run differs");
+    assert!(
+        model(&one) != model(&plain),
+        "normalisation changed nothing"
+    );
+    let state = |d: &PathBuf| {
+        let cp: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(d.join("checkpoint.json")).unwrap()).unwrap();
+        cp["state"].clone()
+    };
+    let norm = state(&one)["learner"]["obs_norm"].clone();
+    assert_eq!(norm, state(&parts)["learner"]["obs_norm"]);
+    assert_eq!(norm, state(&two)["learner"]["obs_norm"]);
+    assert_eq!(state(&one)["best"], state(&parts)["best"]);
+    let steps: u64 = state(&one)["log"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["steps"].as_u64().unwrap())
+        .sum();
+    assert_eq!(norm["count"].as_u64(), Some(steps), "{norm}");
+    assert!(state(&plain)["learner"].get("obs_norm").is_none());
+    for d in [one, two, parts, plain] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// A Gaussian policy's file has no input scaling: obs_norm is refused there, with why.
+#[test]
+fn obs_norm_is_refused_for_a_gaussian_policy() {
+    use gairl_core::env::EnvId;
+    let c = ExpertConfig {
+        obs_norm: true,
+        ..ExpertConfig::for_env(EnvId::PendulumV1)
+    };
+    let err = c.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("obs_norm") && err.contains("continuous"),
+        "{err}"
+    );
 }

@@ -166,3 +166,46 @@ fn training_is_deterministic_across_threads_and_resumable() {
         std::fs::remove_dir_all(p).unwrap();
     }
 }
+
+/// `obs_norm` in an adversarial run: the same bits on one and two threads and resumed, a
+/// policy other than the plain run's, statistics in the checkpoint, and the summary's
+/// evaluation is the written file's policy (the normalisation folded into it) evaluated.
+#[test]
+fn obs_norm_training_is_deterministic_resumable_and_written_folded() {
+    let d = expert_demos();
+    let c = TrainConfig {
+        obs_norm: true,
+        ..small(Algo::Gairl)
+    };
+    let (a, b, r, plain) = (tmp("na"), tmp("nb"), tmp("nr"), tmp("nplain"));
+    let s = par::with_threads(1, || adversarial::run(&a, &c, &d, false)).unwrap();
+    par::with_threads(2, || adversarial::run(&b, &c, &d, false)).unwrap();
+    assert!(adversarial::run_until(&r, &c, &d, false, Some(2)).is_err());
+    adversarial::run(&r, &c, &d, true).unwrap();
+    adversarial::run(&plain, &small(Algo::Gairl), &d, false).unwrap();
+    let bytes = |p: &Path| std::fs::read(p.join("model.gairl")).unwrap();
+    assert!(bytes(&a) == bytes(&b), "1 and 2 threads differ");
+    assert!(bytes(&a) == bytes(&r), "the resumed run ended differently");
+    assert!(bytes(&a) != bytes(&plain), "normalisation changed nothing");
+    let norm = state(&a)
+        .state
+        .policy
+        .obs_norm
+        .expect("statistics checkpointed");
+    assert_eq!(Some(norm), state(&r).state.policy.obs_norm);
+    assert!(state(&plain).state.policy.obs_norm.is_none());
+    let (_, p) = model::load_policy(&a.join("model.gairl"), Some(EnvId::CartPoleV0)).unwrap();
+    let e = gairl_trainer::data::eval::evaluate(
+        EnvId::CartPoleV0,
+        &p.shape,
+        &p.weights,
+        c.eval_episodes,
+        c.seed,
+        false,
+    )
+    .unwrap();
+    assert_eq!(e.returns, s.eval.returns);
+    for p in [a, b, r, plain] {
+        std::fs::remove_dir_all(p).unwrap();
+    }
+}

@@ -98,6 +98,11 @@ pub struct TrainConfig {
     /// every iteration); see [`crate::run::target`].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target: Option<f64>,
+    /// Let the policy see its observations normalised by their running mean and variance
+    /// ([`crate::rl::obs_norm`]); the discriminator and the reward see them raw. The
+    /// written policy is still a plain MLP (the normalisation folded into its first layer).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub obs_norm: bool,
 }
 
 impl Default for TrainConfig {
@@ -125,6 +130,7 @@ impl Default for TrainConfig {
             policy: PolicyConfig::default(),
             eval_episodes: 20,
             target: None,
+            obs_norm: false,
         }
     }
 }

@@ -6,7 +6,7 @@ use super::{RewardLearner, TrainConfig, TrainLogRow, path_windows, score_paths, 
 use crate::adversarial::schedule::RewardDist;
 use crate::data::demos::Demos;
 use crate::data::eval::{self, EvalResult};
-use crate::data::rollout::{self, Actor, BatchSize, Path};
+use crate::data::rollout::{self, BatchSize, Path};
 use crate::env_source::EnvSource;
 use crate::formats::fsio;
 use crate::formats::model;
@@ -52,6 +52,7 @@ impl TrainState {
             ..config.policy
         };
         self.policy.check(env, &policy)?;
+        self.policy.check_obs_norm(config.obs_norm)?;
         let r = &self.reward;
         if r.shape != config.reward_shape(env) {
             return Err("reward model shape differs from the configuration".into());
@@ -204,11 +205,14 @@ impl<'a> Adversarial<'a> {
         let (config, out, env) = (self.config, self.out, self.env);
         // Iterations run: the configured count, unless the target stopped the run early.
         let iterations = state.log.len() as u64;
+        // A plain MLP: any observation normalisation folded into its first layer. The file's
+        // policy on raw observations is evaluated, as the runtime runs it.
+        let weights = state.policy.exported(&state.policy.params);
         let spec = model::ModelSpec {
             env: env.model_env(),
             policy: Some(model::PolicySpec {
                 shape: state.policy.shape,
-                weights: state.policy.params.clone(),
+                weights: weights.clone(),
             }),
             reward: Some(model::RewardSpec {
                 shape: state.reward.shape,
@@ -218,7 +222,7 @@ impl<'a> Adversarial<'a> {
         };
         model::save(&out.join("model.gairl"), &spec)?;
         let t0 = std::time::Instant::now();
-        let (shape, params) = (&state.policy.shape, &state.policy.params);
+        let (shape, params) = (&state.policy.shape, &weights);
         let eval = eval::evaluate(env, shape, params, config.eval_episodes, config.seed, false)
             .with_context(|| format!("{}/model.gairl", out.display()))?;
         let (time, target) = target::summary_parts(
@@ -280,7 +284,8 @@ impl driver::Method for Adversarial<'_> {
         };
         let shape = config.reward_shape(env);
         TrainState {
-            policy: PolicyLearner::new(env, policy, &mut self.streams.get(Purpose::Init, 0, 0)),
+            policy: PolicyLearner::new(env, policy, &mut self.streams.get(Purpose::Init, 0, 0))
+                .with_obs_norm(config.obs_norm),
             reward: RewardLearner::new(shape, config.disc_adam, &self.streams),
             demo_indices: self.demo_indices.clone(),
             demos_fingerprint: Some(self.fingerprint.clone()),
@@ -312,11 +317,9 @@ impl driver::Method for Adversarial<'_> {
     fn step(&self, state: &mut TrainState, it: u64, clock: &driver::Clock) -> Result<f64> {
         let (config, env, out) = (self.config, self.env, self.out);
         let mut laps = Laps::start();
-        let actor = Actor::Policy {
-            shape: &state.policy.shape,
-            params: &state.policy.params,
-            greedy: false,
-        };
+        // Frozen for the batch: the statistics change in the policy update.
+        let input = state.policy.input_map();
+        let actor = state.policy.actor(input.as_ref(), false);
         let batch = BatchSize::MinSteps(config.batch_steps);
         let paths = rollout::collect_in(env, actor, &self.streams, Purpose::Rollout, it, batch)
             .map_err(|e| anyhow::anyhow!("iteration {it}: {e}"))?;

@@ -47,16 +47,10 @@ pub struct ExpertArgs {
     /// Episodes of the final evaluation (at most 1000000).
     #[arg(long)]
     pub eval_episodes: Option<usize>,
-    /// Normalise the policy's observations by their running mean and variance (updated
-    /// after each batch; folded into the written policy's first layer). `--obs-norm` alone
-    /// is `--obs-norm true`.
-    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
-    pub obs_norm: Option<bool>,
 }
 
 flag_fields!(ExpertArgs => ExpertConfig {
     eval_episodes => eval_episodes,
-    obs_norm => obs_norm,
 } + run: RunFlags);
 
 impl ExpertArgs {

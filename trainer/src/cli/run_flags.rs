@@ -1,5 +1,6 @@
 //! The flags `gairl expert` and `gairl train` share: a TRPO run's environment, seed and
-//! budget, its policy's baseline and entropy bonus, and where it reads and writes.
+//! budget, its policy's baseline, entropy bonus and observation normalisation, and where it
+//! reads and writes.
 
 use super::flags::flag_fields;
 use crate::adversarial::TrainConfig;
@@ -46,6 +47,11 @@ pub struct RunFlags {
     /// is 5).
     #[arg(long)]
     pub fvp_subsample: Option<usize>,
+    /// Normalise the policy's observations by their running mean and variance, updated
+    /// after each batch (the discriminator and reward see them raw); the written policy is a
+    /// plain MLP with it folded into its first layer. `--obs-norm` alone is `--obs-norm true`.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
+    pub obs_norm: Option<bool>,
     /// TOML file with any of the settings (flags override it).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -68,4 +74,5 @@ flag_fields!(RunFlags => [ExpertConfig, TrainConfig] {
     max_kl => policy.trpo.max_kl,
     cg_iters => policy.trpo.cg_iters,
     fvp_subsample => policy.trpo.fvp_subsample,
+    obs_norm => obs_norm,
 });

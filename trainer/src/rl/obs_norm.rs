@@ -194,8 +194,9 @@ mod tests {
         }
     }
 
+    /// A path of two-value observations.
     fn path(obs: Vec<f32>) -> Path {
-        let t = obs.len() - 1;
+        let t = obs.len() / 2 - 1;
         Path {
             obs,
             actions: vec![0; t],
@@ -281,8 +282,11 @@ mod tests {
                 .map(|_| (rng.uniform_f64() * 60.0 - 30.0) as f32)
                 .collect();
             map.apply(&x, &mut mapped);
-            let want = s.forward(&params, &mapped, &mut scratch).unwrap().to_vec();
-            let got = s.forward(&folded, &x, &mut scratch).unwrap().to_vec();
+            let want = s
+                .forward(&params[..], &mapped, &mut scratch)
+                .unwrap()
+                .to_vec();
+            let got = s.forward(&folded[..], &x, &mut scratch).unwrap().to_vec();
             for (a, b) in want.iter().zip(&got) {
                 worst = worst.max((a - b).abs());
             }
