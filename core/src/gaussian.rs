@@ -217,13 +217,21 @@ pub fn clip_action(action: &mut [f32], low: &[f32], high: &[f32]) -> Result<(), 
     error::expect_len(action.len(), low.len(), error::input_len)?;
     error::expect_len(action.len(), high.len(), error::input_len)?;
     for ((a, &lo), &hi) in action.iter_mut().zip(low).zip(high) {
-        if *a < lo {
-            *a = lo;
-        } else if *a > hi {
-            *a = hi;
-        }
+        *a = clip_value(*a, lo, hi);
     }
     Ok(())
+}
+
+/// One dimension of [`clip_action`]: `lo` below `lo`, `hi` above `hi`, else `a` (a NaN
+/// stays NaN). The runtime clips with it, value by value, from bounds read in a file.
+pub fn clip_value(a: f32, lo: f32, hi: f32) -> f32 {
+    if a < lo {
+        lo
+    } else if a > hi {
+        hi
+    } else {
+        a
+    }
 }
 
 #[cfg(test)]

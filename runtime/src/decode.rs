@@ -1,4 +1,4 @@
-//! The f32 payload's decoder (versions 1 and 3): postcard's rules, written out for exactly
+//! The f32 payload's decoder (versions 1, 3 and 4): postcard's rules, written out for exactly
 //! the fields of `FORMAT.md`, in file order.
 //!
 //! serde's generic decoder linked one visitor per struct and sequence into every firmware
@@ -8,7 +8,7 @@
 //! serializer and the structs of [`crate::wire`].
 
 use crate::error::DecodeError;
-use crate::wire::{Body, Bytes, EnvWire, MetaWire, PolicyWire, RewardWire};
+use crate::wire::{Body, Bytes, EnvWire, HeadWire, MetaWire, PolicyWire, RewardWire};
 
 /// The unread rest of a payload, and whether what was read is in canonical form.
 pub(crate) struct Reader<'a> {
@@ -104,15 +104,20 @@ impl<'a> Reader<'a> {
         }
     }
 
-    /// The whole payload: the environment field (version 3's descriptor if `v3`, else
-    /// version 1's tag), then the body both versions share.
-    pub(crate) fn payload(&mut self, v3: bool) -> Result<(EnvWire<'a>, Body<'a>), DecodeError> {
-        let env = if v3 {
+    /// The whole payload: the environment field (the descriptor of versions 3 and 4 if
+    /// `descriptor`, else version 1's tag), then the body every version shares, its policy
+    /// with version 4's head if `head` (else categorical).
+    pub(crate) fn payload(
+        &mut self,
+        descriptor: bool,
+        head: bool,
+    ) -> Result<(EnvWire<'a>, Body<'a>), DecodeError> {
+        let env = if descriptor {
             self.env_desc()?
         } else {
             EnvWire::Registered(self.byte()?)
         };
-        Ok((env, self.body()?))
+        Ok((env, self.body(head)?))
     }
 
     /// Version 3's environment field: the variant index (a `u32` varint), then its content.
@@ -126,7 +131,7 @@ impl<'a> Reader<'a> {
     }
 
     /// Everything after the environment field.
-    fn body(&mut self) -> Result<Body<'a>, DecodeError> {
+    fn body(&mut self, head: bool) -> Result<Body<'a>, DecodeError> {
         Ok(Body {
             obs_dim: self.u32()?,
             n_actions: self.u32()?,
@@ -137,7 +142,7 @@ impl<'a> Reader<'a> {
                 iterations: self.u64()?,
             },
             policy: if self.is_some()? {
-                Some(self.policy()?)
+                Some(self.policy(head)?)
             } else {
                 None
             },
@@ -149,12 +154,31 @@ impl<'a> Reader<'a> {
         })
     }
 
-    fn policy(&mut self) -> Result<PolicyWire<'a>, DecodeError> {
+    fn policy(&mut self, head: bool) -> Result<PolicyWire<'a>, DecodeError> {
         Ok(PolicyWire {
             hidden: [self.u32()?, self.u32()?],
             activation: self.byte()?,
+            head: if head {
+                self.head()?
+            } else {
+                HeadWire::Categorical
+            },
             weights: Bytes(self.bytes()?),
         })
+    }
+
+    /// Version 4's head: the variant index (a `u32` varint), then its fields. Another
+    /// index is [`DecodeError::Other`], as postcard reports it.
+    fn head(&mut self) -> Result<HeadWire<'a>, DecodeError> {
+        match self.u32()? {
+            0 => Ok(HeadWire::Categorical),
+            1 => Ok(HeadWire::Gaussian {
+                action_dim: self.u32()?,
+                low: Bytes(self.bytes()?),
+                high: Bytes(self.bytes()?),
+            }),
+            _ => Err(DecodeError::Other),
+        }
     }
 
     fn reward(&mut self) -> Result<RewardWire<'a>, DecodeError> {
@@ -180,7 +204,7 @@ mod tests {
 
     fn ours(payload: &[u8], v3: bool) -> Decoded<'_> {
         let mut r = Reader::new(payload);
-        let (env, body) = r.payload(v3)?;
+        let (env, body) = r.payload(v3, false)?;
         Ok((env, body, r.rest().len()))
     }
 

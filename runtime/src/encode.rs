@@ -9,6 +9,7 @@ use alloc::vec::Vec;
 use core::fmt;
 
 use gairl_core::env::EnvId;
+use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
 use gairl_core::reward::RewardShape;
 
@@ -17,7 +18,9 @@ use crate::error::{LoadError, Section};
 use crate::header::Header;
 use crate::model::Model;
 use crate::schema;
-use crate::wire::{Body, Bytes, EnvWire, MetaWire, Payload, PolicyWire, RewardWire};
+use crate::wire::{
+    Body, BodyV4, Bytes, EnvWire, HeadWire, MetaWire, Payload, PolicyWire, PolicyWireV4, RewardWire,
+};
 
 /// A policy to write: its shape and its parameters in `gairl-core`'s layout.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,6 +29,34 @@ pub struct PolicySpec {
     pub shape: PolicyShape,
     /// [`PolicyShape::param_count`] values.
     pub weights: Vec<f32>,
+}
+
+/// A diagonal Gaussian (continuous-action) policy to write: format version 4.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaussianSpec {
+    /// Sizes, activation, action dimension; `obs_dim` (and, for a registered environment,
+    /// `action_dim`) must be the environment's.
+    pub shape: GaussianShape,
+    /// [`GaussianShape::param_count`] values: the mean network's, then `log_std`.
+    pub weights: Vec<f32>,
+    /// Lower action bounds, one per dimension (a registered environment's exactly).
+    pub low: Vec<f32>,
+    /// Upper action bounds, one per dimension.
+    pub high: Vec<f32>,
+}
+
+impl GaussianSpec {
+    /// A policy for the registered continuous environment `env`, with its action bounds;
+    /// `None` for a discrete environment.
+    pub fn for_env(env: EnvId, shape: GaussianShape, weights: Vec<f32>) -> Option<Self> {
+        let (low, high) = env.action_bounds()?;
+        Some(GaussianSpec {
+            shape,
+            weights,
+            low: low.to_vec(),
+            high: high.to_vec(),
+        })
+    }
 }
 
 /// A reward model to write.
@@ -130,8 +161,10 @@ impl From<ModelEnv<'_>> for ModelEnvSpec {
 pub struct ModelSpec {
     /// The environment.
     pub env: ModelEnvSpec,
-    /// The policy, if any.
+    /// The categorical policy, if any.
     pub policy: Option<PolicySpec>,
+    /// The Gaussian policy, if any (format version 4; not with `policy`).
+    pub gaussian: Option<GaussianSpec>,
     /// The reward model, if any.
     pub reward: Option<RewardSpec>,
     /// Provenance.
@@ -148,6 +181,8 @@ pub enum EncodeError {
     TooLarge(&'static str),
     /// postcard failed to serialise (not expected with a `Vec` output).
     Serialize,
+    /// Both a categorical and a Gaussian policy: a file holds one policy.
+    TwoPolicies,
 }
 
 impl fmt::Display for EncodeError {
@@ -156,6 +191,9 @@ impl fmt::Display for EncodeError {
             EncodeError::Invalid(e) => write!(f, "invalid model: {e}"),
             EncodeError::TooLarge(what) => write!(f, "{what} does not fit in 32 bits"),
             EncodeError::Serialize => f.write_str("serialisation failed"),
+            EncodeError::TwoPolicies => {
+                f.write_str("a model holds one policy, not a categorical and a Gaussian one")
+            }
         }
     }
 }
@@ -189,70 +227,37 @@ fn env_size(what: &'static str, expected: usize, found: usize) -> Result<(), Enc
     }
 }
 
-/// Writes a model file: header, then the postcard payload (`FORMAT.md`); version 1 for the
-/// environments it can name, else version 3.
+/// Writes a model file: header, then the postcard payload (`FORMAT.md`), in the oldest
+/// version that holds the model: version 4 for a Gaussian policy or a continuous
+/// environment, else version 1 for the environments it can name, else version 3.
 pub fn encode(spec: &ModelSpec) -> Result<Vec<u8>, EncodeError> {
     let env = spec.env.as_model_env();
     if let ModelEnv::User { name, .. } = env {
         check_env_name(name)?;
     }
-    // The file keeps one obs_dim and n_actions, the environment's: a shape that disagrees
-    // would otherwise be silently rewritten.
-    if let Some(p) = &spec.policy {
-        env_size("policy obs_dim", env.obs_dim(), p.shape.obs_dim)?;
-        env_size("policy n_actions", env.n_actions(), p.shape.n_actions)?;
-    }
-    if let Some(r) = &spec.reward {
-        env_size("reward obs_dim", env.obs_dim(), r.shape.disc.obs_dim)?;
-        if r.shape.disc.outputs != 1 {
-            return Err(LoadError::Shape {
-                section: Section::Reward,
-                error: gairl_core::Error::BadShape("reward options must have one output"),
-            }
-            .into());
-        }
-    }
+    check_sizes(spec, env)?;
     let policy_bytes = spec.policy.as_ref().map(|p| le_bytes(&p.weights));
     let reward_bytes = spec.reward.as_ref().map(|r| le_bytes(&r.weights));
     let policy = match (&spec.policy, &policy_bytes) {
         (Some(p), Some(bytes)) => Some(PolicyWire {
-            hidden: [
-                u32_of(p.shape.hidden[0], "policy hidden[0]")?,
-                u32_of(p.shape.hidden[1], "policy hidden[1]")?,
-            ],
+            hidden: hidden(p.shape.hidden)?,
             activation: p.shape.activation.tag(),
+            head: HeadWire::Categorical,
             weights: Bytes(bytes),
         }),
         _ => None,
     };
     let reward = match (&spec.reward, &reward_bytes) {
-        (Some(r), Some(bytes)) => {
-            let d = &r.shape.disc;
-            Some(RewardWire {
-                window: u32_of(d.window, "reward window")?,
-                filters: [
-                    u32_of(d.filters[0], "reward filters[0]")?,
-                    u32_of(d.filters[1], "reward filters[1]")?,
-                ],
-                conv_activation: d.conv_activation.tag(),
-                hidden: u32_of(d.hidden, "reward hidden")?,
-                options: u32_of(r.shape.options, "reward options")?,
-                combine: r.shape.combine.tag(),
-                form: r.shape.form.tag(),
-                weights: Bytes(bytes),
-            })
-        }
+        (Some(r), Some(bytes)) => Some(reward_wire(r, bytes)?),
         _ => None,
     };
+    if spec.gaussian.is_some() || env.is_continuous() {
+        return encode_v4(spec, env, policy, reward);
+    }
     let payload = Body {
         obs_dim: u32_of(env.obs_dim(), "obs_dim")?,
         n_actions: u32_of(env.n_actions(), "n_actions")?,
-        meta: MetaWire {
-            algorithm: &spec.meta.algorithm,
-            trainer_version: &spec.meta.trainer_version,
-            seed: spec.meta.seed,
-            iterations: spec.meta.iterations,
-        },
+        meta: meta_wire(&spec.meta),
         policy,
         reward,
     };
@@ -273,18 +278,130 @@ pub fn encode(spec: &ModelSpec) -> Result<Vec<u8>, EncodeError> {
             schema::SCHEMA_V3_HASH,
         ),
     };
-    let header = Header::for_payload_as(&body, version, hash)
+    framed(&body, version, hash)
+}
+
+/// The sizes the file keeps once (the environment's `obs_dim` and `n_actions`) against
+/// each network's: a shape that disagrees would otherwise be silently rewritten.
+fn check_sizes(spec: &ModelSpec, env: ModelEnv<'_>) -> Result<(), EncodeError> {
+    if spec.policy.is_some() && spec.gaussian.is_some() {
+        return Err(EncodeError::TwoPolicies);
+    }
+    if let Some(p) = &spec.policy {
+        env_size("policy obs_dim", env.obs_dim(), p.shape.obs_dim)?;
+        env_size("policy n_actions", env.n_actions(), p.shape.n_actions)?;
+    }
+    if let Some(g) = &spec.gaussian {
+        env_size("policy obs_dim", env.obs_dim(), g.shape.obs_dim)?;
+    }
+    if let Some(r) = &spec.reward {
+        env_size("reward obs_dim", env.obs_dim(), r.shape.disc.obs_dim)?;
+        if r.shape.disc.outputs != 1 {
+            return Err(LoadError::Shape {
+                section: Section::Reward,
+                error: gairl_core::Error::BadShape("reward options must have one output"),
+            }
+            .into());
+        }
+    }
+    Ok(())
+}
+
+/// Version 4: version 3's descriptor (any registered tag), the policy with its head.
+fn encode_v4(
+    spec: &ModelSpec,
+    env: ModelEnv<'_>,
+    categorical: Option<PolicyWire<'_>>,
+    reward: Option<RewardWire<'_>>,
+) -> Result<Vec<u8>, EncodeError> {
+    let gaussian_bytes = spec
+        .gaussian
+        .as_ref()
+        .map(|g| [le_bytes(&g.weights), le_bytes(&g.low), le_bytes(&g.high)]);
+    let policy = match (&spec.gaussian, &gaussian_bytes, categorical) {
+        (Some(g), Some([weights, low, high]), _) => Some(PolicyWireV4 {
+            hidden: hidden(g.shape.hidden)?,
+            activation: g.shape.activation.tag(),
+            head: HeadWire::Gaussian {
+                action_dim: u32_of(g.shape.action_dim, "policy action_dim")?,
+                low: Bytes(low),
+                high: Bytes(high),
+            },
+            weights: Bytes(weights),
+        }),
+        (_, _, Some(p)) => Some(PolicyWireV4 {
+            hidden: p.hidden,
+            activation: p.activation,
+            head: HeadWire::Categorical,
+            weights: p.weights,
+        }),
+        _ => None,
+    };
+    let body = BodyV4 {
+        obs_dim: u32_of(env.obs_dim(), "obs_dim")?,
+        n_actions: u32_of(env.n_actions(), "n_actions")?,
+        meta: meta_wire(&spec.meta),
+        policy,
+        reward,
+    };
+    let env_wire = match env {
+        ModelEnv::Registered(id) => EnvWire::Registered(schema::env_tag(id)),
+        ModelEnv::User { name, .. } => EnvWire::User(name),
+    };
+    let bytes = body_of(body, env_wire)?;
+    framed(&bytes, schema::VERSION_GAUSSIAN, schema::SCHEMA_V4_HASH)
+}
+
+/// The header for `body` (format `version`, schema `hash`) and the body, once the reader
+/// accepts them: the reader's rules are the writer's, so anything it would refuse is.
+fn framed(body: &[u8], version: u16, hash: u64) -> Result<Vec<u8>, EncodeError> {
+    let header = Header::for_payload_as(body, version, hash)
         .ok_or(EncodeError::TooLarge("payload length"))?;
     let mut file = Vec::with_capacity(schema::HEADER_LEN + body.len());
     file.extend_from_slice(&header.to_bytes());
-    file.extend_from_slice(&body);
-    // The reader's rules are the writer's: refuse anything it would refuse.
+    file.extend_from_slice(body);
     crate::load(&file)?;
     Ok(file)
 }
 
+fn hidden(h: [usize; 2]) -> Result<[u32; 2], EncodeError> {
+    Ok([
+        u32_of(h[0], "policy hidden[0]")?,
+        u32_of(h[1], "policy hidden[1]")?,
+    ])
+}
+
+fn meta_wire(m: &MetaSpec) -> MetaWire<'_> {
+    MetaWire {
+        algorithm: &m.algorithm,
+        trainer_version: &m.trainer_version,
+        seed: m.seed,
+        iterations: m.iterations,
+    }
+}
+
+fn reward_wire<'a>(r: &RewardSpec, bytes: &'a [u8]) -> Result<RewardWire<'a>, EncodeError> {
+    let d = &r.shape.disc;
+    Ok(RewardWire {
+        window: u32_of(d.window, "reward window")?,
+        filters: [
+            u32_of(d.filters[0], "reward filters[0]")?,
+            u32_of(d.filters[1], "reward filters[1]")?,
+        ],
+        conv_activation: d.conv_activation.tag(),
+        hidden: u32_of(d.hidden, "reward hidden")?,
+        options: u32_of(r.shape.options, "reward options")?,
+        combine: r.shape.combine.tag(),
+        form: r.shape.form.tag(),
+        weights: Bytes(bytes),
+    })
+}
+
 /// The postcard bytes of the environment field `env` followed by `body`.
-fn body_of<E: serde::Serialize>(body: Body<'_>, env: E) -> Result<Vec<u8>, EncodeError> {
+fn body_of<E: serde::Serialize, B: serde::Serialize>(
+    body: B,
+    env: E,
+) -> Result<Vec<u8>, EncodeError> {
     postcard::to_allocvec(&Payload { env, body }).map_err(|_| EncodeError::Serialize)
 }
 
@@ -305,6 +422,16 @@ impl Model<'_> {
             policy: self.policy().map(|p| PolicySpec {
                 shape: *p.shape(),
                 weights: floats(p.weights().bytes()),
+            }),
+            gaussian: self.gaussian().map(|g| {
+                let n = g.action_dim();
+                let bound = |i: usize| g.bounds(i).unwrap_or((f32::NAN, f32::NAN));
+                GaussianSpec {
+                    shape: *g.shape(),
+                    weights: floats(g.weights().bytes()),
+                    low: (0..n).map(|i| bound(i).0).collect(),
+                    high: (0..n).map(|i| bound(i).1).collect(),
+                }
             }),
             reward: self.reward().map(|r| RewardSpec {
                 shape: *r.shape(),

@@ -53,11 +53,21 @@ impl ModelEnv<'_> {
         }
     }
 
-    /// Number of discrete actions.
+    /// Number of discrete actions (0 for a continuous action space).
     pub fn n_actions(&self) -> usize {
         match *self {
             ModelEnv::Registered(id) => id.n_actions(),
             ModelEnv::User { n_actions, .. } => n_actions,
+        }
+    }
+
+    /// `true` for continuous actions: a registered continuous environment, or a user
+    /// environment with no discrete actions (`n_actions` 0, which format version 4 reads
+    /// as continuous).
+    pub fn is_continuous(&self) -> bool {
+        match *self {
+            ModelEnv::Registered(id) => id.is_continuous(),
+            ModelEnv::User { n_actions, .. } => n_actions == 0,
         }
     }
 }

@@ -165,6 +165,40 @@ pub enum LoadError {
         /// Index of the first such value among the section's parameters.
         index: usize,
     },
+    /// A version-4 policy's head does not fit the environment's action space: a Gaussian
+    /// policy for discrete actions, or a categorical one for continuous actions.
+    HeadMismatch {
+        /// `true`: the file's head is Gaussian (the environment's actions are discrete);
+        /// `false`: it is categorical (the environment's are continuous).
+        gaussian: bool,
+    },
+    /// A Gaussian head's `action_dim` is 0 or above the core's `MAX_DIM`.
+    BadActionDim {
+        /// The file's value.
+        found: u64,
+    },
+    /// A Gaussian head's bounds are not 4 bytes per action dimension.
+    BoundsLen {
+        /// Bytes `action_dim` needs.
+        expected: u64,
+        /// Bytes in the file (of the first bound vector that differs).
+        got: u64,
+    },
+    /// A Gaussian head's bound is NaN or infinite, or its low bound is above its high one.
+    BadBounds {
+        /// The first such action dimension.
+        dim: usize,
+    },
+    /// A Gaussian head's bounds differ (in any bit) from the registered environment's.
+    BoundsMismatch {
+        /// The first such action dimension.
+        dim: usize,
+    },
+    /// A Gaussian head's `log_std` is NaN or infinite.
+    NonFiniteLogStd {
+        /// The first such action dimension.
+        dim: usize,
+    },
 }
 
 impl fmt::Display for LoadError {
@@ -224,6 +258,32 @@ impl fmt::Display for LoadError {
             LoadError::NonFinite { section, index } => {
                 write!(f, "{section}: weight {index} is NaN or infinite")
             }
+            LoadError::HeadMismatch { gaussian: true } => {
+                f.write_str("policy: a Gaussian head for an environment with discrete actions")
+            }
+            LoadError::HeadMismatch { gaussian: false } => {
+                f.write_str("policy: a categorical head for an environment with continuous actions")
+            }
+            LoadError::BadActionDim { found } => write!(
+                f,
+                "policy: Gaussian action_dim {found} is not in 1..={}",
+                gairl_core::error::MAX_DIM
+            ),
+            LoadError::BoundsLen { expected, got } => write!(
+                f,
+                "policy: {got} action-bound bytes, action_dim needs {expected}"
+            ),
+            LoadError::BadBounds { dim } => write!(
+                f,
+                "policy: action bound {dim} is NaN or infinite, or its low is above its high"
+            ),
+            LoadError::BoundsMismatch { dim } => write!(
+                f,
+                "policy: action bound {dim} differs from the environment's"
+            ),
+            LoadError::NonFiniteLogStd { dim } => {
+                write!(f, "policy: log_std {dim} is NaN or infinite")
+            }
         }
     }
 }
@@ -269,6 +329,18 @@ pub enum EvalError {
     },
     /// The uniform number for sampling is not in `[0, 1)`.
     BadUniform,
+    /// A Gaussian action buffer or standard-normal draw has the wrong length.
+    ActionLen {
+        /// The policy's `action_dim`.
+        expected: usize,
+        /// Length passed.
+        got: usize,
+    },
+    /// A standard-normal draw for a Gaussian action is NaN or infinite.
+    NonFiniteNormal {
+        /// Index of the first such value.
+        index: usize,
+    },
     /// [`crate::RewardRunner::value`] before the first
     /// [`crate::RewardRunner::observe`] of the episode.
     NoObservation,
@@ -296,6 +368,12 @@ impl fmt::Display for EvalError {
                 write!(f, "observation value {index} is NaN or infinite")
             }
             EvalError::BadUniform => f.write_str("uniform number not in [0, 1)"),
+            EvalError::ActionLen { expected, got } => {
+                write!(f, "action buffer has {got} values, expected {expected}")
+            }
+            EvalError::NonFiniteNormal { index } => {
+                write!(f, "standard-normal draw {index} is NaN or infinite")
+            }
             EvalError::NoObservation => {
                 f.write_str("reward value asked before the episode's first observation")
             }

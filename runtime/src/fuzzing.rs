@@ -13,8 +13,9 @@
 use alloc::vec;
 
 use crate::error::EvalError;
+use crate::gaussian::{GaussianPolicy, GaussianRunner};
 use crate::header::Header;
-use crate::presets::{PaperPolicyRunner, PaperRewardRunner};
+use crate::presets::{PaperGaussianRunner, PaperPolicyRunner, PaperRewardRunner};
 use crate::schema::HEADER_LEN;
 use crate::{PolicyRunner, RewardRunner, encode, load};
 
@@ -147,6 +148,9 @@ pub fn load_and_eval(data: &[u8]) -> Outcome {
             }
         }
     }
+    if let Some(policy) = model.gaussian() {
+        out.policy_steps += run_gaussian(policy, &mut rng, steps);
+    }
     if let Some(reward) = model.reward() {
         let mut paper = PaperRewardRunner::new(reward).ok();
         let mut big = RewardRunner::<'_, 4096, 8192>::new(reward).ok();
@@ -183,6 +187,62 @@ fn check_policy_runner<const S: usize>(
         Err(EvalError::BadUniform) => assert!(!(0.0..1.0).contains(&u)),
         Err(_) => {}
     }
+}
+
+/// A Gaussian policy's runners (the paper preset, if it fits, and a large one) give the
+/// slice API's actions bit for bit, inside the file's bounds (or NaN, which the clip
+/// passes through, from an overflowing network); bad draws and buffers are errors.
+fn run_gaussian(policy: GaussianPolicy<'_>, rng: &mut Rng, steps: usize) -> usize {
+    let n = policy.action_dim();
+    let mut scratch = vec![0.0f32; policy.scratch_len()];
+    let mut paper = PaperGaussianRunner::new(policy).ok();
+    let mut big = GaussianRunner::<'_, 8192>::new(policy).ok();
+    let (mut want, mut got) = (vec![0.0f32; n], vec![0.0f32; n]);
+    let mut z = vec![0.0f32; n];
+    let mut obs = [0.0f32; 8];
+    let mut ok = 0;
+    for _ in 0..steps {
+        let len = observation(rng, policy.obs_dim(), &mut obs);
+        let o = &obs[..len];
+        z.iter_mut().for_each(|v| *v = rng.value());
+        let sampled = policy.sample_with(o, &z, &mut scratch, &mut want);
+        match sampled {
+            Ok(()) => {
+                ok += 1;
+                for (i, a) in want.iter().enumerate() {
+                    let (lo, hi) = policy.bounds(i).unwrap_or((f32::NAN, f32::NAN));
+                    assert!(
+                        a.is_nan() || (lo..=hi).contains(a),
+                        "{a} outside [{lo}, {hi}]"
+                    );
+                }
+            }
+            Err(e) => assert!(matches!(
+                e,
+                EvalError::ObsLen { .. }
+                    | EvalError::NonFiniteObs { .. }
+                    | EvalError::NonFiniteNormal { .. }
+            )),
+        }
+        let same = |got: &[f32], want: &[f32]| {
+            got.iter()
+                .zip(want)
+                .all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()))
+        };
+        if let Some(r) = paper.as_mut() {
+            let res = r.act_sampled(o, &z, &mut got);
+            assert_eq!(res.is_ok(), sampled.is_ok());
+            assert!(res.is_err() || same(&got, &want));
+            let _ = r.act(o, &mut got);
+        }
+        if let Some(r) = big.as_mut() {
+            let res = r.act_sampled(o, &z, &mut got);
+            assert_eq!(res.is_ok(), sampled.is_ok());
+            assert!(res.is_err() || same(&got, &want));
+            assert!(r.act(o, &mut got[..n.saturating_sub(1)]).is_err());
+        }
+    }
+    ok
 }
 
 /// Steps a reward runner through one episode with a reset in the middle.

@@ -11,7 +11,10 @@
 
 use crate::crc::crc32;
 use crate::error::LoadError;
-use crate::schema::{HEADER_LEN, MAGIC, SCHEMA_HASH, SCHEMA_V3_HASH, VERSION, VERSION_ENV};
+use crate::schema::{
+    HEADER_LEN, MAGIC, SCHEMA_HASH, SCHEMA_V3_HASH, SCHEMA_V4_HASH, VERSION, VERSION_ENV,
+    VERSION_GAUSSIAN,
+};
 
 /// The header fields of a model file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,22 +78,23 @@ impl Header {
         out
     }
 
-    /// Reads and checks the header of an f32 model (version 1 or 3) alone, in this order:
-    /// length, magic, version, reserved field, the version's schema hash. The payload
-    /// length and checksum are read but not checked (see [`Header::payload`]). Another
-    /// version is refused naming the newest f32 version, 3.
+    /// Reads and checks the header of an f32 model (version 1, 3 or 4) alone, in this
+    /// order: length, magic, version, reserved field, the version's schema hash. The
+    /// payload length and checksum are read but not checked (see [`Header::payload`]).
+    /// Another version is refused naming the newest f32 version, 4.
     pub fn parse(bytes: &[u8]) -> Result<Header, LoadError> {
         // One reading of the header, with the schema hash of the version it names (a
         // short or foreign file fails the same checks, in the same order, either way).
         let (version, hash) = match u16::from_le_bytes(field(bytes, 8)) {
             VERSION_ENV => (VERSION_ENV, SCHEMA_V3_HASH),
+            VERSION_GAUSSIAN => (VERSION_GAUSSIAN, SCHEMA_V4_HASH),
             _ => (VERSION, SCHEMA_HASH),
         };
         match Header::parse_as(bytes, version, hash) {
             Err(LoadError::UnsupportedVersion { found, .. }) => {
                 Err(LoadError::UnsupportedVersion {
                     found,
-                    supported: VERSION_ENV,
+                    supported: VERSION_GAUSSIAN,
                 })
             }
             other => other,

@@ -42,7 +42,8 @@
 //! * [`model`]: [`load`] and the loaded [`Model`].
 //! * [`placement`]: where to embed a file so that its weights are word-aligned (faster
 //!   in firmware, same bits).
-//! * [`policy`], [`reward`]: evaluation and the runners. [`presets`]: buffer sizes for the
+//! * [`policy`], [`reward`]: evaluation and the runners. [`gaussian`]: a continuous-action
+//!   policy (format version 4) and its runner. [`presets`]: buffer sizes for the
 //!   paper's networks.
 //! * [`error`]: [`LoadError`] and [`EvalError`].
 //! * [`int8`]: format version 2, int8 models: `int8::load`, int8 runners, golden replay.
@@ -61,6 +62,7 @@ mod decode;
 pub mod encode;
 pub mod env_desc;
 pub mod error;
+pub mod gaussian;
 // The fuzz target's entry point: shared with the corpus test, not API.
 #[cfg(feature = "fuzzing")]
 #[doc(hidden)]
@@ -81,18 +83,21 @@ mod wire;
 
 #[cfg(feature = "alloc")]
 #[cfg_attr(docsrs, doc(cfg(feature = "alloc")))]
-pub use encode::{EncodeError, MetaSpec, ModelEnvSpec, ModelSpec, PolicySpec, RewardSpec, encode};
+pub use encode::{
+    EncodeError, GaussianSpec, MetaSpec, ModelEnvSpec, ModelSpec, PolicySpec, RewardSpec, encode,
+};
 pub use env_desc::ModelEnv;
 pub use error::{DecodeError, EvalError, LoadError, Section};
+pub use gaussian::{GaussianPolicy, GaussianRunner};
 pub use header::Header;
 pub use model::{Meta, Model, load};
 pub use policy::{Policy, PolicyRunner};
 pub use presets::{
-    PAPER_POLICY_SCRATCH, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP, PaperPolicyRunner,
-    PaperRewardRunner,
+    PAPER_GAUSSIAN_SCRATCH, PAPER_POLICY_SCRATCH, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP,
+    PaperGaussianRunner, PaperPolicyRunner, PaperRewardRunner,
 };
 pub use reward::{Reward, RewardOutput, RewardRunner};
 pub use schema::{
-    HEADER_LEN, MAGIC, MAX_META_LEN, SCHEMA, SCHEMA_HASH, SCHEMA_V3, SCHEMA_V3_HASH, VERSION,
-    VERSION_ENV,
+    HEADER_LEN, MAGIC, MAX_META_LEN, SCHEMA, SCHEMA_HASH, SCHEMA_V3, SCHEMA_V3_HASH, SCHEMA_V4,
+    SCHEMA_V4_HASH, VERSION, VERSION_ENV, VERSION_GAUSSIAN,
 };

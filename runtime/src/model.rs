@@ -5,20 +5,23 @@
 
 use gairl_core::discriminator::DiscShape;
 use gairl_core::env::EnvId;
+use gairl_core::error::MAX_DIM;
+use gairl_core::gaussian::GaussianShape;
 use gairl_core::math::Activation;
-use gairl_core::params::LeBytes;
+use gairl_core::params::{LeBytes, Params};
 use gairl_core::policy::PolicyShape;
 use gairl_core::reward::{Combine, RewardForm, RewardShape};
 
 use crate::decode::Reader;
 use crate::env_desc::{ModelEnv, check_env_name};
 use crate::error::{LoadError, Section};
+use crate::gaussian::GaussianPolicy;
 use crate::header::Header;
 use crate::policy::Policy;
 use crate::reward::Reward;
 use crate::schema::{self, MAX_META_LEN};
 use crate::sizes;
-use crate::wire::{Body, EnvWire, MetaWire, PolicyWire, RewardWire};
+use crate::wire::{Body, EnvWire, HeadWire, MetaWire, PolicyWire, RewardWire};
 
 /// Where a model came from. Informational only: nothing in the evaluation reads it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -40,6 +43,7 @@ pub struct Model<'a> {
     env: ModelEnv<'a>,
     meta: Meta<'a>,
     policy: Option<Policy<'a>>,
+    gaussian: Option<GaussianPolicy<'a>>,
     reward: Option<Reward<'a>>,
 }
 
@@ -74,9 +78,15 @@ impl<'a> Model<'a> {
         &self.meta
     }
 
-    /// The policy, if the file holds one.
+    /// The categorical (discrete-action) policy, if the file holds one.
     pub fn policy(&self) -> Option<Policy<'a>> {
         self.policy
+    }
+
+    /// The diagonal Gaussian (continuous-action) policy, if the file holds one (format
+    /// version 4). A file holds at most one policy: this or [`Model::policy`].
+    pub fn gaussian(&self) -> Option<GaussianPolicy<'a>> {
+        self.gaussian
     }
 
     /// The reward model, if the file holds one.
@@ -85,18 +95,22 @@ impl<'a> Model<'a> {
     }
 }
 
-/// Reads a model file (format version 1 or 3), checking everything before any evaluation:
-/// header (length, magic, version, schema hash, payload length, CRC-32), the payload's
-/// encoding (valid postcard, canonical, no trailing bytes), then its meaning (known tags,
-/// a valid user-environment name, sizes equal to the environment's, every network shape
-/// accepted by `gairl-core`, weight lengths equal to 4 bytes per parameter, every weight
-/// finite). See [`LoadError`] for each failure.
+/// Reads a model file (format version 1, 3 or 4), checking everything before any
+/// evaluation: header (length, magic, version, schema hash, payload length, CRC-32), the
+/// payload's encoding (valid postcard, canonical, no trailing bytes), then its meaning
+/// (known tags, a valid user-environment name, sizes equal to the environment's, a policy
+/// head that fits the environment's actions, every network shape accepted by
+/// `gairl-core`, weight lengths equal to 4 bytes per parameter, every weight, log-std and
+/// action bound finite). See [`LoadError`] for each failure.
 pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
     let header = Header::parse(bytes)?;
     let payload = header.payload(bytes)?;
-    let v3 = header.version == schema::VERSION_ENV;
+    let version = header.version;
+    let v4 = version == schema::VERSION_GAUSSIAN;
     let mut r = Reader::new(payload);
-    let (env, p) = r.payload(v3).map_err(LoadError::Decode)?;
+    let (env, p) = r
+        .payload(version != schema::VERSION, v4)
+        .map_err(LoadError::Decode)?;
     if !r.rest().is_empty() {
         return Err(LoadError::TrailingBytes {
             extra: r.rest().len() as u64,
@@ -107,10 +121,10 @@ pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
     }
     let env = match env {
         EnvWire::Registered(tag) => {
-            let id = if v3 {
-                schema::env_from_tag(tag)
-            } else {
-                schema::env_from_v1_tag(tag)
+            let id = match version {
+                schema::VERSION => schema::env_from_v1_tag(tag),
+                schema::VERSION_ENV => schema::env_from_tag(tag),
+                _ => schema::env_from_v4_tag(tag),
             };
             ModelEnv::Registered(id.ok_or(LoadError::UnknownEnv(tag))?)
         }
@@ -123,24 +137,45 @@ pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
             }
         }
     };
-    build(header, env, p)
+    build(header, env, p, v4)
 }
 
 /// The payload's meaning, once its environment is known: sizes, metadata, sections.
-fn build<'a>(header: Header, env: ModelEnv<'a>, p: Body<'a>) -> Result<Model<'a>, LoadError> {
+fn build<'a>(
+    header: Header,
+    env: ModelEnv<'a>,
+    p: Body<'a>,
+    v4: bool,
+) -> Result<Model<'a>, LoadError> {
     same_as_env("obs_dim", env.obs_dim(), p.obs_dim)?;
     same_as_env("n_actions", env.n_actions(), p.n_actions)?;
     let meta = meta(p.meta)?;
     if p.policy.is_none() && p.reward.is_none() {
         return Err(LoadError::Empty);
     }
-    let policy = p.policy.map(|w| policy(w, env)).transpose()?;
+    let (policy, gaussian) = match p.policy {
+        None => (None, None),
+        Some(w) => match w.head {
+            // Versions 1 and 3 name discrete environments only; a user environment with
+            // no actions keeps failing their shape check as it always did.
+            HeadWire::Categorical if v4 && env.is_continuous() => {
+                return Err(LoadError::HeadMismatch { gaussian: false });
+            }
+            HeadWire::Categorical => (Some(policy(w, env)?), None),
+            HeadWire::Gaussian {
+                action_dim,
+                low,
+                high,
+            } => (None, Some(gaussian(w, env, action_dim, [low.0, high.0])?)),
+        },
+    };
     let reward = p.reward.map(|w| reward(w, env)).transpose()?;
     Ok(Model {
         header,
         env,
         meta,
         policy,
+        gaussian,
         reward,
     })
 }
@@ -206,6 +241,93 @@ fn policy<'a>(w: PolicyWire<'a>, env: ModelEnv<'_>) -> Result<Policy<'a>, LoadEr
         .map_err(|error| LoadError::Shape { section, error })?;
     let weights = weights(section, sizes::policy_params(&shape), w.weights.0)?;
     Ok(Policy::new(shape, weights))
+}
+
+/// A version-4 Gaussian head, checked in `FORMAT.md`'s order: the environment's kind of
+/// actions, the activation, `action_dim`, the bounds, the shape, the weights.
+fn gaussian<'a>(
+    w: PolicyWire<'a>,
+    env: ModelEnv<'_>,
+    action_dim: u32,
+    [low, high]: [&'a [u8]; 2],
+) -> Result<GaussianPolicy<'a>, LoadError> {
+    let section = Section::Policy;
+    if !env.is_continuous() {
+        return Err(LoadError::HeadMismatch { gaussian: true });
+    }
+    let activation = activation(w.activation)?;
+    let n = dim(action_dim);
+    if n == 0 || n > MAX_DIM {
+        return Err(LoadError::BadActionDim {
+            found: action_dim.into(),
+        });
+    }
+    if let Some(expected) = env.id().and_then(|id| id.action_dim()) {
+        same_as_env("action_dim", expected, action_dim)?;
+    }
+    let (low, high) = bounds(n, low, high, env)?;
+    let shape = GaussianShape {
+        obs_dim: env.obs_dim(),
+        hidden: [dim(w.hidden[0]), dim(w.hidden[1])],
+        action_dim: n,
+        activation,
+    };
+    shape
+        .validate()
+        .map_err(|error| LoadError::Shape { section, error })?;
+    let mean_params = sizes::policy_params(&shape.mean_net());
+    let params = mean_params.and_then(|m| m.checked_add(action_dim.into()));
+    let weights = weights(section, params, w.weights.0).map_err(|e| match e {
+        // The last `action_dim` parameters are the log-stds.
+        LoadError::NonFinite { index, .. } if index >= shape.log_std_offset() => {
+            LoadError::NonFiniteLogStd {
+                dim: index - shape.log_std_offset(),
+            }
+        }
+        other => other,
+    })?;
+    Ok(GaussianPolicy::new(shape, weights, low, high))
+}
+
+/// A Gaussian head's bounds: `n` f32 each, finite, `low <= high`, and a registered
+/// environment's exactly.
+fn bounds<'a>(
+    n: usize,
+    low: &'a [u8],
+    high: &'a [u8],
+    env: ModelEnv<'_>,
+) -> Result<(LeBytes<'a>, LeBytes<'a>), LoadError> {
+    let expected = (n as u64) * 4;
+    let as_floats = |b: &'a [u8]| {
+        LeBytes::new(b)
+            .filter(|_| b.len() as u64 == expected)
+            .ok_or(LoadError::BoundsLen {
+                expected,
+                got: b.len() as u64,
+            })
+    };
+    let (low, high) = (as_floats(low)?, as_floats(high)?);
+    let pair = |i: usize| (low.get(i), high.get(i));
+    if let Some(dim) = (0..n).find(|&i| {
+        let (lo, hi) = pair(i);
+        !(lo.is_finite() && hi.is_finite() && lo <= hi)
+    }) {
+        return Err(LoadError::BadBounds { dim });
+    }
+    if let Some((env_low, env_high)) = env.id().and_then(|id| id.action_bounds()) {
+        // Bit for bit: the file's bounds are the ones the environment clips to.
+        let same = |i: usize| match (env_low.get(i), env_high.get(i)) {
+            (Some(l), Some(h)) => {
+                let (lo, hi) = pair(i);
+                lo.to_bits() == l.to_bits() && hi.to_bits() == h.to_bits()
+            }
+            _ => false,
+        };
+        if let Some(dim) = (0..n).find(|&i| !same(i)) {
+            return Err(LoadError::BoundsMismatch { dim });
+        }
+    }
+    Ok((low, high))
 }
 
 fn reward<'a>(w: RewardWire<'a>, env: ModelEnv<'_>) -> Result<Reward<'a>, LoadError> {

@@ -2,6 +2,7 @@
 //!
 //! * Policy: `obs_dim <= 6`, two hidden layers of 100, up to 3 actions (4-100-100-2 for
 //!   CartPole, 2-100-100-3 for MountainCar, 6-100-100-3 for Acrobot).
+//! * Gaussian policy: `obs_dim <= 6`, two hidden layers of 100, up to 6 action dimensions.
 //! * Reward model: the paper's discriminator (filters 5 and 5, 128 hidden units), window
 //!   up to 8 states of up to 6 values (Acrobot's), up to 8 options.
 //!
@@ -12,9 +13,11 @@
 
 use gairl_core::discriminator::DiscShape;
 use gairl_core::env::MAX_OBS;
+use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
 use gairl_core::reward::{Combine, RewardForm, RewardShape};
 
+use crate::gaussian::GaussianRunner;
 use crate::policy::PolicyRunner;
 use crate::reward::RewardRunner;
 
@@ -43,6 +46,18 @@ pub const PAPER_REWARD_SCRATCH: usize = RewardShape {
 /// A policy runner for the paper's policies (824 bytes of scratch).
 pub type PaperPolicyRunner<'a> = PolicyRunner<'a, PAPER_POLICY_SCRATCH>;
 
+/// Most action dimensions the Gaussian preset holds.
+pub const PAPER_MAX_ACTION_DIM: usize = 6;
+
+/// Scratch of the paper's Gaussian policy with [`PAPER_MAX_ACTION_DIM`] dimensions:
+/// 100 + 100 + 6 = 206, the categorical preset's size.
+pub const PAPER_GAUSSIAN_SCRATCH: usize =
+    GaussianShape::paper(MAX_OBS, PAPER_MAX_ACTION_DIM).scratch_len();
+
+/// A Gaussian policy runner for the paper's networks (824 bytes of scratch; Pendulum-v1
+/// and MountainCarContinuous-v0 use 201 of its 206 values).
+pub type PaperGaussianRunner<'a> = GaussianRunner<'a, PAPER_GAUSSIAN_SCRATCH>;
+
 /// A reward runner for the paper's reward models (1312 bytes of window and scratch: the
 /// mirrored window of 2 x 48 f32, then 232 f32; 1184 before Acrobot's 6 values).
 pub type PaperRewardRunner<'a> = RewardRunner<'a, PAPER_WINDOW_CAP, PAPER_REWARD_SCRATCH>;
@@ -54,6 +69,7 @@ mod tests {
     #[test]
     fn preset_sizes() {
         assert_eq!(PAPER_POLICY_SCRATCH, 206);
+        assert_eq!(PAPER_GAUSSIAN_SCRATCH, 206);
         assert_eq!(PAPER_WINDOW_CAP, 48);
         assert_eq!(PAPER_REWARD_SCRATCH, 232);
     }

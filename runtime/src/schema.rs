@@ -1,4 +1,4 @@
-//! The constants that identify format versions 1 and 3 (the f32 formats): magic, versions,
+//! The constants that identify format versions 1, 3 and 4 (the f32 formats): magic, versions,
 //! header size, the canonical schema descriptions and their hashes, the environment tags
 //! and the metadata bounds.
 //!
@@ -82,10 +82,38 @@ layout:version-1";
 /// The schema hash stored in every version-3 header.
 pub const SCHEMA_V3_HASH: u64 = fnv1a64(SCHEMA_V3.as_bytes());
 
+/// The f32 format version whose policy section names its action head (categorical or
+/// diagonal Gaussian), with every registered environment's tag: written only for a
+/// Gaussian policy or a continuous environment.
+pub const VERSION_GAUSSIAN: u16 = 4;
+
+/// Canonical description of format version 4, byte for byte as `FORMAT.md` gives it:
+/// version 3's with the policy's head between its activation and its weights and the
+/// continuous environments' tags.
+pub const SCHEMA_V4: &str = "gairl-model/4;\
+header:magic=GAIRLMDL,version:u16le=4,reserved:u16le=0,schema:u64le,payload_len:u32le,payload_crc32:u32le;\
+payload:env:enum{registered(tag:u8)=0,user(name:str<=64)=1},obs_dim:varint32,n_actions:varint32,\
+meta{algorithm:str<=64,trainer_version:str<=64,seed:varint64,iterations:varint64},\
+policy:option{hidden:(varint32,varint32),activation:u8,\
+head:enum{categorical=0,gaussian(action_dim:varint32,low:bytes<f32le>,high:bytes<f32le>)=1},\
+weights:bytes<f32le>},\
+reward:option{window:varint32,filters:(varint32,varint32),conv_activation:u8,hidden:varint32,\
+options:varint32,combine:u8,form:u8,weights:bytes<f32le>};\
+tags:env{cartpole-v0=0,cartpole-v1=1,mountaincar-v0=2,acrobot-v1=3,pendulum-v1=4,\
+mountaincar-continuous-v0=5},\
+activation{identity=0,tanh=1,relu=2,sigmoid=3},\
+combine{single=0,mixture=1,mixed-logit=2,top1=3},\
+form{d=0,d-minus-one=1,log-d=2,neg-log-one-minus-d=3};\
+name:user=[A-Za-z0-9._-]{1,64},not-a-registered-name-in-any-case,n_actions=0-if-continuous;\
+layout:version-1,gaussian=dense(obs_dim,h0)+dense(h0,h1)+dense(h1,action_dim)+log_std[action_dim];\
+act:mean=clip(mu,low,high),sampled=clip(mu+expf(log_std)*z,low,high)";
+
+/// The schema hash stored in every version-4 header.
+pub const SCHEMA_V4_HASH: u64 = fnv1a64(SCHEMA_V4.as_bytes());
+
 /// The environment's tag in the payload (the order of [`EnvId::ALL`]); versions 1 and 2
-/// hold only the tags below [`V1_ENV_TAGS`], version 3 those [`env_from_tag`] reads. The
-/// continuous environments' tags (4 and 5) are reserved: no f32 format version written
-/// today holds a continuous policy, and no reader accepts them.
+/// hold only the tags below [`V1_ENV_TAGS`], version 3 those [`env_from_tag`] reads, version
+/// 4 (the only one with the continuous environments, tags 4 and 5) [`env_from_v4_tag`].
 pub const fn env_tag(env: EnvId) -> u8 {
     match env {
         EnvId::CartPoleV0 => 0,
@@ -97,7 +125,16 @@ pub const fn env_tag(env: EnvId) -> u8 {
     }
 }
 
-/// Inverse of [`env_tag`] (every registered tag, as version 3 reads them).
+/// Inverse of [`env_tag`] for every registered tag (version 4 reads them all).
+pub const fn env_from_v4_tag(tag: u8) -> Option<EnvId> {
+    match tag {
+        4 => Some(EnvId::PendulumV1),
+        5 => Some(EnvId::MountainCarContinuousV0),
+        _ => env_from_tag(tag),
+    }
+}
+
+/// Inverse of [`env_tag`] for the discrete environments (as version 3 reads them).
 pub const fn env_from_tag(tag: u8) -> Option<EnvId> {
     match tag {
         0 => Some(EnvId::CartPoleV0),
@@ -173,5 +210,10 @@ mod tests {
         assert_eq!(env_from_v1_tag(3), None);
         assert_eq!(env_from_v1_tag(2), Some(EnvId::MountainCarV0));
         assert_ne!(SCHEMA_V3_HASH, SCHEMA_HASH);
+        for env in EnvId::ALL {
+            assert_eq!(env_from_v4_tag(env_tag(env)), Some(env));
+        }
+        assert_eq!(env_from_v4_tag(6), None);
+        assert_ne!(SCHEMA_V4_HASH, SCHEMA_V3_HASH);
     }
 }

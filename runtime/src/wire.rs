@@ -27,9 +27,9 @@ impl<'de: 'a, 'a> Deserialize<'de> for Bytes<'a> {
 /// decoder serves both versions (a generic payload linked two into every firmware).
 #[cfg(feature = "alloc")]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub(crate) struct Payload<'a, E> {
+pub(crate) struct Payload<E, B> {
     pub env: E,
-    pub body: Body<'a>,
+    pub body: B,
 }
 
 /// Everything after the payload's environment field.
@@ -75,8 +75,50 @@ pub(crate) struct MetaWire<'a> {
 pub(crate) struct PolicyWire<'a> {
     pub hidden: [u32; 2],
     pub activation: u8,
+    /// Version 4's head, between the activation and the weights; versions 1 and 3 have
+    /// none (their policies are categorical), so it is not part of their encoding: the
+    /// version-4 writer serialises [`PolicyWireV4`] instead.
+    #[serde(skip)]
+    pub head: HeadWire<'a>,
     #[serde(borrow)]
     pub weights: Bytes<'a>,
+}
+
+/// Version 4's policy head: postcard's enum (variant index as a varint, then its fields).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub(crate) enum HeadWire<'a> {
+    /// Softmax over `n_actions` logits (the only head of versions 1 and 3).
+    #[default]
+    Categorical,
+    /// Diagonal Gaussian: `action_dim` means, then the action bounds (f32 per dimension).
+    Gaussian {
+        action_dim: u32,
+        #[serde(borrow)]
+        low: Bytes<'a>,
+        #[serde(borrow)]
+        high: Bytes<'a>,
+    },
+}
+
+/// Version 4's policy section as the writer serialises it ([`PolicyWire`] with its head).
+#[cfg(feature = "alloc")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub(crate) struct PolicyWireV4<'a> {
+    pub hidden: [u32; 2],
+    pub activation: u8,
+    pub head: HeadWire<'a>,
+    pub weights: Bytes<'a>,
+}
+
+/// Version 4's body as the writer serialises it ([`Body`] with [`PolicyWireV4`]).
+#[cfg(feature = "alloc")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub(crate) struct BodyV4<'a> {
+    pub obs_dim: u32,
+    pub n_actions: u32,
+    pub meta: MetaWire<'a>,
+    pub policy: Option<PolicyWireV4<'a>>,
+    pub reward: Option<RewardWire<'a>>,
 }
 
 /// The reward section (its `obs_dim` is the payload's, each option has one output).

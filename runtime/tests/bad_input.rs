@@ -6,8 +6,8 @@ use common::*;
 use gairl_core::env::EnvId;
 use gairl_runtime::{
     DecodeError, EvalError, HEADER_LEN, LoadError, PaperPolicyRunner, PaperRewardRunner,
-    PolicyRunner, RewardRunner, SCHEMA_HASH, SCHEMA_V3_HASH, Section, VERSION, VERSION_ENV, encode,
-    load,
+    PolicyRunner, RewardRunner, SCHEMA_HASH, SCHEMA_V3_HASH, Section, VERSION, VERSION_ENV,
+    VERSION_GAUSSIAN, encode, load,
 };
 
 /// `payload` edited by `f`, re-wrapped with a correct header: the error is then about the
@@ -77,14 +77,14 @@ fn wrong_magic() {
 
 #[test]
 fn newer_and_unknown_versions() {
-    for v in [0u16, 2, 4, u16::MAX] {
+    for v in [0u16, 2, 5, u16::MAX] {
         let mut f = tiny_file();
         f[8..10].copy_from_slice(&v.to_le_bytes());
         assert_eq!(
             load(&f).unwrap_err(),
             LoadError::UnsupportedVersion {
                 found: v,
-                supported: VERSION_ENV
+                supported: VERSION_GAUSSIAN
             }
         );
     }

@@ -15,6 +15,7 @@ use std::path::PathBuf;
 
 use common::*;
 use gairl_core::env::EnvId;
+use gairl_core::gaussian::GaussianShape;
 use gairl_core::math::Activation;
 use gairl_core::reward::{Combine, RewardForm};
 use gairl_runtime::fuzzing::load_and_eval;
@@ -22,7 +23,7 @@ use gairl_runtime::int8::wire::{
     QFinalWire, QInputWire, QPayload, QPolicyWire, QRewardWire, Tensor,
 };
 use gairl_runtime::int8::{self, QLoadError};
-use gairl_runtime::{HEADER_LEN, ModelEnvSpec, ModelSpec, encode};
+use gairl_runtime::{GaussianSpec, HEADER_LEN, LoadError, ModelEnvSpec, ModelSpec, encode};
 
 fn corpus_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/load_and_eval")
@@ -180,11 +181,57 @@ fn int8_broken() -> Vec<(&'static str, Vec<u8>, Named)> {
         .collect()
 }
 
+/// A small Pendulum-v1 model: a 3-3-3-1 Gaussian policy and a window-2 reward.
+fn pendulum_gaussian_spec() -> ModelSpec {
+    let env = EnvId::PendulumV1;
+    let shape = GaussianShape {
+        obs_dim: 3,
+        hidden: [3, 3],
+        action_dim: 1,
+        activation: Activation::Tanh,
+    };
+    let mut reward = reward_shape(env, 2, 1, Combine::Single, RewardForm::NegLogOneMinusD);
+    reward.disc.filters = [2, 2];
+    reward.disc.hidden = 3;
+    ModelSpec {
+        env: env.into(),
+        policy: None,
+        gaussian: GaussianSpec::for_env(env, shape, Gen(17).weights(shape.param_count(), 0.8)),
+        reward: Some(reward_spec(reward, 18)),
+        meta: meta(),
+    }
+}
+
+/// Why each broken version-4 seed is refused: the one byte range it changes.
+#[test]
+fn broken_gaussian_seeds_are_refused_for_their_reason() {
+    let named = [
+        (
+            "broken-gaussian-action-dim-0",
+            LoadError::BadActionDim { found: 0 },
+        ),
+        ("broken-gaussian-nan-bound", LoadError::BadBounds { dim: 0 }),
+        (
+            "broken-gaussian-inf-log-std",
+            LoadError::NonFiniteLogStd { dim: 0 },
+        ),
+    ];
+    let seeds = seeds();
+    for (name, want) in named {
+        let (_, input) = seeds.iter().find(|(n, _)| *n == name).unwrap();
+        let mut file = input[9..].to_vec();
+        let fixed = gairl_runtime::Header::for_payload(&file[HEADER_LEN..]).unwrap();
+        file[20..28].copy_from_slice(&fixed.to_bytes()[20..28]);
+        assert_eq!(gairl_runtime::load(&file).unwrap_err(), want, "{name}");
+    }
+}
+
 /// The seed inputs: small valid models of every kind, and a few broken ones.
 fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     let tiny = tiny_file();
     let env = EnvId::MountainCarV0;
     let mc = encode(&ModelSpec {
+        gaussian: None,
         env: env.into(),
         policy: Some(policy_spec(env, [2, 3], Activation::Identity, 5)),
         reward: None,
@@ -196,6 +243,7 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     shape.disc.filters = [2, 2];
     shape.disc.hidden = 4;
     let cp_reward = encode(&ModelSpec {
+        gaussian: None,
         env: env.into(),
         policy: None,
         reward: Some(reward_spec(shape, 8)),
@@ -203,6 +251,7 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     })
     .unwrap();
     let cp_policy = encode(&ModelSpec {
+        gaussian: None,
         env: env.into(),
         policy: Some(policy_spec(env, [8, 8], Activation::Relu, 9)),
         reward: None,
@@ -221,6 +270,7 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     shape.disc.filters = [2, 1];
     shape.disc.hidden = 3;
     let acrobot = encode(&ModelSpec {
+        gaussian: None,
         env: env.into(),
         policy: Some(policy_spec(env, [3, 3], Activation::Tanh, 11)),
         reward: Some(reward_spec(shape, 12)),
@@ -234,6 +284,28 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
         n_actions: 2,
     };
     let user = encode(&user).unwrap();
+    // Format version 4: Gaussian policies, a registered environment's with a reward and a
+    // user environment's.
+    let pendulum = encode(&pendulum_gaussian_spec()).unwrap();
+    let mut user_g = pendulum_gaussian_spec();
+    user_g.env = ModelEnvSpec::User {
+        name: "servo".into(),
+        obs_dim: 3,
+        n_actions: 0,
+    };
+    user_g.reward = None;
+    if let Some(g) = user_g.gaussian.as_mut() {
+        g.low = vec![-0.25];
+        g.high = vec![0.75];
+    }
+    let user_g = encode(&user_g).unwrap();
+    // The head's position: after `hidden` (3, 3) and tanh.
+    let head = HEADER_LEN
+        + pendulum[HEADER_LEN..]
+            .windows(4)
+            .position(|w| w == [0x03, 0x03, 0x01, 0x01])
+            .unwrap()
+        + 3;
     let int8_seeds = int8_broken()
         .into_iter()
         .zip(20..)
@@ -245,6 +317,25 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
             let mut f = user.clone();
             f[HEADER_LEN + 2] = b' ';
             input(0x01, 11, &f)
+        }),
+        ("valid-pendulum-gaussian-v4", input(0x1E, 12, &pendulum)),
+        ("valid-user-gaussian-v4", input(0x1F, 13, &user_g)),
+        ("broken-gaussian-action-dim-0", {
+            let mut f = pendulum.clone();
+            f[head + 1] = 0;
+            input(0x01, 14, &f)
+        }),
+        ("broken-gaussian-nan-bound", {
+            let mut f = pendulum.clone();
+            f[head + 3..head + 7].copy_from_slice(&f32::NAN.to_le_bytes());
+            input(0x01, 15, &f)
+        }),
+        ("broken-gaussian-inf-log-std", {
+            let mut f = user_g.clone();
+            // The last weight (the log-std), before the absent reward's option byte.
+            let end = f.len() - 1;
+            f[end - 4..end].copy_from_slice(&f32::INFINITY.to_le_bytes());
+            input(0x01, 16, &f)
         }),
         ("valid-tiny-both", input(0x1E, 1, &tiny)),
         ("valid-tiny-both-fixheader", input(0x1F, 2, &tiny)),

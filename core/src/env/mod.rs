@@ -120,6 +120,19 @@ impl EnvId {
         }
     }
 
+    /// The bounds `(low, high)` of a continuous action, one value per dimension, as the
+    /// environment's `action_space` gives them (`None` for discrete actions).
+    pub fn action_bounds(&self) -> Option<(&'static [f32], &'static [f32])> {
+        match self {
+            EnvId::PendulumV1 => Some((&pendulum::ACTION_LOW, &pendulum::ACTION_HIGH)),
+            EnvId::MountainCarContinuousV0 => Some((
+                &mountaincar_continuous::ACTION_LOW,
+                &mountaincar_continuous::ACTION_HIGH,
+            )),
+            _ => None,
+        }
+    }
+
     /// Length of the observation vector (4, 2, 6 or 3; Acrobot's float64 state has 4,
     /// Pendulum's 2).
     pub fn obs_dim(&self) -> usize {

@@ -56,9 +56,9 @@ pub const MAX_EPISODE_STEPS: u32 = 999;
 pub const REWARD_THRESHOLD: f64 = 90.0;
 
 /// Lower bounds of the action space.
-const ACTION_LOW: [f32; ACTION_DIM] = [MIN_ACTION as f32];
+pub const ACTION_LOW: [f32; ACTION_DIM] = [MIN_ACTION as f32];
 /// Upper bounds of the action space.
-const ACTION_HIGH: [f32; ACTION_DIM] = [MAX_ACTION as f32];
+pub const ACTION_HIGH: [f32; ACTION_DIM] = [MAX_ACTION as f32];
 
 /// The NumPy dtype of the stored state, which decides the next step's arithmetic.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

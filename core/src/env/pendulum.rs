@@ -43,9 +43,9 @@ pub const ACTION_DIM: usize = 1;
 pub const MAX_EPISODE_STEPS: u32 = 200;
 
 /// Lower bounds of the action space.
-const ACTION_LOW: [f32; ACTION_DIM] = [-MAX_TORQUE];
+pub const ACTION_LOW: [f32; ACTION_DIM] = [-MAX_TORQUE];
 /// Upper bounds of the action space.
-const ACTION_HIGH: [f32; ACTION_DIM] = [MAX_TORQUE];
+pub const ACTION_HIGH: [f32; ACTION_DIM] = [MAX_TORQUE];
 
 /// numpy's `clip`: NaN passes through (no panic, unlike `clamp` with NaN bounds).
 fn clip_f64(v: f64, lo: f64, hi: f64) -> f64 {

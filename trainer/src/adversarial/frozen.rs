@@ -212,6 +212,7 @@ pub fn run_in(
     let state = &trained.state;
     let iterations = state.log.len() as u64;
     let spec = model::ModelSpec {
+        gaussian: None,
         env: env.model_env(),
         policy: Some(model::PolicySpec {
             shape: state.policy.shape,

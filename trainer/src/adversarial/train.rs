@@ -205,6 +205,7 @@ impl<'a> Adversarial<'a> {
         // Iterations run: the configured count, unless the target stopped the run early.
         let iterations = state.log.len() as u64;
         let spec = model::ModelSpec {
+            gaussian: None,
             env: env.model_env(),
             policy: Some(model::PolicySpec {
                 shape: state.policy.shape,

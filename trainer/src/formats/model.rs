@@ -38,6 +38,7 @@ pub fn save_policy(
     meta: MetaSpec,
 ) -> Result<()> {
     let spec = ModelSpec {
+        gaussian: None,
         env: env.into().model_env(),
         policy: Some(PolicySpec {
             shape,
