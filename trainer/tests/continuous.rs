@@ -5,10 +5,11 @@
 use gairl_core::env::{Action, Env, EnvId, Environment, Pendulum, Trig};
 use gairl_core::gaussian::GaussianShape;
 use gairl_core::math::Activation;
+use gairl_trainer::data::eval;
 use gairl_trainer::data::rollout::{self, Actor, BatchSize};
 use gairl_trainer::grad::init;
 use gairl_trainer::par;
-use gairl_trainer::rl::expert::{self, ExpertConfig, ExpertSummary, GaussianPolicyFile};
+use gairl_trainer::rl::expert::{self, ExpertConfig, ExpertSummary};
 use gairl_trainer::rl::pg::{PolicyConfig, PolicyLearner};
 use gairl_trainer::rl::trpo::TrpoConfig;
 use gairl_trainer::rl::trpo_gaussian::{self, GaussianBatch};
@@ -296,7 +297,7 @@ fn the_expert_trains_a_gaussian_policy_alike_on_one_and_two_threads() {
         let s1 = par::with_threads(1, || expert::run(&a, &c, false)).unwrap();
         let s2 = par::with_threads(2, || expert::run(&b, &c, false)).unwrap();
         let read = |d: &PathBuf, f: &str| std::fs::read(d.join(f)).unwrap();
-        let file = expert::GAUSSIAN_POLICY_FILE;
+        let file = "policy.gairl";
         assert_eq!(read(&a, file), read(&b, file), "{env:?}");
         assert_eq!(s1.eval, s2.eval);
         let mean = s1
@@ -304,10 +305,16 @@ fn the_expert_trains_a_gaussian_policy_alike_on_one_and_two_threads() {
             .clone()
             .expect("a mean-action evaluation");
         assert!(mean.greedy && mean.episodes == 2);
-        let saved: GaussianPolicyFile = serde_json::from_slice(&read(&a, file)).unwrap();
-        assert_eq!(saved.env, env.name());
-        assert_eq!(saved.params.len(), saved.shape.param_count());
-        assert!(!a.join("policy.gairl").exists());
+        // The model file (format version 4) holds the policy that was evaluated.
+        let bytes = read(&a, file);
+        let model = gairl_runtime::load(&bytes).unwrap();
+        assert_eq!(model.header().version, gairl_runtime::VERSION_GAUSSIAN);
+        assert_eq!(model.env_id(), Some(env));
+        let g = model.to_spec().gaussian.expect("a Gaussian policy");
+        assert_eq!(g.weights.len(), g.shape.param_count());
+        let again = eval::evaluate_gaussian(env, &g.shape, &g.weights, 2, c.seed, false).unwrap();
+        assert_eq!(again, s1.eval);
+        assert!(!a.join("policy-gaussian.json").exists());
         let summary: ExpertSummary = serde_json::from_slice(&read(&a, "summary.json")).unwrap();
         assert_eq!(summary.iterations, 3);
         for d in [a, b] {
@@ -334,4 +341,92 @@ fn the_continuous_recipes_are_the_defaults_spelled_out() {
         c.validate().unwrap();
         assert_eq!(c, ExpertConfig::for_env(env), "{file}");
     }
+}
+
+fn gairl(args: &[&str]) -> (bool, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gairl"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// `gairl eval`, `inspect` and `export` take the expert's Gaussian policy.gairl; a
+/// continuous model on a discrete task and the reverse are one-line errors.
+#[test]
+fn the_cli_evaluates_inspects_and_exports_a_gaussian_model() {
+    let dir = tmp("cli-gaussian");
+    let c = tiny_expert(EnvId::PendulumV1);
+    let summary = expert::run(&dir, &c, false).unwrap();
+    let model = dir.join("policy.gairl");
+    let m = model.to_str().unwrap();
+    let seed = c.seed.to_string();
+    for (greedy, want) in [
+        (false, &summary.eval),
+        (true, summary.eval_mean_action.as_ref().unwrap()),
+    ] {
+        let mut args = vec![
+            "eval",
+            "--model",
+            m,
+            "--episodes",
+            "2",
+            "--seed",
+            &seed,
+            "--json",
+        ];
+        if greedy {
+            args.push("--greedy");
+        }
+        let (ok, out, err) = gairl(&args);
+        assert!(ok, "{err}");
+        let got: eval::EvalResult = serde_json::from_str(&out).unwrap();
+        assert_eq!(&got, want);
+    }
+    let (ok, out, err) = gairl(&["inspect", m]);
+    assert!(ok, "{err}");
+    assert!(out.contains("format version 4"), "{out}");
+    assert!(
+        out.contains("environment pendulum-v1 (obs_dim 3, continuous actions of 1 value(s))"),
+        "{out}"
+    );
+    assert!(out.contains("-> 1 diagonal Gaussian (Tanh)"), "{out}");
+    assert!(out.contains("actions clipped to [-2, 2]"), "{out}");
+
+    let header = dir.join("policy.h");
+    let (ok, _, err) = gairl(&[
+        "export",
+        "--model",
+        m,
+        "--c-header",
+        header.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let text = std::fs::read_to_string(&header).unwrap();
+    let n = std::fs::read(&model).unwrap().len();
+    assert!(text.contains(&format!("[{n}]")), "{text}");
+
+    // A continuous model on a discrete task, and a discrete one on a continuous task.
+    let (ok, out, err) = gairl(&["eval", "--model", m, "--env", "cartpole-v1"]);
+    assert!(!ok && out.is_empty());
+    assert!(err.contains("a policy for pendulum-v1 (continuous actions) cannot act in cartpole-v1 (discrete actions)"), "{err}");
+    let cartpole = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fixtures/cartpole-v0-expert.gairl");
+    let (ok, out, err) = gairl(&[
+        "eval",
+        "--model",
+        cartpole.to_str().unwrap(),
+        "--env",
+        "pendulum-v1",
+    ]);
+    assert!(!ok && out.is_empty());
+    assert!(
+        err.contains("(discrete actions) cannot act in pendulum-v1 (continuous actions)"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(dir).unwrap();
 }

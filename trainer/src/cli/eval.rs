@@ -2,7 +2,7 @@
 
 use crate::data::eval::{self, EvalResult};
 use crate::env::EnvSetting;
-use crate::formats::model;
+use crate::formats::model::{self, AnyPolicy};
 use crate::variants;
 use crate::{limits, quantize};
 use anyhow::{Context, Result, bail};
@@ -37,7 +37,7 @@ pub struct EvalArgs {
     /// Seed of the evaluation streams.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Most likely actions instead of samples.
+    /// Most likely actions instead of samples (the mean action of a Gaussian policy).
     #[arg(long)]
     pub greedy: bool,
     /// Print JSON instead of text.
@@ -45,8 +45,9 @@ pub struct EvalArgs {
     pub json: bool,
 }
 
-/// Runs `gairl eval`: a float model (format versions 1 and 3) or an int8 one (version 2),
-/// reported alike; the text report of an int8 one says so.
+/// Runs `gairl eval`: a float model (format versions 1, 3 and 4: categorical or Gaussian
+/// policy) or an int8 one (version 2), reported alike; the text report of an int8 one says
+/// so.
 pub fn eval(a: EvalArgs) -> Result<()> {
     if a.episodes == 0 {
         bail!("--episodes must be at least 1");
@@ -66,9 +67,18 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             (eval_variant(&a, &m.to_spec().env, env)?, "")
         }
         _ => {
-            let (env, p) = model::load_policy(&a.model, env)?;
-            let r = eval::evaluate(env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy)
-                .with_context(|| a.model.display().to_string())?;
+            let (env, p) = model::load_any_policy(&a.model, env)?;
+            let (episodes, seed, greedy) = (a.episodes, a.seed, a.greedy);
+            let r = match p {
+                AnyPolicy::Categorical(p) => {
+                    eval::evaluate(env, &p.shape, &p.weights, episodes, seed, greedy)
+                }
+                // --greedy: the mean action.
+                AnyPolicy::Gaussian(g) => {
+                    eval::evaluate_gaussian(env, &g.shape, &g.weights, episodes, seed, greedy)
+                }
+            }
+            .with_context(|| a.model.display().to_string())?;
             (r, "")
         }
     };

@@ -93,12 +93,8 @@ pub fn expert(a: ExpertArgs) -> Result<()> {
         "kept the policy of iteration {} (see `keep` in the config)",
         s.kept_iteration
     );
-    let policy = match s.eval_mean_action {
-        Some(_) => expert::GAUSSIAN_POLICY_FILE,
-        None => "policy.gairl",
-    };
     println!(
-        "trained {} iterations in {:.1} s; wrote {}/{policy}, log.csv, log.jsonl, curve.svg, summary.json",
+        "trained {} iterations in {:.1} s; wrote {}/policy.gairl, log.csv, log.jsonl, curve.svg, summary.json",
         s.iterations,
         s.train_time_s,
         a.run.out.display()

@@ -1,10 +1,10 @@
-//! `gairl inspect`: what a model file holds, float (versions 1 and 3) or int8 (version 2).
+//! `gairl inspect`: what a model file holds, float (versions 1, 3 and 4) or int8 (version 2).
 
 use crate::formats::model;
 use anyhow::Result;
 use gairl_core::policy::PolicyShape;
 use gairl_core::reward::RewardShape;
-use gairl_runtime::{Header, LoadError, Meta};
+use gairl_runtime::{GaussianPolicy, Header, LoadError, Meta};
 use std::path::Path;
 
 /// What `inspect` prints, whichever loader read the file.
@@ -17,6 +17,8 @@ struct Contents<'a> {
     n_actions: usize,
     meta: Meta<'a>,
     policy: Option<PolicyShape>,
+    /// A version-4 file's Gaussian policy (continuous actions).
+    gaussian: Option<GaussianPolicy<'a>>,
     reward: Option<RewardShape>,
 }
 
@@ -36,6 +38,7 @@ pub fn inspect(path: &Path) -> Result<()> {
                 n_actions: m.n_actions(),
                 meta: *m.meta(),
                 policy: m.policy().map(|p| *p.shape()),
+                gaussian: m.gaussian(),
                 reward: m.reward().map(|r| *r.shape()),
             },
         ),
@@ -55,6 +58,7 @@ pub fn inspect(path: &Path) -> Result<()> {
                     n_actions: q.env.n_actions(),
                     meta: q.meta,
                     policy: q.policy.map(|p| p.shape),
+                    gaussian: None,
                     reward: q.reward.map(|r| r.shape),
                 },
             )
@@ -71,10 +75,19 @@ fn print(path: &Path, len: usize, c: &Contents<'_>) {
         "  format version {}{}, schema hash {:#x}, payload {} bytes, crc32 {:#010x}",
         h.version, c.numbers, h.schema_hash, h.payload_len, h.payload_crc
     );
-    println!(
-        "  environment {} (obs_dim {}, {} actions)",
-        c.env, c.obs_dim, c.n_actions
-    );
+    match &c.gaussian {
+        // n_actions is 0 for continuous actions: say what they are instead.
+        Some(g) if c.n_actions == 0 => println!(
+            "  environment {} (obs_dim {}, continuous actions of {} value(s))",
+            c.env,
+            c.obs_dim,
+            g.action_dim()
+        ),
+        _ => println!(
+            "  environment {} (obs_dim {}, {} actions)",
+            c.env, c.obs_dim, c.n_actions
+        ),
+    }
     let meta = &c.meta;
     println!(
         "  trained by {} ({}), seed {}, {} iterations",
@@ -90,7 +103,11 @@ fn print(path: &Path, len: usize, c: &Contents<'_>) {
             s.activation,
             s.param_count()
         ),
+        None if c.gaussian.is_some() => {}
         None => println!("  policy: none"),
+    }
+    if let Some(g) = &c.gaussian {
+        print_gaussian(g);
     }
     match &c.reward {
         Some(s) => {
@@ -111,4 +128,26 @@ fn print(path: &Path, len: usize, c: &Contents<'_>) {
         }
         None => println!("  reward: none"),
     }
+}
+
+/// A Gaussian policy's line: the mean network, the log-stds and the bounds actions are
+/// clipped to.
+fn print_gaussian(g: &GaussianPolicy<'_>) {
+    let s = g.shape();
+    let n = g.action_dim();
+    let list = |f: &dyn Fn(usize) -> String| (0..n).map(f).collect::<Vec<_>>().join(", ");
+    let log_std = list(&|i| format!("{}", g.log_std(i).unwrap_or(f32::NAN)));
+    let bounds = list(&|i| match g.bounds(i) {
+        Some((lo, hi)) => format!("[{lo}, {hi}]"),
+        None => String::new(),
+    });
+    println!(
+        "  policy: {} -> {} -> {} -> {} diagonal Gaussian ({:?}), log_std [{log_std}], actions clipped to {bounds}, {} parameters",
+        s.obs_dim,
+        s.hidden[0],
+        s.hidden[1],
+        s.action_dim,
+        s.activation,
+        s.param_count()
+    );
 }

@@ -4,8 +4,9 @@ use crate::env_source::EnvSource;
 use crate::formats::fsio;
 use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
+use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
-pub use gairl_runtime::{MetaSpec, ModelEnvSpec, ModelSpec, PolicySpec, RewardSpec};
+pub use gairl_runtime::{GaussianSpec, MetaSpec, ModelEnvSpec, ModelSpec, PolicySpec, RewardSpec};
 use std::io::Read;
 use std::path::Path;
 
@@ -44,6 +45,32 @@ pub fn save_policy(
             shape,
             weights: weights.to_vec(),
         }),
+        reward: None,
+        meta,
+    };
+    save(path, &spec)
+}
+
+/// Writes a model file holding only a diagonal Gaussian policy for the registered
+/// continuous environment `env` (format version 4, with the environment's action bounds).
+pub fn save_gaussian(
+    path: &Path,
+    env: EnvId,
+    shape: GaussianShape,
+    weights: &[f32],
+    meta: MetaSpec,
+) -> Result<()> {
+    let Some(gaussian) = GaussianSpec::for_env(env, shape, weights.to_vec()) else {
+        bail!(
+            "{}: {} has discrete actions; a Gaussian policy needs continuous ones",
+            path.display(),
+            env.name()
+        );
+    };
+    let spec = ModelSpec {
+        env: env.into(),
+        policy: None,
+        gaussian: Some(gaussian),
         reward: None,
         meta,
     };
@@ -106,23 +133,71 @@ pub fn same_dynamics(trained: EnvId, env: EnvId) -> bool {
     trained == env || (cartpole(trained) && cartpole(env))
 }
 
-/// Reads a model that must hold a policy, and returns the environment it is to act in:
-/// `env` if given (refused unless [`same_dynamics`]), else the model's.
-pub fn load_policy(path: &Path, env: Option<EnvId>) -> Result<(EnvId, PolicySpec)> {
-    let spec = load(path)?;
-    let trained = registered_env(&spec, path)?;
+/// The environment a model's policy is to act in: `env` if given (refused unless
+/// [`same_dynamics`], with the kinds of actions named when they differ), else the model's.
+fn acting_env(spec: &ModelSpec, path: &Path, env: Option<EnvId>) -> Result<EnvId> {
+    let trained = registered_env(spec, path)?;
     let env = env.unwrap_or(trained);
-    if !same_dynamics(trained, env) {
+    if same_dynamics(trained, env) {
+        return Ok(env);
+    }
+    let kind = |e: EnvId| {
+        if e.is_continuous() {
+            "continuous"
+        } else {
+            "discrete"
+        }
+    };
+    if trained.is_continuous() != env.is_continuous() {
         bail!(
-            "{}: a policy for {} cannot act in {}",
+            "{}: a policy for {} ({} actions) cannot act in {} ({} actions)",
             path.display(),
             trained.name(),
-            env.name()
+            kind(trained),
+            env.name(),
+            kind(env)
         );
     }
+    bail!(
+        "{}: a policy for {} cannot act in {}",
+        path.display(),
+        trained.name(),
+        env.name()
+    )
+}
+
+/// Reads a model that must hold a categorical policy, and returns the environment it is
+/// to act in: `env` if given (refused unless [`same_dynamics`]), else the model's.
+pub fn load_policy(path: &Path, env: Option<EnvId>) -> Result<(EnvId, PolicySpec)> {
+    let spec = load(path)?;
+    let env = acting_env(&spec, path, env)?;
     match spec.policy {
         Some(p) => Ok((env, p)),
+        None if spec.gaussian.is_some() => bail!(
+            "{}: the model holds a Gaussian (continuous-action) policy, not a categorical one",
+            path.display()
+        ),
         None => bail!("{}: the model holds no policy", path.display()),
+    }
+}
+
+/// A model's policy, whichever head it has, with the environment it is to act in.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnyPolicy {
+    /// A categorical policy (discrete actions).
+    Categorical(PolicySpec),
+    /// A diagonal Gaussian policy (continuous actions).
+    Gaussian(GaussianSpec),
+}
+
+/// Reads a model that must hold a policy of either head, as [`load_policy`] does.
+pub fn load_any_policy(path: &Path, env: Option<EnvId>) -> Result<(EnvId, AnyPolicy)> {
+    let spec = load(path)?;
+    let env = acting_env(&spec, path, env)?;
+    match (spec.policy, spec.gaussian) {
+        (Some(p), _) => Ok((env, AnyPolicy::Categorical(p))),
+        (_, Some(g)) => Ok((env, AnyPolicy::Gaussian(g))),
+        _ => bail!("{}: the model holds no policy", path.display()),
     }
 }
 

@@ -255,28 +255,6 @@ pub struct ExpertLogRow {
     pub time: IterTimes,
 }
 
-/// Where a Gaussian expert's policy is written: the model file cannot hold the Gaussian
-/// head yet (no format version has it), so the expert writes its shape and parameters as
-/// JSON next to the run's logs.
-pub const GAUSSIAN_POLICY_FILE: &str = "policy-gaussian.json";
-
-/// A Gaussian policy as [`GAUSSIAN_POLICY_FILE`] holds it.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct GaussianPolicyFile {
-    /// The environment's name.
-    pub env: String,
-    /// The network's shape.
-    pub shape: gairl_core::gaussian::GaussianShape,
-    /// The parameters: the mean network's (the core's layout), then `log_std`.
-    pub params: Vec<f32>,
-    /// The training algorithm.
-    pub algorithm: String,
-    /// The run's seed.
-    pub seed: u64,
-    /// Iterations trained.
-    pub iterations: u64,
-}
-
 /// What a checkpoint of the expert holds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ExpertState {
@@ -514,15 +492,12 @@ impl Expert<'_> {
         let t0 = std::time::Instant::now();
         let (eval, eval_mean_action) = match &state.learner.gaussian {
             Some(g) => {
-                let saved = GaussianPolicyFile {
-                    env: env.name().to_string(),
-                    shape: *g,
-                    params: params.to_vec(),
-                    algorithm: meta.algorithm,
-                    seed: config.seed,
-                    iterations,
+                let Some(id) = env.id() else {
+                    anyhow::bail!(
+                        "{env}: a Gaussian policy is written for a registered continuous environment"
+                    );
                 };
-                fsio::write_json(&out.join(GAUSSIAN_POLICY_FILE), &saved)?;
+                model::save_gaussian(&out.join("policy.gairl"), id, *g, params, meta)?;
                 let (n, seed) = (config.eval_episodes, config.seed);
                 let sampled = eval::evaluate_gaussian(env, g, params, n, seed, false)?;
                 let mean = eval::evaluate_gaussian(env, g, params, n, seed, true)?;
