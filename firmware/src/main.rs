@@ -65,6 +65,12 @@ static FIXTURES: &[(&str, &[u8], &[u8])] = &[
         gairl_firmware::aligned_model!("../../fixtures/mountaincar-gairl.gairl"),
         include_bytes!("../../fixtures/mountaincar-gairl.golden"),
     ),
+    #[cfg(feature = "fx-pendulum")]
+    (
+        "pendulum-v1-expert",
+        gairl_firmware::aligned_model!("../../fixtures/pendulum-v1-expert.gairl"),
+        include_bytes!("../../fixtures/pendulum-v1-expert.golden"),
+    ),
 ];
 
 fn quantity(q: Quantity) -> &'static str {
@@ -77,6 +83,9 @@ fn quantity(q: Quantity) -> &'static str {
         Quantity::Reward => "reward",
         Quantity::TopOption => "top-option",
         Quantity::Gate => "gate",
+        Quantity::Mean => "mean",
+        Quantity::Action => "action",
+        Quantity::SampledAction => "sampled-action",
         Quantity::Failed => "call failed",
     }
 }

@@ -42,9 +42,12 @@
 use gairl_core::env::{Action, Env, EnvId, Environment, MAX_OBS};
 
 use crate::error::{EvalError, LoadError};
+use crate::golden_gaussian::{GAUSSIAN_GOLDEN_VERSION, verify_gaussian};
 use crate::model::load;
 use crate::policy::PolicyRunner;
-use crate::presets::{PAPER_POLICY_SCRATCH, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP};
+use crate::presets::{
+    PAPER_GAUSSIAN_SCRATCH, PAPER_POLICY_SCRATCH, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP,
+};
 use crate::reward::RewardRunner;
 use crate::schema::env_from_tag;
 
@@ -119,7 +122,7 @@ impl core::error::Error for GoldenError {}
 
 /// A run of little-endian `f32` values, in place in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct F32s<'a>(&'a [u8]);
+pub struct F32s<'a>(pub(crate) &'a [u8]);
 
 impl<'a> F32s<'a> {
     /// Number of values.
@@ -157,7 +160,7 @@ impl<'a> F32s<'a> {
 
 /// A run of little-endian `f64` values, in place in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct F64s<'a>(&'a [u8]);
+pub struct F64s<'a>(pub(crate) &'a [u8]);
 
 impl<'a> F64s<'a> {
     /// Number of values.
@@ -181,7 +184,7 @@ impl<'a> F64s<'a> {
 }
 
 /// A `u32` from 4 little-endian bytes (0 for a shorter slice; callers pass exactly 4).
-fn le32(b: &[u8]) -> u32 {
+pub(crate) fn le32(b: &[u8]) -> u32 {
     match b {
         [a, b, c, d, ..] => u32::from_le_bytes([*a, *b, *c, *d]),
         _ => 0,
@@ -189,7 +192,7 @@ fn le32(b: &[u8]) -> u32 {
 }
 
 /// Splits `n` bytes off the front of `rest`, or reports where the file ended.
-fn take<'a>(
+pub(crate) fn take<'a>(
     rest: &mut &'a [u8],
     n: usize,
     base: usize,
@@ -203,7 +206,7 @@ fn take<'a>(
     Ok(head)
 }
 
-fn take_u32(rest: &mut &[u8], base: usize, total: usize) -> Result<u32, GoldenError> {
+pub(crate) fn take_u32(rest: &mut &[u8], base: usize, total: usize) -> Result<u32, GoldenError> {
     take(rest, 4, base, total).map(le32)
 }
 
@@ -444,6 +447,12 @@ pub enum Quantity {
     TopOption,
     /// A gate probability.
     Gate,
+    /// A Gaussian policy's (unclipped) mean, per action dimension.
+    Mean,
+    /// A Gaussian policy's deterministic action (the mean, clipped).
+    Action,
+    /// A Gaussian policy's sampled action (clipped; the one taken).
+    SampledAction,
     /// An evaluation or environment call failed where the recording has a value
     /// (`got` is `u32::MAX`).
     Failed,
@@ -566,8 +575,13 @@ impl Report {
 }
 
 /// Replays `golden` against `model` with the paper presets' buffers (they fit every
-/// committed fixture; see the module docs).
+/// committed fixture; see the module docs). A version-2 golden file (continuous actions) is
+/// replayed by [`verify_gaussian`] with [`crate::PaperGaussianRunner`]'s buffer.
 pub fn verify(model: &[u8], golden: &[u8]) -> Result<Report, GoldenError> {
+    // Version 2 records continuous actions: a Gaussian policy's golden file.
+    if golden.get(8..12).map(le32) == Some(GAUSSIAN_GOLDEN_VERSION) {
+        return verify_gaussian::<PAPER_GAUSSIAN_SCRATCH>(model, golden);
+    }
     verify_with::<PAPER_POLICY_SCRATCH, PAPER_WINDOW_CAP, PAPER_REWARD_SCRATCH>(model, golden)
 }
 

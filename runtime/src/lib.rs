@@ -70,6 +70,9 @@ pub mod fuzzing;
 #[cfg(feature = "golden")]
 #[cfg_attr(docsrs, doc(cfg(feature = "golden")))]
 pub mod golden;
+#[cfg(feature = "golden")]
+#[cfg_attr(docsrs, doc(cfg(feature = "golden")))]
+pub mod golden_gaussian;
 pub mod header;
 pub mod int8;
 pub mod model;

@@ -16,6 +16,7 @@ use crate::rl::expert::{self, ExpertConfig};
 use crate::rng::{Purpose, Streams};
 use anyhow::{Result, bail};
 use gairl_core::env::{Action, Env, EnvId, Environment};
+use gairl_core::gaussian::clip_action;
 use gairl_core::math::Activation;
 use gairl_core::policy;
 use gairl_core::reward::RewardForm;
@@ -24,6 +25,10 @@ use std::path::Path;
 
 /// Magic bytes of a golden file.
 pub const GOLDEN_MAGIC: &[u8; 8] = b"GAIRLGLD";
+
+/// Golden format version of continuous-action (Gaussian policy) files (version 1 records
+/// discrete ones); `gairl_runtime::golden_gaussian` reads it.
+pub const GAUSSIAN_GOLDEN_VERSION: u32 = 2;
 
 /// Episodes per golden file.
 pub const GOLDEN_EPISODES: usize = 3;
@@ -286,6 +291,93 @@ pub fn mountaincar_expert_config() -> ExpertConfig {
     c
 }
 
+/// The Pendulum-v1 expert of the Gaussian fixture: a few iterations of the recipe on a
+/// 16-16 policy (a fixture needs bits, not skill).
+pub fn pendulum_expert_config() -> ExpertConfig {
+    let mut c = ExpertConfig::for_env(EnvId::PendulumV1);
+    c.seed = 3;
+    c.iterations = 3;
+    c.batch_steps = 1000;
+    c.eval_episodes = 2;
+    c.policy.hidden = [16, 16];
+    c
+}
+
+/// The golden records (format version 2, continuous actions) of a model holding a Gaussian
+/// policy, over `episodes` sampled episodes from the `(Eval, 0, k)` streams of `seed`.
+pub fn golden_gaussian(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
+    let Some(g) = &spec.gaussian else {
+        bail!("a Gaussian golden file needs a model with a Gaussian policy")
+    };
+    let Some(env_id) = spec.env.id().filter(EnvId::is_continuous) else {
+        bail!("a Gaussian golden file needs a registered continuous environment")
+    };
+    let mut out = Vec::new();
+    out.extend_from_slice(GOLDEN_MAGIC);
+    for v in [
+        GAUSSIAN_GOLDEN_VERSION,
+        gairl_runtime::schema::env_tag(env_id) as u32,
+        env_id.obs_dim() as u32,
+        g.shape.action_dim as u32,
+        0,
+        episodes as u32,
+    ] {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    let streams = Streams::new(seed);
+    let mut scratch = vec![0.0f32; g.shape.scratch_len()];
+    for k in 0..episodes {
+        let mut rng = streams.get(Purpose::Eval, 0, k as u64);
+        golden_gaussian_episode(env_id, g, &mut rng, &mut scratch, &mut out)?;
+    }
+    Ok(out)
+}
+
+/// Appends one Gaussian episode drawn from `rng`: its step count, its initial state, then
+/// per observation `obs`, the draws `z`, the mean, the clipped mean and the clipped sample
+/// (the action taken).
+fn golden_gaussian_episode(
+    env_id: EnvId,
+    g: &model::GaussianSpec,
+    rng: &mut crate::rng::Rng32,
+    scratch: &mut [f32],
+    out: &mut Vec<u8>,
+) -> Result<()> {
+    let err = |e: gairl_core::Error| anyhow::anyhow!("{e}");
+    let (s, w) = (&g.shape, &g.weights[..]);
+    let mut env = Env::new(env_id);
+    env.reset_with(&mut || rng.uniform_f64());
+    let state: Vec<f64> = env.state().to_vec();
+    let mut obs = vec![0.0f32; env_id.obs_dim()];
+    env.observe(&mut obs)?;
+    let mut records = Vec::new();
+    let mut steps = 0u32;
+    let mut sampled = vec![0.0f32; s.action_dim];
+    loop {
+        let z: Vec<f32> = (0..s.action_dim).map(|_| rng.normal() as f32).collect();
+        let mean = s.mean(w, &obs, scratch).map_err(err)?.to_vec();
+        let mut act = mean.clone();
+        clip_action(&mut act, &g.low, &g.high).map_err(err)?;
+        s.sample(w, &obs, &z, scratch, &mut sampled).map_err(err)?;
+        clip_action(&mut sampled, &g.low, &g.high).map_err(err)?;
+        for part in [&obs, &z, &mean, &act, &sampled] {
+            part.iter()
+                .for_each(|v| records.extend_from_slice(&v.to_le_bytes()));
+        }
+        if env.episode_over() {
+            break;
+        }
+        env.step(Action::Continuous(&sampled), &mut obs)?;
+        steps += 1;
+    }
+    out.extend_from_slice(&steps.to_le_bytes());
+    state
+        .iter()
+        .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+    out.extend_from_slice(&records);
+    Ok(())
+}
+
 /// Trains every fixture model into a scratch folder and writes models and golden files
 /// into `out`. Returns the files written.
 pub fn generate(out: &Path) -> Result<Vec<String>> {
@@ -355,6 +447,14 @@ pub fn generate(out: &Path) -> Result<Vec<String>> {
             &golden(&spec, GOLDEN_EPISODES, 11)?,
         )?;
     }
+    let pc = pendulum_expert_config();
+    expert::run(&work.join("pendulum-expert"), &pc, false)?;
+    let path = work.join("pendulum-expert/policy.gairl");
+    save("pendulum-v1-expert.gairl", &std::fs::read(&path)?)?;
+    save(
+        "pendulum-v1-expert.golden",
+        &golden_gaussian(&model::load(&path)?, GOLDEN_EPISODES, 11)?,
+    )?;
     let _ = std::fs::remove_dir_all(&work);
     Ok(written)
 }
