@@ -78,4 +78,6 @@ def bits(a) -> np.ndarray:
 
 
 def fixtures() -> list[str]:
-    return sorted(p.stem for p in FIXTURES.glob("*.golden"))
+    """The version-1 (discrete-action) golden fixtures: Python does not take continuous tasks
+    yet, so the Gaussian policy's version-2 file (fixtures/README.md) is not one of them."""
+    return sorted(p.stem for p in FIXTURES.glob("*.golden") if p.read_bytes()[8:12] == struct.pack("<I", 1))
