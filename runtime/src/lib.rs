@@ -8,7 +8,8 @@
 //!   weight) before anything is evaluated, and borrows the weights in place: a firmware
 //!   keeps the file in flash (`&'static [u8]`, e.g. `include_bytes!`) and needs no RAM
 //!   copy of it.
-//! * [`PolicyRunner`] and [`RewardRunner`] evaluate with fixed-size buffers;
+//! * [`PolicyRunner`], [`GaussianRunner`] (continuous actions, format version 4) and
+//!   [`RewardRunner`] evaluate with fixed-size buffers;
 //!   [`Policy::probs_with`] and [`Reward::value_of_window`] with the caller's. All of them
 //!   call `gairl-core`'s forward passes, the ones the trainer uses, so actions,
 //!   probabilities and rewards are the trainer's bit for bit.
