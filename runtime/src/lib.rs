@@ -8,7 +8,8 @@
 //!   weight) before anything is evaluated, and borrows the weights in place: a firmware
 //!   keeps the file in flash (`&'static [u8]`, e.g. `include_bytes!`) and needs no RAM
 //!   copy of it.
-//! * [`PolicyRunner`] and [`RewardRunner`] evaluate with fixed-size buffers;
+//! * [`PolicyRunner`], [`GaussianRunner`] (continuous actions, format version 4) and
+//!   [`RewardRunner`] evaluate with fixed-size buffers;
 //!   [`Policy::probs_with`] and [`Reward::value_of_window`] with the caller's. All of them
 //!   call `gairl-core`'s forward passes, the ones the trainer uses, so actions,
 //!   probabilities and rewards are the trainer's bit for bit.
@@ -42,7 +43,8 @@
 //! * [`model`]: [`load`] and the loaded [`Model`].
 //! * [`placement`]: where to embed a file so that its weights are word-aligned (faster
 //!   in firmware, same bits).
-//! * [`policy`], [`reward`]: evaluation and the runners. [`presets`]: buffer sizes for the
+//! * [`policy`], [`reward`]: evaluation and the runners. [`gaussian`]: a continuous-action
+//!   policy (format version 4) and its runner. [`presets`]: buffer sizes for the
 //!   paper's networks.
 //! * [`error`]: [`LoadError`] and [`EvalError`].
 //! * [`int8`]: format version 2, int8 models: `int8::load`, int8 runners, golden replay.
@@ -61,6 +63,7 @@ mod decode;
 pub mod encode;
 pub mod env_desc;
 pub mod error;
+pub mod gaussian;
 // The fuzz target's entry point: shared with the corpus test, not API.
 #[cfg(feature = "fuzzing")]
 #[doc(hidden)]
@@ -68,6 +71,9 @@ pub mod fuzzing;
 #[cfg(feature = "golden")]
 #[cfg_attr(docsrs, doc(cfg(feature = "golden")))]
 pub mod golden;
+#[cfg(feature = "golden")]
+#[cfg_attr(docsrs, doc(cfg(feature = "golden")))]
+pub mod golden_gaussian;
 pub mod header;
 pub mod int8;
 pub mod model;
@@ -81,18 +87,21 @@ mod wire;
 
 #[cfg(feature = "alloc")]
 #[cfg_attr(docsrs, doc(cfg(feature = "alloc")))]
-pub use encode::{EncodeError, MetaSpec, ModelEnvSpec, ModelSpec, PolicySpec, RewardSpec, encode};
+pub use encode::{
+    EncodeError, GaussianSpec, MetaSpec, ModelEnvSpec, ModelSpec, PolicySpec, RewardSpec, encode,
+};
 pub use env_desc::ModelEnv;
 pub use error::{DecodeError, EvalError, LoadError, Section};
+pub use gaussian::{GaussianPolicy, GaussianRunner};
 pub use header::Header;
 pub use model::{Meta, Model, load};
 pub use policy::{Policy, PolicyRunner};
 pub use presets::{
-    PAPER_POLICY_SCRATCH, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP, PaperPolicyRunner,
-    PaperRewardRunner,
+    PAPER_GAUSSIAN_SCRATCH, PAPER_POLICY_SCRATCH, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP,
+    PaperGaussianRunner, PaperPolicyRunner, PaperRewardRunner,
 };
 pub use reward::{Reward, RewardOutput, RewardRunner};
 pub use schema::{
-    HEADER_LEN, MAGIC, MAX_META_LEN, SCHEMA, SCHEMA_HASH, SCHEMA_V3, SCHEMA_V3_HASH, VERSION,
-    VERSION_ENV,
+    HEADER_LEN, MAGIC, MAX_META_LEN, SCHEMA, SCHEMA_HASH, SCHEMA_V3, SCHEMA_V3_HASH, SCHEMA_V4,
+    SCHEMA_V4_HASH, VERSION, VERSION_ENV, VERSION_GAUSSIAN,
 };

@@ -209,6 +209,7 @@ impl<'a> Adversarial<'a> {
         // policy on raw observations is evaluated, as the runtime runs it.
         let weights = state.policy.exported(&state.policy.params);
         let spec = model::ModelSpec {
+            gaussian: None,
             env: env.model_env(),
             policy: Some(model::PolicySpec {
                 shape: state.policy.shape,
