@@ -129,7 +129,7 @@ fn value_err(e: impl std::fmt::Display) -> PyErr {
 fn env_id(env: &str) -> PyResult<EnvId> {
     match EnvId::parse(env) {
         Some(id) if id.is_continuous() => Err(value_err(format!(
-            "env: {env:?} has continuous actions, which gairl does not train from Python yet (no model file format holds a Gaussian policy; the CLI's `gairl expert` writes policy-gaussian.json); gairl trains on CartPole-v0, CartPole-v1, MountainCar-v0 and Acrobot-v1"
+            "env: {env:?} has continuous actions, which gairl does not train from Python yet (the CLI does: `gairl expert`, `demos` and `bc` write and read Gaussian policies); gairl trains on CartPole-v0, CartPole-v1, MountainCar-v0 and Acrobot-v1"
         ))),
         Some(id) => Ok(id),
         None => Err(value_err(format!(

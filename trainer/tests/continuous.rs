@@ -5,8 +5,8 @@
 use gairl_core::env::{Action, Env, EnvId, Environment, Pendulum, Trig};
 use gairl_core::gaussian::GaussianShape;
 use gairl_core::math::Activation;
-use gairl_trainer::data::eval;
 use gairl_trainer::data::rollout::{self, Actor, BatchSize};
+use gairl_trainer::data::{demos, eval};
 use gairl_trainer::grad::init;
 use gairl_trainer::par;
 use gairl_trainer::rl::expert::{self, ExpertConfig, ExpertSummary};
@@ -428,5 +428,85 @@ fn the_cli_evaluates_inspects_and_exports_a_gaussian_model() {
         err.contains("(discrete actions) cannot act in pendulum-v1 (continuous actions)"),
         "{err}"
     );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// `gairl demos` records a Gaussian expert's continuous actions (.json and .npz alike),
+/// `gairl bc` clones them into a version-4 policy.gairl that `gairl eval` runs, and
+/// continuous demonstrations on a discrete task are refused with nothing written.
+#[test]
+fn the_cli_records_and_clones_continuous_demonstrations() {
+    let dir = tmp("cli-demos-bc");
+    expert::run(&dir, &tiny_expert(EnvId::PendulumV1), false).unwrap();
+    let model = dir.join("policy.gairl");
+    let (json, npz) = (dir.join("d.json"), dir.join("d.npz"));
+    let p = |p: &PathBuf| p.to_str().unwrap().to_string();
+    let (ok, out, err) = gairl(&[
+        "demos",
+        "--model",
+        &p(&model),
+        "--episodes",
+        "3",
+        "--out",
+        &p(&json),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("3 episodes (600 steps) of pendulum-v1"),
+        "{out}"
+    );
+    let (ok, _, err) = gairl(&["demos", "--from", &p(&json), "--out", &p(&npz)]);
+    assert!(ok, "{err}");
+    let (a, b) = (
+        demos::Demos::load(&json).unwrap(),
+        demos::Demos::load(&npz).unwrap(),
+    );
+    assert_eq!(a.episodes, b.episodes);
+    assert!(
+        a.episodes
+            .iter()
+            .all(|e| e.continuous.len() == 200 && e.actions.is_empty())
+    );
+
+    let bc = dir.join("bc");
+    let (ok, out, err) = gairl(&[
+        "bc",
+        "--demos",
+        &p(&npz),
+        "--steps",
+        "200",
+        "--eval-episodes",
+        "2",
+        "--out",
+        &p(&bc),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("mean-action MSE"), "{out}");
+    let (ok, out, err) = gairl(&["inspect", &p(&bc.join("policy.gairl"))]);
+    assert!(
+        ok && out.contains("diagonal Gaussian") && out.contains("trained by bc"),
+        "{out}{err}"
+    );
+    let (ok, _, err) = gairl(&[
+        "eval",
+        "--model",
+        &p(&bc.join("policy.gairl")),
+        "--episodes",
+        "2",
+    ]);
+    assert!(ok, "{err}");
+
+    let wrong = dir.join("wrong");
+    let (ok, _, err) = gairl(&[
+        "bc",
+        "--demos",
+        &p(&json),
+        "--env",
+        "cartpole-v0",
+        "--out",
+        &p(&wrong),
+    ]);
+    assert!(!ok && err.contains("do not fit cartpole-v0"), "{err}");
+    assert!(!wrong.exists());
     std::fs::remove_dir_all(dir).unwrap();
 }

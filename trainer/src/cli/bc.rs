@@ -11,7 +11,7 @@ use crate::formats::fsio;
 use crate::formats::model;
 use crate::limits;
 use crate::run;
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -96,6 +96,9 @@ pub fn bc(a: BcArgs) -> Result<()> {
     {
         return Err(run::holds_a_run(&a.out, false));
     }
+    if d.env.is_continuous() {
+        return bc_gaussian(&a, &c, &d);
+    }
     let r = bc::train(&d, &c)?;
     let ev = eval::evaluate(
         d.env,
@@ -116,6 +119,31 @@ pub fn bc(a: BcArgs) -> Result<()> {
     Ok(())
 }
 
+/// `gairl bc` on continuous actions: a Gaussian policy by its negative log-likelihood,
+/// evaluated with its mean action, written as a version-4 `policy.gairl`.
+fn bc_gaussian(a: &BcArgs, c: &BcConfig, d: &Demos) -> Result<()> {
+    let r = bc::train_gaussian(d, c)?;
+    let env = d
+        .env
+        .id()
+        .context("continuous actions are registered tasks only")?;
+    let episodes = a.eval_episodes.max(1);
+    let ev = eval::evaluate_gaussian(env, &r.shape, &r.params, episodes, c.seed, true)?;
+    let meta = model::meta("bc", c.seed, c.steps as u64);
+    model::save_gaussian(&a.out.join("policy.gairl"), env, r.shape, &r.params, meta)?;
+    let summary =
+        serde_json::json!({ "eval": ev, "train_mse": r.train_mse, "demos": d.episodes.len() });
+    write_logs(&a.out, c, &r.curve, &summary)?;
+    println!("{ev}");
+    println!(
+        "mean-action MSE {:.4} on {} demonstrations; wrote {}/policy.gairl",
+        r.train_mse,
+        d.episodes.len(),
+        a.out.display()
+    );
+    Ok(())
+}
+
 /// The demonstrations of `--demos` on the environment of `--env` (which must fit them),
 /// `--n-demos` of them chosen with `seed`.
 fn demos_for(a: &BcArgs, seed: u64) -> Result<Demos> {
@@ -124,7 +152,10 @@ fn demos_for(a: &BcArgs, seed: u64) -> Result<Demos> {
         Some(e) => e.id().into(),
         None => d.env,
     };
-    if env.obs_dim() != d.env.obs_dim() || env.n_actions() != d.env.n_actions() {
+    if env.obs_dim() != d.env.obs_dim()
+        || env.n_actions() != d.env.n_actions()
+        || env.action_dim() != d.env.action_dim()
+    {
         bail!(
             "{}: demonstrations of {} do not fit {}",
             a.demos.display(),
@@ -148,18 +179,24 @@ fn write_run(out: &Path, c: &BcConfig, d: &Demos, r: &bc::BcResult, ev: &EvalRes
         &r.params,
         model::meta("bc", c.seed, c.steps as u64),
     )?;
+    let summary = serde_json::json!({ "eval": ev, "train_accuracy": r.train_accuracy, "demos": d.episodes.len() });
+    write_logs(out, c, &r.curve, &summary)
+}
+
+/// The config, the loss curve (`log.csv`) and `summary` of a run into `out`.
+fn write_logs(
+    out: &Path,
+    c: &BcConfig,
+    curve: &[(usize, f64)],
+    summary: &serde_json::Value,
+) -> Result<()> {
     fsio::write_atomic(&out.join("config.toml"), toml::to_string(c)?.as_bytes())?;
-    let rows: Vec<BcLogRow> = r
-        .curve
+    let rows: Vec<BcLogRow> = curve
         .iter()
         .map(|&(step, loss)| BcLogRow { step, loss })
         .collect();
     let blank = BcLogRow { step: 0, loss: 0.0 };
     let csv = csvlog::to_csv(&rows, &blank)?;
     fsio::write_atomic(&out.join("log.csv"), csv.as_bytes())?;
-    fsio::write_json(
-        &out.join("summary.json"),
-        &serde_json::json!({ "eval": ev, "train_accuracy": r.train_accuracy, "demos": d.episodes.len() }),
-    )?;
-    Ok(())
+    fsio::write_json(&out.join("summary.json"), summary)
 }

@@ -27,7 +27,8 @@ pub struct DemosArgs {
     /// Seed of the recording streams.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Record the most likely actions instead of sampling (the paper sampled).
+    /// Record the most likely actions (a Gaussian policy's mean) instead of sampling (the
+    /// paper sampled).
     #[arg(long)]
     pub greedy: bool,
     /// Output file: .json (gairl's format) or .npz (NumPy).
@@ -51,16 +52,17 @@ pub fn demos(a: DemosArgs) -> Result<()> {
                 bail!("--episodes must be at least 1");
             }
             limits::check_count("--episodes", a.episodes, limits::MAX_DEMO_EPISODES)?;
-            let (env, p) = model::load_policy(m, env)?;
-            demos::record(
-                env,
-                &p.shape,
-                &p.weights,
-                a.episodes,
-                a.seed,
-                a.greedy,
-                format!("gairl demos --model {} --seed {}", m.display(), a.seed),
-            )
+            let (env, p) = model::load_any_policy(m, env)?;
+            let source = format!("gairl demos --model {} --seed {}", m.display(), a.seed);
+            match p {
+                model::AnyPolicy::Categorical(p) => demos::record(
+                    env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy, source,
+                ),
+                // --greedy records the mean action.
+                model::AnyPolicy::Gaussian(g) => demos::record_gaussian(
+                    env, &g.shape, &g.weights, a.episodes, a.seed, a.greedy, source,
+                ),
+            }
             .with_context(|| m.display().to_string())?
         }
         (None, Some(f)) => Demos::load(f)?,
