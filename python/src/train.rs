@@ -124,8 +124,8 @@ fn value_err(e: impl std::fmt::Display) -> PyErr {
 }
 
 /// The trainer's environment for a Gymnasium id.
-/// The continuous tasks are refused: no model file format holds their Gaussian policy yet,
-/// so a run could not hand its model back.
+/// The continuous tasks are refused: the Python package does not load or train Gaussian
+/// policies yet (the CLI does).
 fn env_id(env: &str) -> PyResult<EnvId> {
     match EnvId::parse(env) {
         Some(id) if id.is_continuous() => Err(value_err(format!(
