@@ -14,8 +14,8 @@ use crate::env_source::EnvSource;
 use crate::par;
 use crate::rl::obs_norm::InputMap;
 use crate::rng::{Purpose, Rng32, Streams};
-use gairl_core::env::{Action, Env, EnvId, Environment};
-use gairl_core::gaussian::GaussianShape;
+use gairl_core::env::{Action, Env, EnvId, Environment, Space};
+use gairl_core::gaussian::{GaussianShape, clip_action};
 use gairl_core::policy::{self, PolicyShape};
 
 /// One episode. `obs` holds `T + 1` observations `s_0 .. s_T` (the last one after the final
@@ -280,6 +280,12 @@ pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng
 /// The steps of [`run_episode_on`] for a Gaussian actor, from the reset observation
 /// `obs` (filled up to `path.obs`). A refused step (a discrete action space, a policy of
 /// another size) ends the path there.
+///
+/// The environment gets the action clipped to the space's bounds, as SB3's rollouts and
+/// the runtime's `GaussianRunner` clip it; the path keeps the unclipped draw, whose density
+/// the TRPO update needs. Pendulum-v1 clips the same way inside `step`, so clipping first
+/// changes none of its bits; MountainCarContinuous-v0 charges its action cost on what it
+/// gets, so a draw beyond the bounds no longer costs more than the bound does.
 fn run_continuous(
     env: &mut dyn Environment,
     gaussian: (&GaussianShape, &[f32], bool),
@@ -289,14 +295,24 @@ fn run_continuous(
 ) {
     let d = env.obs_dim();
     let a_n = gaussian.0.action_dim;
+    let Space::Box { low, high } = env.action_space() else {
+        path.obs = obs;
+        return;
+    };
+    let (low, high) = (low.to_vec(), high.to_vec());
     let mut scratch = vec![0.0; gaussian.0.scratch_len()];
     let mut current = obs[obs.len() - d..].to_vec();
     let mut action = vec![0.0f32; a_n];
+    let mut sent = vec![0.0f32; a_n];
     loop {
         if gaussian_action(gaussian, &current, rng, &mut scratch, &mut action).is_none() {
             break;
         }
-        let Ok(step) = env.step(Action::Continuous(&action), &mut current) else {
+        sent.copy_from_slice(&action);
+        if clip_action(&mut sent, &low, &high).is_err() {
+            break;
+        }
+        let Ok(step) = env.step(Action::Continuous(&sent), &mut current) else {
             break;
         };
         path.continuous.extend_from_slice(&action);
