@@ -111,40 +111,24 @@ pub fn train(demos: &Demos, cfg: &BcConfig) -> Result<BcResult> {
     let d = env.obs_dim();
     let (obs, acts) = demo_pairs(demos, d);
     let n = acts.len();
-    let mut adam = Adam::new(cfg.adam, params.len());
-    let mut curve = Vec::new();
-    let mut running = 0.0;
     let np = params.len();
     let sl = shape.scratch_len();
-    for step in 0..cfg.steps {
-        let mut rng = streams.get(Purpose::Shuffle, step as u64, 0);
-        let batch: Vec<usize> = (0..cfg.batch_size)
-            .map(|_| rng.below(n as u64) as usize)
-            .collect();
-        let mut sums = par::chunked_sum(batch.len(), np + 1, |range| {
-            let mut pg = PolicyGrad::new(&shape, &params);
+    let curve = minimise(cfg, n, &mut params, 1.0, |params, batch| {
+        par::chunked_sum(batch.len(), np + 1, |range| {
+            let mut pg = PolicyGrad::new(&shape, params);
             let mut grad = vec![0.0; np + 1];
             let mut s = vec![0.0f32; sl];
             let mut dl = vec![0.0; shape.n_actions];
             for &i in &batch[range] {
                 let o = &obs[i * d..(i + 1) * d];
-                shape.forward_unchecked(&params[..], o, &mut s);
+                shape.forward_unchecked(params, o, &mut s);
                 let p = &s[sl - shape.n_actions..];
                 grad[np] += loss_and_logit_grad(cfg.loss, p, acts[i] as usize, &mut dl);
                 pg.backward(o, &s, &dl, &mut grad[..np]);
             }
             grad
-        });
-        let inv = 1.0 / batch.len() as f64;
-        sums.iter_mut().for_each(|v| *v *= inv);
-        running += sums[np];
-        adam.step(&mut params, &sums[..np]);
-        if (step + 1) % 100 == 0 || step + 1 == cfg.steps {
-            let k = (step % 100) + 1;
-            curve.push((step + 1, running / k as f64));
-            running = 0.0;
-        }
-    }
+        })
+    });
     let train_accuracy = accuracy(&shape, &params, &obs, &acts);
     Ok(BcResult {
         shape,
@@ -186,16 +170,11 @@ pub fn train_gaussian(demos: &Demos, cfg: &BcConfig) -> Result<BcGaussianResult>
     let (d, a_n) = (env.obs_dim(), shape.action_dim);
     let (obs, acts) = continuous_pairs(demos, d);
     let n = acts.len() / a_n;
-    let mut adam = Adam::new(cfg.adam, params.len());
-    let (mut curve, mut running) = (Vec::new(), 0.0);
     let np = params.len();
-    for step in 0..cfg.steps {
-        let mut rng = streams.get(Purpose::Shuffle, step as u64, 0);
-        let batch: Vec<usize> = (0..cfg.batch_size)
-            .map(|_| rng.below(n as u64) as usize)
-            .collect();
-        let g = GaussianGrad::new(&shape, &params);
-        let mut sums = par::chunked_sum(batch.len(), np + 1, |range| {
+    // Minimise the mean negative log-likelihood: the sums are of log-likelihoods.
+    let curve = minimise(cfg, n, &mut params, -1.0, |params, batch| {
+        let g = GaussianGrad::new(&shape, params);
+        par::chunked_sum(batch.len(), np + 1, |range| {
             let (mut o, mut a) = (Vec::new(), Vec::new());
             for &i in &batch[range] {
                 o.extend_from_slice(&obs[i * d..(i + 1) * d]);
@@ -207,17 +186,8 @@ pub fn train_gaussian(demos: &Demos, cfg: &BcConfig) -> Result<BcGaussianResult>
             g.log_prob_backward(&chunk, &a, &ones, &mut grad[..np]);
             grad[np] = g.log_probs(&chunk, &a).iter().sum();
             grad
-        });
-        // Minimise the mean negative log-likelihood.
-        let inv = -1.0 / batch.len() as f64;
-        sums.iter_mut().for_each(|v| *v *= inv);
-        running += sums[np];
-        adam.step(&mut params, &sums[..np]);
-        if (step + 1) % 100 == 0 || step + 1 == cfg.steps {
-            curve.push((step + 1, running / ((step % 100) + 1) as f64));
-            running = 0.0;
-        }
-    }
+        })
+    });
     let train_mse = mean_action_mse(&shape, &params, &obs, &acts);
     Ok(BcGaussianResult {
         shape,
@@ -225,6 +195,40 @@ pub fn train_gaussian(demos: &Demos, cfg: &BcConfig) -> Result<BcGaussianResult>
         curve,
         train_mse,
     })
+}
+
+/// The minibatch loop both clonings share: `cfg.steps` Adam steps on `params`, each on
+/// `cfg.batch_size` sample indices below `n` drawn from the run's shuffle stream.
+/// `batch_sums(params, batch)` returns the batch's summed loss gradient followed by its
+/// summed loss (one slot more than `params`); `sign` times their mean is minimised.
+/// Returns `(step, mean minibatch loss)` every 100 steps and at the last.
+fn minimise(
+    cfg: &BcConfig,
+    n: usize,
+    params: &mut [f32],
+    sign: f64,
+    mut batch_sums: impl FnMut(&[f32], &[usize]) -> Vec<f64>,
+) -> Vec<(usize, f64)> {
+    let streams = Streams::new(cfg.seed);
+    let np = params.len();
+    let mut adam = Adam::new(cfg.adam, np);
+    let (mut curve, mut running) = (Vec::new(), 0.0);
+    for step in 0..cfg.steps {
+        let mut rng = streams.get(Purpose::Shuffle, step as u64, 0);
+        let batch: Vec<usize> = (0..cfg.batch_size)
+            .map(|_| rng.below(n as u64) as usize)
+            .collect();
+        let mut sums = batch_sums(params, &batch);
+        let inv = sign / batch.len() as f64;
+        sums.iter_mut().for_each(|v| *v *= inv);
+        running += sums[np];
+        adam.step(params, &sums[..np]);
+        if (step + 1) % 100 == 0 || step + 1 == cfg.steps {
+            curve.push((step + 1, running / ((step % 100) + 1) as f64));
+            running = 0.0;
+        }
+    }
+    curve
 }
 
 /// Every (observation, action vector) pair of every episode, both flattened.
