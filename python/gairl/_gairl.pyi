@@ -27,6 +27,9 @@ class Model:
     @property
     def n_actions(self) -> int: ...
     @property
+    def action_dim(self) -> Optional[int]:
+        """A Gaussian policy's action length; None for discrete actions."""
+    @property
     def algorithm(self) -> str: ...
     @property
     def trainer_version(self) -> str: ...
@@ -35,7 +38,8 @@ class Model:
     @property
     def iterations(self) -> int: ...
     @property
-    def policy(self) -> Optional[Policy]: ...
+    def policy(self) -> Union[Policy, GaussianPolicy, None]:
+        """A Policy (discrete actions), a GaussianPolicy (continuous), or None."""
     @property
     def reward(self) -> Optional[Reward]: ...
     def to_bytes(self) -> bytes:
@@ -66,6 +70,38 @@ class Policy:
         u: Union[float, npt.NDArray[np.float32], None] = None,
     ) -> Union[int, npt.NDArray[np.int64]]:
         """Greedy actions, or sampled with rng (seed or Generator) or u (uniforms in [0, 1))."""
+
+class GaussianPolicy:
+    """The diagonal Gaussian MLP policy of a version-4 model (stateless)."""
+
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def action_dim(self) -> int: ...
+    @property
+    def hidden(self) -> tuple[int, int]: ...
+    @property
+    def env_id(self) -> str: ...
+    @property
+    def activation(self) -> str: ...
+    @property
+    def log_std(self) -> npt.NDArray[np.float32]:
+        """(action_dim,) state-independent log standard deviations."""
+    @property
+    def bounds(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+        """(low, high) action bounds, each (action_dim,)."""
+    def weights(self) -> npt.NDArray[np.float32]:
+        """A copy of the parameters in file order (the mean network's layers, then log_std)."""
+    def mean(self, obs: Obs) -> npt.NDArray[np.float32]:
+        """The unclipped mean: (action_dim,) for an (obs_dim,) observation, (N, action_dim) for a batch."""
+    def act(
+        self,
+        obs: Obs,
+        *,
+        rng: Optional[RngLike] = None,
+        z: Optional[npt.NDArray[np.float32]] = None,
+    ) -> npt.NDArray[np.float32]:
+        """The mean, or mean + exp(log_std) * z with rng (seed or Generator) or z (standard normals), clipped to the bounds."""
 
 class RewardValue:
     """The reward model's output for one window."""
@@ -110,6 +146,9 @@ class CoreEnv:
     @property
     def n_actions(self) -> int: ...
     @property
+    def action_dim(self) -> int:
+        """Length of a continuous action (0 for discrete actions)."""
+    @property
     def max_episode_steps(self) -> int: ...
     @property
     def reset_draws(self) -> int: ...
@@ -121,8 +160,8 @@ class CoreEnv:
         """Starts an episode from `reset_draws` uniform numbers in [0, 1)."""
     def reset_to_state(self, state: Sequence[float]) -> Obs:
         """Starts an episode at an exact float64 state."""
-    def step(self, action: int) -> tuple[Obs, float, bool, bool]:
-        """(obs, reward, terminated, truncated)."""
+    def step(self, action: Union[int, npt.ArrayLike]) -> tuple[Obs, float, bool, bool]:
+        """(obs, reward, terminated, truncated); a continuous action is an (action_dim,) array of finite numbers."""
 
 class CoreVecEnv:
     """num_envs copies stepped in one call, next-step autoreset (gairl.envs.GairlVectorEnv wraps it)."""
@@ -134,12 +173,15 @@ class CoreVecEnv:
     def obs_dim(self) -> int: ...
     @property
     def n_actions(self) -> int: ...
+    @property
+    def action_dim(self) -> int:
+        """Length of one copy's continuous action (0 for discrete actions)."""
     def reset(self, seeds: Sequence[Optional[int]], mask: Optional[Sequence[bool]] = None) -> Obs:
         """Resets the copies (all, or where mask is true); None continues a copy's generator."""
     def step(
-        self, actions: npt.NDArray[np.int64]
+        self, actions: npt.ArrayLike
     ) -> tuple[Obs, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
-        """(obs, rewards, terminations, truncations)."""
+        """(obs, rewards, terminations, truncations); actions (num_envs,) ints or (num_envs, action_dim) floats."""
 
 class GymSource:
     """A user's gymnasium.Env (or a callable building them) with its sizes, as gairl.train reads them. Use gairl.train's env= instead."""
@@ -161,7 +203,7 @@ class GymSource:
         """The name the model file records."""
 
 _Env = Union[str, GymSource]
-_DemoIn = tuple[Sequence[float], Sequence[int], bool, Optional[float]]
+_DemoIn = tuple[Sequence[float], Union[Sequence[int], Sequence[Sequence[float]]], bool, Optional[float]]
 
 def train_expert(
     env: _Env,
@@ -203,5 +245,5 @@ def record_demos(
     episodes: int,
     seed: int,
     save: Optional[PathLike[str]] = None,
-) -> list[tuple[npt.NDArray[np.float32], npt.NDArray[np.int64], float, bool]]:
+) -> list[tuple[npt.NDArray[np.float32], Union[npt.NDArray[np.int64], npt.NDArray[np.float32]], float, bool]]:
     """Records demonstrations of a model file's policy: (obs, acts, return, terminated) per episode. Use gairl.train.demos."""

@@ -1,7 +1,11 @@
 """gairl's environments as Gymnasium environments, stepped by the Rust core.
 
 Registered on ``import gairl`` under the ``gairl/`` namespace: ``gairl/CartPole-v0``,
-``gairl/CartPole-v1``, ``gairl/MountainCar-v0`` and ``gairl/Acrobot-v1``. With the default
+``gairl/CartPole-v1``, ``gairl/MountainCar-v0``, ``gairl/Acrobot-v1`` and the two with
+continuous actions, ``gairl/Pendulum-v1`` and ``gairl/MountainCarContinuous-v0`` (a
+float32 ``Box`` action of shape ``(1,)``, clipped to its bounds inside ``step`` as
+Gymnasium does; an action of another shape, or a NaN or infinite one, is a
+``ValueError``). With the default
 ``trig="platform"`` (the machine's ``sin``/``cos``, which Gymnasium calls too) an episode
 gives exactly the observations of ``gymnasium.make(id)`` for the same seed and actions;
 ``trig="libm"`` gives the trainer's and the firmware's bits on every machine instead.
@@ -29,8 +33,9 @@ from gairl._gairl import ENV_IDS, CoreEnv, CoreVecEnv
 __all__ = ["GairlEnv", "GairlVectorEnv", "register_all", "spaces_of"]
 
 
-def spaces_of(env_id: str) -> tuple[spaces.Box, spaces.Discrete]:
-    """The observation and action spaces Gymnasium gives ``env_id`` (same bounds, float32)."""
+def spaces_of(env_id: str) -> tuple[spaces.Box, spaces.Space]:
+    """The observation and action spaces Gymnasium gives ``env_id`` (same bounds, float32):
+    a ``Discrete`` action space, or a float32 ``Box`` for the continuous tasks."""
     if env_id in ("CartPole-v0", "CartPole-v1"):
         theta = 12 * 2 * math.pi / 360
         high = np.array([2.4 * 2, np.inf, theta * 2, np.inf], dtype=np.float32)
@@ -42,6 +47,15 @@ def spaces_of(env_id: str) -> tuple[spaces.Box, spaces.Discrete]:
     if env_id == "Acrobot-v1":
         high = np.array([1.0, 1.0, 1.0, 1.0, 4 * math.pi, 9 * math.pi], dtype=np.float32)
         return spaces.Box(-high, high, dtype=np.float32), spaces.Discrete(3)
+    if env_id == "Pendulum-v1":
+        high = np.array([1.0, 1.0, 8.0], dtype=np.float32)
+        torque = spaces.Box(low=-2.0, high=2.0, shape=(1,), dtype=np.float32)
+        return spaces.Box(-high, high, dtype=np.float32), torque
+    if env_id == "MountainCarContinuous-v0":
+        low = np.array([-1.2, -0.07], dtype=np.float32)
+        high = np.array([0.6, 0.07], dtype=np.float32)
+        force = spaces.Box(low=-1.0, high=1.0, shape=(1,), dtype=np.float32)
+        return spaces.Box(low, high, dtype=np.float32), force
     raise ValueError(f"unknown environment {env_id!r}; gairl has {', '.join(ENV_IDS)}")
 
 
@@ -51,8 +65,8 @@ def _check_render_mode(render_mode: Optional[str]) -> None:
 
 
 class GairlEnv(gymnasium.Env):
-    """One gairl environment (``CartPole-v0``, ``CartPole-v1``, ``MountainCar-v0`` or
-    ``Acrobot-v1``) with Gymnasium's spaces, seeding and ``TimeLimit``.
+    """One gairl environment (any of :data:`gairl.ENV_IDS`) with Gymnasium's spaces,
+    seeding and ``TimeLimit``.
 
     ``reset(seed=s)`` seeds ``self.np_random`` exactly as Gymnasium does and draws the start
     state from it, so seeds mean the same as for ``gymnasium.make(env_id)``.
@@ -158,8 +172,23 @@ class GairlVectorEnv(VectorEnv):
 
 def register_all() -> None:
     """Registers ``gairl/<id>`` for every environment (idempotent)."""
-    limits = {"CartPole-v0": 200, "CartPole-v1": 500, "MountainCar-v0": 200, "Acrobot-v1": 500}
-    thresholds = {"CartPole-v0": 195.0, "CartPole-v1": 475.0, "MountainCar-v0": -110.0, "Acrobot-v1": -100.0}
+    limits = {
+        "CartPole-v0": 200,
+        "CartPole-v1": 500,
+        "MountainCar-v0": 200,
+        "Acrobot-v1": 500,
+        "Pendulum-v1": 200,
+        "MountainCarContinuous-v0": 999,
+    }
+    # Pendulum-v1 registers no threshold in Gymnasium.
+    thresholds = {
+        "CartPole-v0": 195.0,
+        "CartPole-v1": 475.0,
+        "MountainCar-v0": -110.0,
+        "Acrobot-v1": -100.0,
+        "Pendulum-v1": None,
+        "MountainCarContinuous-v0": 90.0,
+    }
     for env_id in ENV_IDS:
         name = f"gairl/{env_id}"
         if name in gymnasium.registry:

@@ -3,6 +3,14 @@ the built-in tasks (``"CartPole-v0"``, ``"CartPole-v1"``, ``"MountainCar-v0"``,
 ``"Acrobot-v1"``) or on any ``gymnasium.Env`` with a ``Box`` observation and a
 ``Discrete`` action space.
 
+**Continuous actions.** On ``"Pendulum-v1"`` and ``"MountainCarContinuous-v0"``,
+:func:`expert` trains a diagonal Gaussian policy (TRPO; the model's ``policy`` is a
+``GaussianPolicy``), :func:`demos` records its sampled actions (``acts`` of shape
+``(T, 1)`` float32) and :func:`bc` clones them (negative log-likelihood; the summary has
+``train_mse`` instead of ``train_accuracy``). :func:`train` (GAIRL/MixGan/OptionGan)
+refuses them for now, and so does every function for a ``gymnasium.Env`` with a ``Box``
+action space: the trainer's user-environment path takes discrete actions only.
+
 Each function runs the trainer exactly as the ``gairl`` CLI does (the same folder
 ``out``: ``config.toml``, checkpoint, model, ``log.csv``/``log.jsonl``, ``summary.json``;
 resumable with ``resume=True``), with the GIL released. Ctrl-C stops the run cleanly: the
@@ -156,6 +164,15 @@ def _gym_source(
         raise TypeError(f"env: the callable returned {type(first).__name__}, not a gymnasium.Env")
     obs_space, act_space = first.observation_space, first.action_space
     box, discrete = gymnasium.spaces.Box, gymnasium.spaces.Discrete
+    if isinstance(obs_space, box) and isinstance(act_space, box):
+        spec_id = getattr(getattr(first, "spec", None), "id", None)
+        builtin = {"Pendulum-v1", "MountainCarContinuous-v0"}
+        hint = f' (for this task pass env="{spec_id}", gairl\'s own)' if spec_id in builtin else ""
+        raise TypeError(
+            "env: this gymnasium.Env has a continuous (Box) action space; gairl trains Gaussian policies "
+            "on its built-in continuous tasks only (env=\"Pendulum-v1\" or \"MountainCarContinuous-v0\"): "
+            f"the trainer's user-environment path takes Discrete actions{hint}"
+        )
     if not isinstance(obs_space, box) or not isinstance(act_space, discrete):
         raise TypeError(
             "env: gairl trains on a gymnasium.Env with a Box observation space and a Discrete "
@@ -217,7 +234,7 @@ def expert(
 @dataclass
 class Trajectory:
     """One demonstration: ``obs`` ``(T + 1, obs_dim)`` float32 (the last one after the final
-    step), ``acts`` ``(T,)`` int64, ``terminal`` (ended in a terminal state) and ``ret``
+    step), ``acts`` ``(T,)`` int64 (``(T, action_dim)`` float32 for continuous actions), ``terminal`` (ended in a terminal state) and ``ret``
     (its true return). The attributes imitation's ``Trajectory`` has, so either kind goes
     into :func:`train` and :func:`bc`."""
 
@@ -257,7 +274,10 @@ def demos(
     model file) acting in ``env`` with sampled actions, from the evaluation streams of
     ``seed`` (``gairl demos``: the same episodes for the same seed). Writes them to
     ``out`` if given (``.json``, or ``.npz`` by extension, the CLI's formats). The model
-    must be one of ``env``'s (a Gymnasium environment's: the same name and sizes).
+    must be one of ``env``'s (a Gymnasium environment's: the same name and sizes; a
+    Gaussian policy on a discrete task, or the other way round, is a ``ValueError``). On a
+    continuous task each ``acts`` is ``(T, action_dim)`` float32: the sampled actions as
+    the policy drew them (the environment clips them to its bounds inside ``step``).
     """
     keep: list = []
     rows = record_demos(
@@ -294,14 +314,23 @@ def _episode(item: Any, k: int) -> _Episode:
         raise TypeError(f"demos[{k}]: has .obs but no .acts")
     obs = np.asarray(obs)
     acts = np.asarray(acts)
-    if obs.ndim != 2 or acts.ndim != 1 or len(obs) != len(acts) + 1:
+    if obs.ndim != 2 or acts.ndim not in (1, 2) or len(obs) != len(acts) + 1:
         raise ValueError(
-            f"demos[{k}]: expected obs of shape (T + 1, obs_dim) and acts of shape (T,), "
-            f"got {obs.shape} and {acts.shape}"
+            f"demos[{k}]: expected obs of shape (T + 1, obs_dim) and acts of shape (T,) "
+            f"(or (T, action_dim) for continuous actions), got {obs.shape} and {acts.shape}"
         )
+    flat_obs = obs.astype(np.float32).ravel().tolist()
+    if acts.ndim == 2:
+        # Continuous actions: float32 rows (the trainer checks their length and values).
+        if not (np.issubdtype(acts.dtype, np.floating) or np.issubdtype(acts.dtype, np.integer)):
+            raise ValueError(f"demos[{k}]: continuous acts must be numbers, got dtype {acts.dtype}")
+        return flat_obs, acts.astype(np.float32).tolist(), terminated, ret
     if not np.issubdtype(acts.dtype, np.integer) or (acts.size and acts.min() < 0):
-        raise ValueError(f"demos[{k}]: acts must be non-negative integers, got dtype {acts.dtype}")
-    return obs.astype(np.float32).ravel().tolist(), acts.astype(np.uint32).tolist(), terminated, ret
+        raise ValueError(
+            f"demos[{k}]: acts of shape (T,) must be non-negative integers, got dtype {acts.dtype} "
+            "(continuous actions have shape (T, action_dim))"
+        )
+    return flat_obs, acts.astype(np.uint32).tolist(), terminated, ret
 
 
 def _split(arrays: Mapping) -> list[_Episode]:
@@ -398,7 +427,10 @@ def bc(
     (refusing a folder that holds them). Returns the model, the training curve (rows
     ``{"step", "loss"}``, the mean minibatch loss every 100 steps; a structured array if
     ``structured``) and the summary (``eval``: greedy evaluation over ``eval_episodes``
-    episodes on the true reward; ``train_accuracy``).
+    episodes on the true reward; ``train_accuracy``). On a continuous task the policy is a
+    Gaussian one trained by negative log-likelihood (the curve's ``loss``), ``eval`` uses
+    its mean action and the summary has ``train_mse`` (mean action against the
+    demonstrated one) instead of ``train_accuracy``; the demonstrations need their returns.
     """
     out = Path(out)
     path, episodes = _demos(demos)

@@ -12,8 +12,15 @@ from gairl._gairl import Model
 
 __all__ = ["LearnedReward"]
 
-# Environments whose dynamics are the same, so a model of one fits the other.
-_SAME_DYNAMICS = {"CartPole-v0": "CartPole", "CartPole-v1": "CartPole"}
+# Environments whose states are the same quantities, so a (state-only) reward model of one
+# rewards the other's states: CartPole's two time limits, and MountainCar's hill with
+# discrete or continuous pushes (position and velocity, with the same bounds).
+_SAME_DYNAMICS = {
+    "CartPole-v0": "CartPole",
+    "CartPole-v1": "CartPole",
+    "MountainCar-v0": "MountainCar",
+    "MountainCarContinuous-v0": "MountainCar",
+}
 
 
 def _base_id(env: gymnasium.Env) -> Optional[str]:
@@ -57,7 +64,9 @@ class LearnedReward(gymnasium.Wrapper):
     with the first observation; each ``step`` observes the new state and returns the
     model's reward of the window ending at it (the reward the trainer gives that step).
     The environment's own reward goes to ``info["true_reward"]``, the gate's top option to
-    ``info["reward_option"]``.
+    ``info["reward_option"]``. The reward is of states only, so actions of any kind
+    (``Discrete`` or a continuous ``Box``) pass to ``env`` unchanged; a reward learned on
+    ``MountainCar-v0`` rewards ``MountainCarContinuous-v0``'s states (the same hill).
     """
 
     def __init__(self, env: gymnasium.Env, model: Model):

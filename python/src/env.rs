@@ -1,13 +1,21 @@
 //! One of the core's environments, stepped from Python. Resets take their uniform numbers
 //! from the caller (the Gymnasium env's own `np_random`), so seeding is Gymnasium's.
 
-use gairl_core::env::{Acrobot, Action, Env, EnvError, EnvId, Environment, TimeLimit, Trig};
+use gairl_core::env::{Acrobot, Action, Env, EnvError, EnvId, Environment, Space, TimeLimit, Trig};
 use numpy::PyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-/// The Gymnasium ids this module can build.
-pub const ENV_IDS: [&str; 4] = ["CartPole-v0", "CartPole-v1", "MountainCar-v0", "Acrobot-v1"];
+/// The Gymnasium ids this module can build (the first four discrete, the last two
+/// continuous).
+pub const ENV_IDS: [&str; 6] = [
+    "CartPole-v0",
+    "CartPole-v1",
+    "MountainCar-v0",
+    "Acrobot-v1",
+    "Pendulum-v1",
+    "MountainCarContinuous-v0",
+];
 
 /// The platform's `sin`, `cos` and `pow` (glibc on Linux): the functions Gymnasium's
 /// Python and NumPy call, so trajectories match `gymnasium.make(id)` on this machine.
@@ -41,7 +49,7 @@ pub fn parse_trig(trig: &str) -> PyResult<Trig> {
 /// A built-in environment or the core's Acrobot-v1.
 #[derive(Clone, Copy, Debug)]
 pub enum AnyEnv {
-    /// CartPole-v0/v1, MountainCar-v0.
+    /// CartPole-v0/v1, MountainCar-v0, Pendulum-v1, MountainCarContinuous-v0.
     Builtin(Env),
     /// Acrobot-v1 (a core `Task` in its 500-step `TimeLimit`).
     Acrobot(TimeLimit<Acrobot>),
@@ -78,9 +86,17 @@ impl AnyEnv {
         }
     }
 
-    /// Number of discrete actions.
+    /// Number of discrete actions (0 for a continuous action space).
     pub fn n_actions(&self) -> usize {
         self.env().action_space().n_actions().unwrap_or(0)
+    }
+
+    /// Length of a continuous action (0 for a discrete action space).
+    pub fn action_dim(&self) -> usize {
+        match self.env().action_space() {
+            Space::Box { low, .. } => low.len(),
+            Space::Discrete(_) => 0,
+        }
     }
 
     /// How many uniform numbers one reset draws (counted on a copy).
@@ -128,10 +144,16 @@ impl CoreEnv {
         self.obs.len()
     }
 
-    /// Number of discrete actions.
+    /// Number of discrete actions (0 for a continuous action space).
     #[getter]
     fn n_actions(&self) -> usize {
         self.env.n_actions()
+    }
+
+    /// Length of a continuous action (0 for a discrete action space).
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.env.action_dim()
     }
 
     /// The time limit.
@@ -193,17 +215,25 @@ impl CoreEnv {
         Ok(PyArray1::from_slice(py, &self.obs))
     }
 
-    /// One step: `(obs, reward, terminated, truncated)`.
+    /// One step: `(obs, reward, terminated, truncated)`. A discrete action is an integer;
+    /// a continuous one an `(action_dim,)` array of finite numbers, taken as float32.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool)> {
-        let a = action_index(action, self.env.n_actions())?;
+        let dim = self.env.action_dim();
+        let values;
+        let action = if dim > 0 {
+            values = continuous_actions(action, &[dim], "action")?;
+            Action::Continuous(&values)
+        } else {
+            Action::Discrete(action_index(action, self.env.n_actions())?)
+        };
         let s = self
             .env
             .as_env()
-            .step(Action::Discrete(a), &mut self.obs)
+            .step(action, &mut self.obs)
             .map_err(env_err)?;
         Ok((
             PyArray1::from_slice(py, &self.obs),
@@ -234,4 +264,55 @@ pub fn action_index(action: &Bound<'_, PyAny>, n: usize) -> PyResult<usize> {
         .and_then(|i| i.extract())
         .map_err(|_| bad())?;
     usize::try_from(a).ok().filter(|&a| a < n).ok_or_else(bad)
+}
+
+/// Continuous actions: anything `numpy.asarray` turns into a real (integer or float, not
+/// bool) array of exactly `shape`, rounded to float32 as Gymnasium's float32 `Box` holds
+/// them; refused if a value is not finite (Gymnasium would step a NaN into the state).
+pub fn continuous_actions(
+    obj: &Bound<'_, PyAny>,
+    shape: &[usize],
+    what: &str,
+) -> PyResult<Vec<f32>> {
+    let expected = || match shape {
+        [d] => format!("({d},)"),
+        _ => format!("{shape:?}").replace('[', "(").replace(']', ")"),
+    };
+    let np = obj.py().import("numpy")?;
+    let array = np.call_method1("asarray", (obj,)).map_err(|_| {
+        PyValueError::new_err(format!(
+            "{what}: expected a float32 array of shape {}, got {}",
+            expected(),
+            describe(obj)
+        ))
+    })?;
+    let kind: String = array.getattr("dtype")?.getattr("kind")?.extract()?;
+    let got: Vec<usize> = array.getattr("shape")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u") || got != shape {
+        return Err(PyValueError::new_err(format!(
+            "{what}: expected a float32 array of shape {}, got {}",
+            expected(),
+            describe(obj)
+        )));
+    }
+    let values: Vec<f32> = array
+        .call_method1("astype", ("float32",))?
+        .call_method0("ravel")?
+        .call_method0("tolist")?
+        .extract()?;
+    let dim = shape.last().copied().unwrap_or(1);
+    crate::arrays::check_finite(&values, dim, what)?;
+    Ok(values)
+}
+
+/// What was passed instead of an action, for errors: its repr, or a NumPy array's dtype
+/// and shape.
+fn describe(obj: &Bound<'_, PyAny>) -> String {
+    match (obj.getattr("dtype"), obj.getattr("shape")) {
+        (Ok(d), Ok(s)) => format!("an array of dtype {d} and shape {s}"),
+        _ => obj
+            .repr()
+            .map(|r| r.to_string())
+            .unwrap_or_else(|_| "?".into()),
+    }
 }

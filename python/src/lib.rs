@@ -9,7 +9,8 @@
 //! * [`arrays`]: NumPy inputs checked once (dtype, shape, finite), with errors that name
 //!   the expected shape.
 //! * [`model`]: `load`/`loads` and the loaded `Model`.
-//! * [`policy`], [`reward`]: the policy and the reward model of a `Model`.
+//! * [`policy`], [`gaussian`], [`reward`]: the policy (categorical or Gaussian) and the
+//!   reward model of a `Model`.
 //! * [`env`](mod@env): one environment (`CoreEnv`); [`vector`]: many in one call (`CoreVecEnv`).
 //! * [`train`]: training through `gairl-trainer` (the only module that calls it).
 //! * [`gym_env`]: a user's `gymnasium.Env` as an environment the trainer's rollouts call.
@@ -18,6 +19,7 @@ use pyo3::prelude::*;
 
 pub mod arrays;
 pub mod env;
+pub mod gaussian;
 pub mod gym_env;
 pub mod model;
 pub mod policy;
@@ -32,6 +34,7 @@ fn _gairl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::loads, m)?)?;
     m.add_class::<model::Model>()?;
     m.add_class::<policy::Policy>()?;
+    m.add_class::<gaussian::GaussianPolicy>()?;
     m.add_class::<reward::Reward>()?;
     m.add_class::<reward::RewardValue>()?;
     m.add_class::<env::CoreEnv>()?;

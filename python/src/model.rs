@@ -12,6 +12,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
+use crate::gaussian::GaussianPolicy;
 use crate::policy::Policy;
 use crate::reward::Reward;
 
@@ -27,11 +28,13 @@ pub struct Model {
     env: Arc<str>,
     obs_dim: usize,
     n_actions: usize,
+    action_dim: Option<usize>,
     algorithm: String,
     trainer_version: String,
     seed: u64,
     iterations: u64,
-    policy: Option<Py<Policy>>,
+    /// A `Policy` or a `GaussianPolicy`.
+    policy: Option<Py<PyAny>>,
     reward: Option<Py<Reward>>,
 }
 
@@ -52,13 +55,20 @@ fn parse(py: Python<'_>, bytes: Vec<u8>, source: &str) -> PyResult<Model> {
         Some(id) => id.gym_id().into(),
         None => desc.name().into(),
     };
-    let policy = match m.policy() {
-        Some(p) => Some(Py::new(
-            py,
-            Policy::new(*p.shape(), decode(p.weights()), env.clone()),
-        )?),
-        None => None,
+    let policy = match (m.policy(), m.gaussian()) {
+        (Some(p), _) => {
+            let p = Policy::new(*p.shape(), decode(p.weights()), env.clone());
+            Some(Py::new(py, p)?.into_any())
+        }
+        (None, Some(g)) => {
+            let k = g.action_dim();
+            let (low, high) = (0..k).filter_map(|i| g.bounds(i)).unzip();
+            let g = GaussianPolicy::new(*g.shape(), decode(g.weights()), (low, high), env.clone());
+            Some(Py::new(py, g)?.into_any())
+        }
+        (None, None) => None,
     };
+    let action_dim = m.gaussian().map(|g| g.action_dim());
     let reward = match m.reward() {
         Some(r) => Some(Py::new(
             py,
@@ -71,6 +81,7 @@ fn parse(py: Python<'_>, bytes: Vec<u8>, source: &str) -> PyResult<Model> {
         env,
         obs_dim: desc.obs_dim(),
         n_actions: desc.n_actions(),
+        action_dim,
         algorithm: meta.algorithm.to_string(),
         trainer_version: meta.trainer_version.to_string(),
         seed: meta.seed,
@@ -120,10 +131,16 @@ impl Model {
         self.obs_dim
     }
 
-    /// Number of discrete actions.
+    /// Number of discrete actions (0 for continuous actions).
     #[getter]
     fn n_actions(&self) -> usize {
         self.n_actions
+    }
+
+    /// Length of a continuous action (a Gaussian policy's), `None` for discrete actions.
+    #[getter]
+    fn action_dim(&self) -> Option<usize> {
+        self.action_dim
     }
 
     /// Training algorithm recorded in the file (`"gairl"`, `"mixgan"`, `"trpo"`, ...).
@@ -150,9 +167,10 @@ impl Model {
         self.iterations
     }
 
-    /// The policy, or `None` if the file holds only a reward model.
+    /// The policy (a `Policy` for discrete actions, a `GaussianPolicy` for continuous
+    /// ones), or `None` if the file holds only a reward model.
     #[getter]
-    fn policy(&self, py: Python<'_>) -> Option<Py<Policy>> {
+    fn policy(&self, py: Python<'_>) -> Option<Py<PyAny>> {
         self.policy.as_ref().map(|p| p.clone_ref(py))
     }
 

@@ -31,9 +31,18 @@ use pyo3::prelude::*;
 use crate::gym_env::{GymSource, Pool};
 
 /// One demonstration from Python: `T + 1` observations (flattened), `T` actions, whether
-/// it ended in a terminal state, and its return (needed for a Gymnasium environment's;
-/// a built-in task's is computed).
-type DemoIn = (Vec<f32>, Vec<u32>, bool, Option<f64>);
+/// it ended in a terminal state, and its return (needed for a Gymnasium environment's
+/// and a continuous task's; a discrete built-in task's is computed).
+type DemoIn = (Vec<f32>, ActionsIn, bool, Option<f64>);
+
+/// The actions of one demonstration from Python: indices, or rows of float32 values.
+#[derive(FromPyObject)]
+pub enum ActionsIn {
+    /// Discrete actions.
+    Discrete(Vec<u32>),
+    /// Continuous actions, one row of `action_dim` values per step.
+    Continuous(Vec<Vec<f32>>),
+}
 
 /// The environment of a training call: a built-in task, or a user's Gymnasium
 /// environment with the pool its episodes take environments from.
@@ -124,18 +133,13 @@ fn value_err(e: impl std::fmt::Display) -> PyErr {
 }
 
 /// The trainer's environment for a Gymnasium id.
-/// The continuous tasks are refused: the Python package does not load or train Gaussian
-/// policies yet (the CLI does).
 fn env_id(env: &str) -> PyResult<EnvId> {
-    match EnvId::parse(env) {
-        Some(id) if id.is_continuous() => Err(value_err(format!(
-            "env: {env:?} has continuous actions, which gairl does not train from Python yet (the CLI does: `gairl expert`, `demos` and `bc` write and read Gaussian policies); gairl trains on CartPole-v0, CartPole-v1, MountainCar-v0 and Acrobot-v1"
-        ))),
-        Some(id) => Ok(id),
-        None => Err(value_err(format!(
-            "env: unknown training environment {env:?}; gairl trains on CartPole-v0, CartPole-v1, MountainCar-v0 and Acrobot-v1"
-        ))),
-    }
+    EnvId::parse(env).ok_or_else(|| {
+        value_err(format!(
+            "env: unknown training environment {env:?}; gairl trains on {}",
+            crate::env::ENV_IDS.join(", ")
+        ))
+    })
 }
 
 /// `overlay` (TOML text) laid over `base`, table by table, as the CLI lays a config file
@@ -297,17 +301,22 @@ pub fn train_expert<'py>(
 fn demos_of(env: EnvSource, episodes: Vec<DemoIn>) -> anyhow::Result<Demos> {
     let mut out = Vec::with_capacity(episodes.len());
     for (k, (obs, actions, terminated, ret)) in episodes.into_iter().enumerate() {
-        let ret = match (env.id(), ret) {
-            (Some(id), _) => registered_return(id, actions.len(), terminated)?,
+        let (actions, continuous) = match actions {
+            ActionsIn::Discrete(a) => (a, vec![]),
+            ActionsIn::Continuous(c) => (vec![], c),
+        };
+        let steps = actions.len().max(continuous.len());
+        let ret = match (env.id().filter(|id| !id.is_continuous()), ret) {
+            (Some(id), _) => registered_return(id, steps, terminated)?,
             (None, Some(r)) => r,
             (None, None) => anyhow::bail!(
-                "demos: episode {k} has no return; a Gymnasium environment's demonstrations need their rewards (.rews) or return (.ret)"
+                "demos: episode {k} has no return; demonstrations of a Gymnasium environment or a continuous task need their rewards (.rews) or return (.ret)"
             ),
         };
         out.push(DemoEpisode {
             obs,
             actions,
-            continuous: vec![],
+            continuous,
             ret,
             terminated,
         });
@@ -330,11 +339,9 @@ fn registered_return(env: EnvId, steps: usize, terminated: bool) -> anyhow::Resu
         EnvId::MountainCarV0 => mountaincar::REWARD,
         EnvId::AcrobotV1 => gairl_core::env::acrobot::REWARD,
         EnvId::CartPoleV0 | EnvId::CartPoleV1 => cartpole::REWARD,
+        // Their rewards depend on the state and action: the episodes bring their returns.
         EnvId::PendulumV1 | EnvId::MountainCarContinuousV0 => {
-            anyhow::bail!(
-                "{}: demonstrations with continuous actions are not supported yet",
-                env.name()
-            );
+            anyhow::bail!("{}: the return must come with the episode", env.name());
         }
     };
     Ok(steps.saturating_sub(usize::from(terminated && env == EnvId::AcrobotV1)) as f64 * reward)
@@ -352,7 +359,10 @@ fn demos_for(
         (None, Some(eps)) => demos_of(env, eps)?,
         _ => anyhow::bail!("demos: pass a file or episodes"),
     };
-    if demos.env.obs_dim() != env.obs_dim() || demos.env.n_actions() != env.n_actions() {
+    if demos.env.obs_dim() != env.obs_dim()
+        || demos.env.n_actions() != env.n_actions()
+        || demos.env.action_dim() != env.action_dim()
+    {
         anyhow::bail!("demos: demonstrations of {} do not fit {env}", demos.env);
     }
     Ok(demos)
@@ -392,6 +402,14 @@ pub fn train_irl<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<String> {
     let target = Target::of(env)?;
+    if let Target::Registered(id) = target
+        && id.is_continuous()
+    {
+        return Err(value_err(format!(
+            "env: {} has continuous actions; GAIRL, MixGan and OptionGan do not train Gaussian policies from Python yet (gairl.train.expert, demos and bc do)",
+            id.gym_id()
+        )));
+    }
     let c = train_config(&target, algo, config, seed)?;
     // A built-in task's are refused before any run starts; a Gymnasium environment's on
     // the training thread, after its probe.
@@ -440,19 +458,18 @@ pub fn train_bc<'py>(
     run_on(py, &target, &mut progress, || {
         let env = target.source()?;
         let demos = demos_for(env, demos_path, demos)?;
-        api::train_bc(&out, env, &c, &demos, eval_episodes)?;
+        if env.is_continuous() {
+            api::train_bc_gaussian(&out, env, &c, &demos, eval_episodes)?;
+        } else {
+            api::train_bc(&out, env, &c, &demos, eval_episodes)?;
+        }
         Ok(std::fs::read_to_string(out.join("summary.json"))?)
     })
 }
 
-/// One recorded episode for Python: observations `(T + 1, obs_dim)`, actions `(T,)`,
-/// return, terminated.
-type DemoOut<'py> = (
-    Bound<'py, PyArray2<f32>>,
-    Bound<'py, PyArray1<i64>>,
-    f64,
-    bool,
-);
+/// One recorded episode for Python: observations `(T + 1, obs_dim)`, actions (`(T,)`
+/// int64, or `(T, action_dim)` float32 for continuous actions), return, terminated.
+type DemoOut<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyAny>, f64, bool);
 
 /// Records `episodes` demonstrations of the policy in the model file `model` acting in
 /// `env` with sampled actions from the evaluation streams of `seed` (the CLI's `gairl
@@ -484,10 +501,19 @@ pub fn record_demos<'py>(
         .iter()
         .map(|e| {
             let rows: Vec<Vec<f32>> = e.obs.chunks(d).map(<[f32]>::to_vec).collect();
-            let acts: Vec<i64> = e.actions.iter().map(|&a| i64::from(a)).collect();
+            let acts = match demos.env.action_dim() {
+                Some(k) => {
+                    let flat = e.continuous.iter().flatten().copied().collect();
+                    crate::arrays::matrix(py, flat, e.continuous.len(), k)?.into_any()
+                }
+                None => {
+                    let acts: Vec<i64> = e.actions.iter().map(|&a| i64::from(a)).collect();
+                    PyArray1::from_vec(py, acts).into_any()
+                }
+            };
             Ok((
                 PyArray2::from_vec2(py, &rows).map_err(value_err)?,
-                PyArray1::from_vec(py, acts),
+                acts,
                 e.ret,
                 e.terminated,
             ))

@@ -9,7 +9,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 use crate::arrays;
-use crate::env::{AnyEnv, env_err, parse_trig};
+use crate::env::{AnyEnv, continuous_actions, env_err, parse_trig};
 
 /// Most copies one vector env holds (far beyond any use; keeps allocations bounded).
 const MAX_ENVS: usize = 1 << 20;
@@ -23,10 +23,19 @@ pub struct CoreVecEnv {
     autoreset: Vec<bool>,
     obs_dim: usize,
     n_actions: usize,
+    /// Length of one copy's continuous action (0: discrete actions).
+    action_dim: usize,
     obs: Vec<f32>,
     rewards: Vec<f64>,
     terminated: Vec<bool>,
     truncated: Vec<bool>,
+}
+
+/// The actions of one `step`, checked: one index per copy, or `action_dim` float32
+/// values per copy (row-major).
+enum Actions {
+    Discrete(Vec<usize>),
+    Continuous(Vec<f32>),
 }
 
 /// The actions of one `step`: an `(num_envs,)` int64 or int32 array, each in `0 .. n`.
@@ -77,9 +86,14 @@ impl CoreVecEnv {
     }
 
     /// Steps (or autoresets) every copy; the results land in the buffers.
-    fn step_all(&mut self, actions: &[usize]) -> PyResult<()> {
+    fn step_all(&mut self, actions: &Actions) -> PyResult<()> {
         let d = self.obs_dim;
-        for (i, &a) in actions.iter().enumerate() {
+        let k = self.action_dim;
+        for i in 0..self.envs.len() {
+            let a = match actions {
+                Actions::Discrete(a) => Action::Discrete(a[i]),
+                Actions::Continuous(v) => Action::Continuous(&v[i * k..(i + 1) * k]),
+            };
             if self.autoreset[i] {
                 self.reset_one(i)?;
                 self.rewards[i] = 0.0;
@@ -88,7 +102,7 @@ impl CoreVecEnv {
             } else {
                 let s = self.envs[i]
                     .as_env()
-                    .step(Action::Discrete(a), &mut self.obs[i * d..(i + 1) * d])
+                    .step(a, &mut self.obs[i * d..(i + 1) * d])
                     .map_err(env_err)?;
                 self.rewards[i] = s.reward;
                 self.terminated[i] = s.terminated;
@@ -119,6 +133,7 @@ impl CoreVecEnv {
             autoreset: vec![false; num_envs],
             obs_dim,
             n_actions: env.n_actions(),
+            action_dim: env.action_dim(),
             obs: vec![0.0; num_envs * obs_dim],
             rewards: vec![0.0; num_envs],
             terminated: vec![false; num_envs],
@@ -138,10 +153,16 @@ impl CoreVecEnv {
         self.obs_dim
     }
 
-    /// Number of discrete actions of one copy.
+    /// Number of discrete actions of one copy (0 for a continuous action space).
     #[getter]
     fn n_actions(&self) -> usize {
         self.n_actions
+    }
+
+    /// Length of one copy's continuous action (0 for a discrete action space).
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.action_dim
     }
 
     /// Resets every copy (or those where `mask` is true): copy `i` with `seeds[i]` as
@@ -180,7 +201,8 @@ impl CoreVecEnv {
         arrays::matrix(py, self.obs.clone(), n, self.obs_dim)
     }
 
-    /// Steps every copy with `actions` (`(num_envs,)` integers), autoresetting the copies
+    /// Steps every copy with `actions` (`(num_envs,)` integers, or `(num_envs,
+    /// action_dim)` finite numbers taken as float32 for a continuous space), autoresetting the copies
     /// whose episode ended on the previous step. Returns `(obs (num_envs, obs_dim)
     /// float32, rewards float64, terminations bool, truncations bool)`.
     #[allow(clippy::type_complexity)]
@@ -195,7 +217,12 @@ impl CoreVecEnv {
         Bound<'py, PyArray1<bool>>,
     )> {
         let n = self.envs.len();
-        let a = actions(actions_in, n, self.n_actions)?;
+        let a = if self.action_dim > 0 {
+            let shape = [n, self.action_dim];
+            Actions::Continuous(continuous_actions(actions_in, &shape, "step: actions")?)
+        } else {
+            Actions::Discrete(actions(actions_in, n, self.n_actions)?)
+        };
         py.detach(|| self.step_all(&a))?;
         Ok((
             arrays::matrix(py, self.obs.clone(), n, self.obs_dim)?,

@@ -1,4 +1,5 @@
-"""Reader of the `.golden` fixtures (fixtures/README.md, version 1), standard library and NumPy."""
+"""Reader of the `.golden` fixtures (fixtures/README.md, versions 1 and 2), standard library
+and NumPy."""
 
 from __future__ import annotations
 
@@ -72,12 +73,53 @@ def read(path: Path) -> Golden:
     return Golden(ENVS[tag], d, a, options, episodes)
 
 
+# Version 2 (continuous actions): environment tag -> (Gymnasium id, float64 state length).
+GAUSSIAN_ENVS = {4: ("Pendulum-v1", 2), 5: ("MountainCarContinuous-v0", 2)}
+
+
+@dataclass
+class GaussianEpisode:
+    init_state: np.ndarray  # float64 (state_dim,)
+    obs: np.ndarray  # float32 (T+1, obs_dim)
+    z: np.ndarray  # float32 (T+1, action_dim)
+    mean: np.ndarray  # float32 (T+1, action_dim), unclipped
+    act: np.ndarray  # float32 (T+1, action_dim), the mean clipped
+    sampled: np.ndarray  # float32 (T+1, action_dim), clipped; the action taken for t < T
+
+
+def read_gaussian(path: Path) -> tuple[str, list]:
+    """A version-2 golden file: (Gymnasium id, episodes)."""
+    b = path.read_bytes()
+    assert b[:8] == b"GAIRLGLD"
+    version, tag, d, k, options, n_eps = struct.unpack_from("<6I", b, 8)
+    assert version == 2 and options == 0
+    env_id, state_dim = GAUSSIAN_ENVS[tag]
+    pos, episodes = 32, []
+    for _ in range(n_eps):
+        (t,) = struct.unpack_from("<I", b, pos)
+        pos += 4
+        init = np.frombuffer(b, "<f8", state_dim, pos).astype(np.float64)
+        pos += 8 * state_dim
+        width = d + 4 * k
+        records = np.frombuffer(b, "<f4", (t + 1) * width, pos).reshape(t + 1, width)
+        pos += 4 * records.size
+        cols = [d, d + k, d + 2 * k, d + 3 * k]
+        obs, z, mean, act, sampled = np.split(records.astype(np.float32), cols, axis=1)
+        episodes.append(GaussianEpisode(init, obs, z, mean, act, sampled))
+    assert pos == len(b), "trailing bytes"
+    return env_id, episodes
+
+
 def bits(a) -> np.ndarray:
     """The IEEE-754 bit patterns of a float32 array (compare these, not values)."""
     return np.asarray(a, dtype=np.float32).view(np.uint32)
 
 
 def fixtures() -> list[str]:
-    """The version-1 (discrete-action) golden fixtures: Python does not take continuous tasks
-    yet, so the Gaussian policy's version-2 file (fixtures/README.md) is not one of them."""
+    """The version-1 (discrete-action) golden fixtures (`gaussian_fixtures` has the others)."""
     return sorted(p.stem for p in FIXTURES.glob("*.golden") if p.read_bytes()[8:12] == struct.pack("<I", 1))
+
+
+def gaussian_fixtures() -> list[str]:
+    """The version-2 (continuous-action, Gaussian policy) golden fixtures."""
+    return sorted(p.stem for p in FIXTURES.glob("*.golden") if p.read_bytes()[8:12] == struct.pack("<I", 2))

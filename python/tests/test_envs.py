@@ -12,7 +12,8 @@ from gymnasium.utils.env_checker import check_env
 import gairl
 from golden import FIXTURES, bits, fixtures, read
 
-IDS = list(gairl.ENV_IDS)
+# The discrete ones (test_continuous_envs.py has Pendulum-v1 and MountainCarContinuous-v0).
+IDS = [e for e in gairl.ENV_IDS if e not in ("Pendulum-v1", "MountainCarContinuous-v0")]
 
 
 def quiet_make(env_id, **kw):
@@ -22,9 +23,10 @@ def quiet_make(env_id, **kw):
 
 
 def test_every_env_is_registered():
-    for env_id in IDS:
+    for env_id in gairl.ENV_IDS:
         assert f"gairl/{env_id}" in gym.registry
     assert set(IDS) == {"CartPole-v0", "CartPole-v1", "MountainCar-v0", "Acrobot-v1"}
+    assert len(gairl.ENV_IDS) == 6
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -136,8 +138,8 @@ def test_vector_reset_mask_and_seed_list():
 
 
 def test_bad_arguments():
-    with pytest.raises(ValueError, match="unknown environment 'Pendulum-v1'; gairl has CartPole-v0"):
-        gairl.GairlEnv("Pendulum-v1")
+    with pytest.raises(ValueError, match="unknown environment 'Pong-v5'; gairl has CartPole-v0"):
+        gairl.GairlEnv("Pong-v5")
     env = quiet_make("gairl/CartPole-v1")
     with pytest.raises(gym.error.ResetNeeded):
         env.unwrapped.step(0)

@@ -60,9 +60,12 @@ def test_gairl_and_bc_train_from_demos_recorded_on_the_python_env(solved, tmp_pa
 
 
 def test_unsupported_spaces_are_a_type_error_naming_what_is_supported(tmp_path):
-    for make in (lambda: gymnasium.make("Pendulum-v1"), lambda: gymnasium.make("FrozenLake-v1")):
-        with pytest.raises(TypeError, match="a Box observation space and a Discrete action space"):
-            gairl.train.expert(make, tmp_path / "x", config=SMALL)
+    with pytest.raises(TypeError, match="a Box observation space and a Discrete action space"):
+        gairl.train.expert(lambda: gymnasium.make("FrozenLake-v1"), tmp_path / "x", config=SMALL)
+    # A Box action space: the built-in continuous tasks are named as the way to train them.
+    for train in (lambda e: gairl.train.expert(e, tmp_path / "x"), lambda e: gairl.train.bc(e, [], tmp_path / "x")):
+        with pytest.raises(TypeError, match=r'continuous \(Box\) action space.*pass env="Pendulum-v1"'):
+            train(lambda: gymnasium.make("Pendulum-v1"))
     with pytest.raises(TypeError, match="a gymnasium.Env or a callable"):
         gairl.train.expert(42, tmp_path / "x")
     with pytest.raises(TypeError, match="not a gymnasium.Env"):

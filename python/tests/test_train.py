@@ -72,8 +72,8 @@ def test_bad_input_is_refused(expert, tmp_path):
         gairl.train.expert("CartPole-v0", tmp_path / "a", config={"iteration": 3})
     with pytest.raises(ValueError, match="unknown training environment \"Walker-v9\""):
         gairl.train.expert("Walker-v9", tmp_path / "b")
-    with pytest.raises(ValueError, match="\"Pendulum-v1\" has continuous actions"):
-        gairl.train.expert("Pendulum-v1", tmp_path / "b")
+    with pytest.raises(ValueError, match="Pendulum-v1 has continuous actions; GAIRL, MixGan and OptionGan"):
+        gairl.train.train("gairl", "Pendulum-v1", episodes, tmp_path / "b")
     assert not (tmp_path / "b").exists()
     with pytest.raises(ValueError, match="algo: gairl, mixgan or optiongan"):
         gairl.train.train("gail", "CartPole-v0", episodes, tmp_path / "c")

@@ -87,14 +87,24 @@ pub fn train_expert(out: &Path, env: EnvSource, config: &ExpertConfig) -> Result
 
 /// Records `episodes` demonstrations of the policy in `model` (which must be one of
 /// `env`'s) acting in `env` with sampled actions, as the paper did, from the evaluation
-/// streams of `seed`.
+/// streams of `seed`. On a continuous task the model holds a Gaussian policy and the
+/// demonstrations its sampled actions as drawn, before the environment clips them (as
+/// `gairl demos`).
 pub fn record_demos(model: &Path, env: EnvSource, episodes: usize, seed: u64) -> Result<Demos> {
     if episodes == 0 {
         bail!("episodes must be at least 1");
     }
     limits::check_count("episodes", episodes, limits::MAX_DEMO_EPISODES)?;
-    let p = model::load_policy_for(model, env)?;
     let source = format!("record_demos({}, seed {seed})", model.display());
+    // Continuous actions: a registered task and a Gaussian policy (format version 4).
+    if let Some(id) = env.id().filter(|id| id.is_continuous()) {
+        let model::AnyPolicy::Gaussian(g) = model::load_any_policy(model, Some(id))?.1 else {
+            bail!("{}: a discrete policy cannot act in {env}", model.display());
+        };
+        return demos::record_gaussian(id, &g.shape, &g.weights, episodes, seed, false, source)
+            .with_context(|| model.display().to_string());
+    }
+    let p = model::load_policy_for(model, env)?;
     demos::record(env, &p.shape, &p.weights, episodes, seed, false, source)
         .with_context(|| model.display().to_string())
 }
@@ -159,6 +169,55 @@ pub fn train_bc(
         let _lock = run::lock(out)?;
         let meta = model::meta("bc", config.seed, config.steps as u64);
         model::save_policy(&files[0], env, r.shape, &r.params, meta)?;
+        fsio::write_json(&files[1], &summary)?;
+        Ok(())
+    })?;
+    Ok(summary)
+}
+
+/// What [`train_bc_gaussian`] writes into `summary.json` (besides the policy).
+#[derive(Debug, Clone, Serialize)]
+pub struct BcGaussianSummary {
+    /// Evaluation with the mean action on the true reward.
+    pub eval: EvalResult,
+    /// Mean squared distance between the policy's mean action and the demonstrated one.
+    pub train_mse: f64,
+    /// `(step, mean minibatch negative log-likelihood)` every 100 steps.
+    pub curve: Vec<(usize, f64)>,
+}
+
+/// Behavioural cloning from the continuous actions of `demos` (of `env`, a registered
+/// continuous task) into `out`, as `gairl bc` does for them: a diagonal Gaussian policy
+/// by its negative log-likelihood, `out/policy.gairl` (format version 4), evaluated with
+/// its mean action over `eval_episodes` episodes, and `out/summary.json`.
+pub fn train_bc_gaussian(
+    out: &Path,
+    env: EnvSource,
+    config: &BcConfig,
+    demos: &Demos,
+    eval_episodes: usize,
+) -> Result<BcGaussianSummary> {
+    check_demos_env(demos, env)?;
+    let Some(id) = env.id().filter(|id| id.is_continuous()) else {
+        bail!("{env}: discrete actions; train_bc clones them");
+    };
+    limits::check_count("eval_episodes", eval_episodes, limits::MAX_EVAL_EPISODES)?;
+    let files = [out.join("policy.gairl"), out.join("summary.json")];
+    if let Some(f) = files.iter().find(|f| f.exists()) {
+        bail!("{} exists; choose another out folder", f.display());
+    }
+    let r = bc::train_gaussian(demos, config)?;
+    let episodes = eval_episodes.max(1);
+    let ev = eval::evaluate_gaussian(env, &r.shape, &r.params, episodes, config.seed, true)?;
+    let summary = BcGaussianSummary {
+        eval: ev,
+        train_mse: r.train_mse,
+        curve: r.curve,
+    };
+    fresh_run(out, || {
+        let _lock = run::lock(out)?;
+        let meta = model::meta("bc", config.seed, config.steps as u64);
+        model::save_gaussian(&files[0], id, r.shape, &r.params, meta)?;
         fsio::write_json(&files[1], &summary)?;
         Ok(())
     })?;
