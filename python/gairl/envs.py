@@ -93,7 +93,9 @@ class GairlEnv(gymnasium.Env):
         return self._core.reset(uniforms.tolist()), {}
 
     def step(self, action):
-        """One step: ``(obs, reward, terminated, truncated, {})``."""
+        """One step: ``(obs, reward, terminated, truncated, {})``. The action is an integer,
+        or for a ``Box`` action space an ``(action_dim,)`` array of finite numbers (taken as
+        float32; clipped to the bounds inside, as Gymnasium's dynamics clip it)."""
         try:
             obs, reward, terminated, truncated = self._core.step(action)
         except RuntimeError as e:
@@ -165,7 +167,9 @@ class GairlVectorEnv(VectorEnv):
         return obs, {}
 
     def step(self, actions):
-        """Steps every copy: ``(obs, rewards, terminations, truncations, {})``."""
+        """Steps every copy: ``(obs, rewards, terminations, truncations, {})``; ``actions``
+        is ``(num_envs,)`` integers or, for a ``Box`` action space, ``(num_envs, action_dim)``
+        finite numbers."""
         obs, rewards, terminations, truncations = self._core.step(np.asarray(actions))
         return obs, rewards, terminations, truncations, {}
 

@@ -112,7 +112,8 @@ def test_demos_with_continuous_actions_and_bc(tmp_path):
     m1, curve, summary = gairl.train.bc("Pendulum-v1", demos, tmp_path / "bc1", config=config, eval_episodes=2)
     m2, _, _ = gairl.train.bc("Pendulum-v1", tmp_path / "d.npz", tmp_path / "bc2", config=config, eval_episodes=2)
     m3, _, _ = gairl.train.bc("Pendulum-v1", tmp_path / "d.json", tmp_path / "bc3", config=config, eval_episodes=2)
-    assert m1.to_bytes() == m2.to_bytes() == m3.to_bytes()
+    m4, _, _ = gairl.train.bc("Pendulum-v1", np.load(tmp_path / "d.npz"), tmp_path / "bc4", config=config, eval_episodes=2)
+    assert m1.to_bytes() == m2.to_bytes() == m3.to_bytes() == m4.to_bytes()
     assert isinstance(m1.policy, gairl.GaussianPolicy) and m1.algorithm == "bc"
     assert set(summary) >= {"eval", "train_mse"} and np.isfinite(summary["train_mse"])
     assert len(summary["eval"]["returns"]) == 2
@@ -120,11 +121,18 @@ def test_demos_with_continuous_actions_and_bc(tmp_path):
     # The NLL goes down as it clones.
     assert curve[-1]["loss"] < curve[0]["loss"]
     with pytest.raises(ValueError, match="episode 0 has no return"):
-        gairl.train.bc("Pendulum-v1", [(d.obs, d.acts) for d in demos], tmp_path / "bc4")
-    with pytest.raises(ValueError, match="demos"):
-        ints = [(d.obs, np.zeros(200, np.int64), False) for d in demos]
-        gairl.train.bc("Pendulum-v1", ints, tmp_path / "bc5")
-    assert not (tmp_path / "bc4").exists() and not (tmp_path / "bc5").exists()
+        gairl.train.bc("Pendulum-v1", [(d.obs, d.acts) for d in demos], tmp_path / "bc5")
+    with pytest.raises(ValueError, match="episode 0: discrete actions, but pendulum-v1 has continuous"):
+        ints = [gairl.train.Trajectory(d.obs, np.zeros(200, np.int64), False, d.ret) for d in demos]
+        gairl.train.bc("Pendulum-v1", ints, tmp_path / "bc6")
+    wide = [gairl.train.Trajectory(d.obs, np.zeros((200, 2), np.float32), False, d.ret) for d in demos]
+    with pytest.raises(ValueError, match="action has 2 values, pendulum-v1 takes 1"):
+        gairl.train.bc("Pendulum-v1", wide, tmp_path / "bc7")
+    nan = demos[0].acts.copy()
+    nan[5, 0] = np.nan
+    with pytest.raises(ValueError, match="demos:.*(finite|NaN)"):
+        gairl.train.bc("Pendulum-v1", [gairl.train.Trajectory(demos[0].obs, nan, False, -1.0)], tmp_path / "bc8")
+    assert not any((tmp_path / f"bc{k}").exists() for k in (5, 6, 7, 8))
 
 
 def test_expert_improves_on_pendulum(tmp_path):
