@@ -316,7 +316,8 @@ for t in "${BARE[@]}"; do
     case "$t/$prof" in thumbv7m*/size | riscv*/size) continue ;; esac
     s=$(date +%s)
     log=$LOGS/build-step-$t-$prof.log
-    if ! (cd "$FW" && cargo build --profile "$prof" --target "$t" --bin step) >"$log" 2>&1; then
+    # No default features: no fixture and no Gaussian policy, as a discrete firmware is.
+    if ! (cd "$FW" && cargo build --profile "$prof" --target "$t" --bin step --no-default-features) >"$log" 2>&1; then
       tail -20 "$log"
       record "$t: footprint probe ($prof)" fail "build failed"
       continue

@@ -423,6 +423,10 @@ impl Model<'_> {
                 shape: *p.shape(),
                 weights: floats(p.weights().bytes()),
             }),
+            // Without feature `gaussian`, `load` refuses a Gaussian policy: none to copy.
+            #[cfg(not(feature = "gaussian"))]
+            gaussian: None,
+            #[cfg(feature = "gaussian")]
             gaussian: self.gaussian().map(|g| {
                 let n = g.action_dim();
                 let bound = |i: usize| g.bounds(i).unwrap_or((f32::NAN, f32::NAN));

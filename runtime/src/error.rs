@@ -199,6 +199,12 @@ pub enum LoadError {
         /// The first such action dimension.
         dim: usize,
     },
+    /// A format-version-4 file (continuous actions: the Gaussian policy head and the
+    /// continuous environments), and this build of gairl-runtime was compiled without its
+    /// feature `gaussian` (a discrete firmware's choice, to save code): it reads versions 1
+    /// and 3 only. Checked right after the header's fields; the same file loads in a build
+    /// with the feature.
+    GaussianUnsupported,
 }
 
 impl fmt::Display for LoadError {
@@ -284,6 +290,9 @@ impl fmt::Display for LoadError {
             LoadError::NonFiniteLogStd { dim } => {
                 write!(f, "policy: log_std {dim} is NaN or infinite")
             }
+            LoadError::GaussianUnsupported => f.write_str(
+                "format version 4 (continuous actions) needs gairl-runtime's feature `gaussian`",
+            ),
         }
     }
 }

@@ -13,9 +13,12 @@
 use alloc::vec;
 
 use crate::error::EvalError;
+#[cfg(feature = "gaussian")]
 use crate::gaussian::{GaussianPolicy, GaussianRunner};
 use crate::header::Header;
-use crate::presets::{PaperGaussianRunner, PaperPolicyRunner, PaperRewardRunner};
+#[cfg(feature = "gaussian")]
+use crate::presets::PaperGaussianRunner;
+use crate::presets::{PaperPolicyRunner, PaperRewardRunner};
 use crate::schema::HEADER_LEN;
 use crate::{PolicyRunner, RewardRunner, encode, load};
 
@@ -148,6 +151,7 @@ pub fn load_and_eval(data: &[u8]) -> Outcome {
             }
         }
     }
+    #[cfg(feature = "gaussian")]
     if let Some(policy) = model.gaussian() {
         out.policy_steps += run_gaussian(policy, &mut rng, steps);
     }
@@ -192,6 +196,7 @@ fn check_policy_runner<const S: usize>(
 /// A Gaussian policy's runners (the paper preset, if it fits, and a large one) give the
 /// slice API's actions bit for bit, inside the file's bounds (or NaN, which the clip
 /// passes through, from an overflowing network); bad draws and buffers are errors.
+#[cfg(feature = "gaussian")]
 fn run_gaussian(policy: GaussianPolicy<'_>, rng: &mut Rng, steps: usize) -> usize {
     let n = policy.action_dim();
     let mut scratch = vec![0.0f32; policy.scratch_len()];

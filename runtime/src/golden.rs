@@ -42,12 +42,13 @@
 use gairl_core::env::{Action, Env, EnvId, Environment, MAX_OBS};
 
 use crate::error::{EvalError, LoadError};
+#[cfg(feature = "gaussian")]
 use crate::golden_gaussian::{GAUSSIAN_GOLDEN_VERSION, verify_gaussian};
 use crate::model::load;
 use crate::policy::PolicyRunner;
-use crate::presets::{
-    PAPER_GAUSSIAN_SCRATCH, PAPER_POLICY_SCRATCH, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP,
-};
+#[cfg(feature = "gaussian")]
+use crate::presets::PAPER_GAUSSIAN_SCRATCH;
+use crate::presets::{PAPER_POLICY_SCRATCH, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP};
 use crate::reward::RewardRunner;
 use crate::schema::env_from_tag;
 
@@ -576,9 +577,11 @@ impl Report {
 
 /// Replays `golden` against `model` with the paper presets' buffers (they fit every
 /// committed fixture; see the module docs). A version-2 golden file (continuous actions) is
-/// replayed by [`verify_gaussian`] with [`crate::PaperGaussianRunner`]'s buffer.
+/// replayed by `golden_gaussian::verify_gaussian` with `PaperGaussianRunner`'s buffer
+/// (feature `gaussian`; without it, [`GoldenError::UnsupportedVersion`]).
 pub fn verify(model: &[u8], golden: &[u8]) -> Result<Report, GoldenError> {
     // Version 2 records continuous actions: a Gaussian policy's golden file.
+    #[cfg(feature = "gaussian")]
     if golden.get(8..12).map(le32) == Some(GAUSSIAN_GOLDEN_VERSION) {
         return verify_gaussian::<PAPER_GAUSSIAN_SCRATCH>(model, golden);
     }

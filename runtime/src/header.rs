@@ -16,6 +16,14 @@ use crate::schema::{
     VERSION_GAUSSIAN,
 };
 
+/// The f32 format versions and their schema hashes; a file naming another version is
+/// checked as version 1 (and refused as [`LoadError::UnsupportedVersion`]).
+const F32_SCHEMAS: [(u16, u64); 3] = [
+    (VERSION, SCHEMA_HASH),
+    (VERSION_ENV, SCHEMA_V3_HASH),
+    (VERSION_GAUSSIAN, SCHEMA_V4_HASH),
+];
+
 /// The header fields of a model file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Header {
@@ -85,11 +93,12 @@ impl Header {
     pub fn parse(bytes: &[u8]) -> Result<Header, LoadError> {
         // One reading of the header, with the schema hash of the version it names (a
         // short or foreign file fails the same checks, in the same order, either way).
-        let (version, hash) = match u16::from_le_bytes(field(bytes, 8)) {
-            VERSION_ENV => (VERSION_ENV, SCHEMA_V3_HASH),
-            VERSION_GAUSSIAN => (VERSION_GAUSSIAN, SCHEMA_V4_HASH),
-            _ => (VERSION, SCHEMA_HASH),
-        };
+        // A table, not a `match`: one loop for every version (less code in firmware).
+        let named = u16::from_le_bytes(field(bytes, 8));
+        let (version, hash) = F32_SCHEMAS
+            .iter()
+            .find(|s| s.0 == named)
+            .map_or(F32_SCHEMAS[0], |s| *s);
         match Header::parse_as(bytes, version, hash) {
             Err(LoadError::UnsupportedVersion { found, .. }) => {
                 Err(LoadError::UnsupportedVersion {

@@ -13,6 +13,11 @@
 //!   [`Policy::probs_with`] and [`Reward::value_of_window`] with the caller's. All of them
 //!   call `gairl-core`'s forward passes, the ones the trainer uses, so actions,
 //!   probabilities and rewards are the trainer's bit for bit.
+//! * Feature `gaussian` (on by default): format version 4, continuous actions (the
+//!   Gaussian policy, `GaussianRunner`, `Model::gaussian`). A firmware whose policy is
+//!   categorical builds without it (`default-features = false`) and saves version 4's
+//!   code; [`load`] then reads versions 1 and 3 and refuses a version-4 file with
+//!   [`LoadError::GaussianUnsupported`].
 //! * Feature `alloc`: `encode()`, the writer the trainer uses.
 //!
 //! ```
@@ -63,6 +68,8 @@ mod decode;
 pub mod encode;
 pub mod env_desc;
 pub mod error;
+#[cfg(feature = "gaussian")]
+#[cfg_attr(docsrs, doc(cfg(feature = "gaussian")))]
 pub mod gaussian;
 // The fuzz target's entry point: shared with the corpus test, not API.
 #[cfg(feature = "fuzzing")]
@@ -71,8 +78,8 @@ pub mod fuzzing;
 #[cfg(feature = "golden")]
 #[cfg_attr(docsrs, doc(cfg(feature = "golden")))]
 pub mod golden;
-#[cfg(feature = "golden")]
-#[cfg_attr(docsrs, doc(cfg(feature = "golden")))]
+#[cfg(all(feature = "golden", feature = "gaussian"))]
+#[cfg_attr(docsrs, doc(cfg(all(feature = "golden", feature = "gaussian"))))]
 pub mod golden_gaussian;
 pub mod header;
 pub mod int8;
@@ -92,13 +99,16 @@ pub use encode::{
 };
 pub use env_desc::ModelEnv;
 pub use error::{DecodeError, EvalError, LoadError, Section};
+#[cfg(feature = "gaussian")]
 pub use gaussian::{GaussianPolicy, GaussianRunner};
 pub use header::Header;
 pub use model::{Meta, Model, load};
 pub use policy::{Policy, PolicyRunner};
+#[cfg(feature = "gaussian")]
+pub use presets::PaperGaussianRunner;
 pub use presets::{
     PAPER_GAUSSIAN_SCRATCH, PAPER_POLICY_SCRATCH, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP,
-    PaperGaussianRunner, PaperPolicyRunner, PaperRewardRunner,
+    PaperPolicyRunner, PaperRewardRunner,
 };
 pub use reward::{Reward, RewardOutput, RewardRunner};
 pub use schema::{

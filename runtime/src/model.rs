@@ -5,16 +5,21 @@
 
 use gairl_core::discriminator::DiscShape;
 use gairl_core::env::EnvId;
+#[cfg(feature = "gaussian")]
 use gairl_core::error::MAX_DIM;
+#[cfg(feature = "gaussian")]
 use gairl_core::gaussian::GaussianShape;
 use gairl_core::math::Activation;
-use gairl_core::params::{LeBytes, Params};
+use gairl_core::params::LeBytes;
+#[cfg(feature = "gaussian")]
+use gairl_core::params::Params;
 use gairl_core::policy::PolicyShape;
 use gairl_core::reward::{Combine, RewardForm, RewardShape};
 
 use crate::decode::Reader;
 use crate::env_desc::{ModelEnv, check_env_name};
 use crate::error::{LoadError, Section};
+#[cfg(feature = "gaussian")]
 use crate::gaussian::GaussianPolicy;
 use crate::header::Header;
 use crate::policy::Policy;
@@ -43,6 +48,7 @@ pub struct Model<'a> {
     env: ModelEnv<'a>,
     meta: Meta<'a>,
     policy: Option<Policy<'a>>,
+    #[cfg(feature = "gaussian")]
     gaussian: Option<GaussianPolicy<'a>>,
     reward: Option<Reward<'a>>,
 }
@@ -85,6 +91,8 @@ impl<'a> Model<'a> {
 
     /// The diagonal Gaussian (continuous-action) policy, if the file holds one (format
     /// version 4). A file holds at most one policy: this or [`Model::policy`].
+    #[cfg(feature = "gaussian")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "gaussian")))]
     pub fn gaussian(&self) -> Option<GaussianPolicy<'a>> {
         self.gaussian
     }
@@ -104,9 +112,14 @@ impl<'a> Model<'a> {
 /// action bound finite). See [`LoadError`] for each failure.
 pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
     let header = Header::parse(bytes)?;
-    let payload = header.payload(bytes)?;
     let version = header.version;
+    // Version 4 exists for continuous actions: a build without them reads 1 and 3 only,
+    // and leaves version 4's decoding and checks out of its code.
     let v4 = version == schema::VERSION_GAUSSIAN;
+    if v4 && !cfg!(feature = "gaussian") {
+        return Err(LoadError::GaussianUnsupported);
+    }
+    let payload = header.payload(bytes)?;
     let mut r = Reader::new(payload);
     let (env, p) = r
         .payload(version != schema::VERSION, v4)
@@ -123,8 +136,8 @@ pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
         EnvWire::Registered(tag) => {
             let id = match version {
                 schema::VERSION => schema::env_from_v1_tag(tag),
-                schema::VERSION_ENV => schema::env_from_tag(tag),
-                _ => schema::env_from_v4_tag(tag),
+                _ if v4 => schema::env_from_v4_tag(tag),
+                _ => schema::env_from_tag(tag),
             };
             ModelEnv::Registered(id.ok_or(LoadError::UnknownEnv(tag))?)
         }
@@ -153,31 +166,36 @@ fn build<'a>(
     if p.policy.is_none() && p.reward.is_none() {
         return Err(LoadError::Empty);
     }
-    let (policy, gaussian) = match p.policy {
-        None => (None, None),
-        Some(w) => match w.head {
+    let mut model = Model {
+        header,
+        env,
+        meta,
+        policy: None,
+        #[cfg(feature = "gaussian")]
+        gaussian: None,
+        reward: None,
+    };
+    if let Some(w) = p.policy {
+        match w.head {
             // Versions 1 and 3 name discrete environments only; a user environment with
             // no actions keeps failing their shape check as it always did.
             HeadWire::Categorical if v4 && env.is_continuous() => {
                 return Err(LoadError::HeadMismatch { gaussian: false });
             }
-            HeadWire::Categorical => (Some(policy(w, env)?), None),
+            HeadWire::Categorical => model.policy = Some(policy(w, env)?),
+            #[cfg(feature = "gaussian")]
             HeadWire::Gaussian {
                 action_dim,
                 low,
                 high,
-            } => (None, Some(gaussian(w, env, action_dim, [low.0, high.0])?)),
-        },
-    };
-    let reward = p.reward.map(|w| reward(w, env)).transpose()?;
-    Ok(Model {
-        header,
-        env,
-        meta,
-        policy,
-        gaussian,
-        reward,
-    })
+            } => model.gaussian = Some(gaussian(w, env, action_dim, [low.0, high.0])?),
+            // Only version 4 has a head, and `load` refuses it first in this build.
+            #[cfg(not(feature = "gaussian"))]
+            HeadWire::Gaussian { .. } => return Err(LoadError::GaussianUnsupported),
+        }
+    }
+    model.reward = p.reward.map(|w| reward(w, env)).transpose()?;
+    Ok(model)
 }
 
 pub(crate) fn same_as_env(
@@ -245,6 +263,7 @@ fn policy<'a>(w: PolicyWire<'a>, env: ModelEnv<'_>) -> Result<Policy<'a>, LoadEr
 
 /// A version-4 Gaussian head, checked in `FORMAT.md`'s order: the environment's kind of
 /// actions, the activation, `action_dim`, the bounds, the shape, the weights.
+#[cfg(feature = "gaussian")]
 fn gaussian<'a>(
     w: PolicyWire<'a>,
     env: ModelEnv<'_>,
@@ -291,6 +310,7 @@ fn gaussian<'a>(
 
 /// A Gaussian head's bounds: `n` f32 each, finite, `low <= high`, and a registered
 /// environment's exactly.
+#[cfg(feature = "gaussian")]
 fn bounds<'a>(
     n: usize,
     low: &'a [u8],
@@ -380,4 +400,37 @@ fn weights(section: Section, params: Option<u64>, bytes: &[u8]) -> Result<LeByte
         expected,
         got,
     })
+}
+
+/// The build without feature `gaussian` (`cargo test -p gairl-runtime --lib
+/// --no-default-features --features golden`, a CI line): version 4 refused by name after
+/// the header's checks, versions 1 and 3 as always.
+#[cfg(all(test, not(feature = "gaussian")))]
+mod without_gaussian {
+    use super::*;
+
+    const PENDULUM: &[u8] = include_bytes!("../../fixtures/pendulum-v1-expert.gairl");
+
+    #[test]
+    fn version_4_is_refused_by_name() {
+        assert_eq!(load(PENDULUM).err(), Some(LoadError::GaussianUnsupported));
+        // The header's own checks still come first.
+        let mut bad = PENDULUM.to_vec();
+        bad[10] = 1;
+        assert_eq!(load(&bad).err(), Some(LoadError::Reserved(1)));
+        assert!(matches!(
+            load(&PENDULUM[..20]),
+            Err(LoadError::Truncated { .. })
+        ));
+    }
+
+    #[test]
+    fn versions_1_and_3_load() {
+        let v1 = include_bytes!("../../fixtures/gairl-n4.gairl");
+        let model = load(v1).unwrap();
+        assert!(model.policy().is_some() && model.reward().is_some());
+        let v3 = include_bytes!("../fuzz/corpus/load_and_eval/valid-acrobot-v3");
+        // The fuzz corpus's files start with 9 bytes of fuzzing controls.
+        assert_eq!(load(&v3[9..]).unwrap().header().version, 3);
+    }
 }

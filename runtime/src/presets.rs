@@ -17,6 +17,7 @@ use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
 use gairl_core::reward::{Combine, RewardForm, RewardShape};
 
+#[cfg(feature = "gaussian")]
 use crate::gaussian::GaussianRunner;
 use crate::policy::PolicyRunner;
 use crate::reward::RewardRunner;
@@ -56,6 +57,8 @@ pub const PAPER_GAUSSIAN_SCRATCH: usize =
 
 /// A Gaussian policy runner for the paper's networks (824 bytes of scratch; Pendulum-v1
 /// and MountainCarContinuous-v0 use 201 of its 206 values).
+#[cfg(feature = "gaussian")]
+#[cfg_attr(docsrs, doc(cfg(feature = "gaussian")))]
 pub type PaperGaussianRunner<'a> = GaussianRunner<'a, PAPER_GAUSSIAN_SCRATCH>;
 
 /// A reward runner for the paper's reward models (1312 bytes of window and scratch: the
