@@ -310,39 +310,58 @@ phase "footprint probe"
   echo "| target | profile | .text | model | other .rodata | .data + .bss | peak stack: load | peak stack: steps | runners | step RAM | instructions: policy / reward / step |"
   echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 } >"$FOOT"
-MODEL_BYTES=$(stat -c %s fixtures/gairl-n4.gairl)
+# One probe's row: target, profile, binary, its label in the table and the checks, the
+# embedded model file, then cargo's feature arguments.
+rm -f "$LOGS"/code-split-*.txt
+probe_row() {
+  local t=$1 prof=$2 bin=$3 label=$4 model=$5 s log elf out status text rodata data bss
+  shift 5
+  local model_bytes
+  model_bytes=$(stat -c %s "$model")
+  s=$(date +%s)
+  log=$LOGS/build-$bin-$t-$prof.log
+  if ! (cd "$FW" && cargo build --profile "$prof" --target "$t" --bin "$bin" "$@") >"$log" 2>&1; then
+    tail -20 "$log"
+    record "$t: $label ($prof)" fail "build failed"
+    return
+  fi
+  elf=$TD/$t/$prof/$bin
+  out=$LOGS/$bin-$t-$prof.txt
+  status=pass
+  qemu_run "$elf" "$out" $(machine "$t") || status=fail
+  grep -q "^action " "$out" || status=fail
+  read -r ip ir is <<<"$(count_insns "$elf" $(machine "$t"))"
+  sec() { "$LLVM_SIZE" -A "$elf" | awk -v s="$1" '$1 == s {print $2}'; }
+  text=$(sec .text) rodata=$(sec .rodata) data=$(sec .data) bss=$(sec .bss)
+  local st_load st_step runners depth step_ram=-
+  st_load=$(sed -n 's/^stack load + runners: peak \([0-9]*\) bytes.*/\1/p' "$out")
+  st_step=$(sed -n 's/^stack 2 control steps: peak \([0-9]*\) bytes.*/\1/p' "$out")
+  runners=$(sed -n 's/^runners: \([0-9]*\) bytes/\1/p' "$out")
+  depth=$(sed -n 's/^stack 2 control steps: .*, \([0-9]*\) below main.s frame/\1/p' "$out")
+  [ -n "$runners" ] && [ -n "$depth" ] && step_ram=$((runners + depth))
+  local name=$prof
+  [ "$bin" = step ] || name="$bin $prof"
+  echo "| $t | $name | $text | $model_bytes | $((${rodata:-0} - model_bytes)) | $((${data:-0} + ${bss:-0})) | ${st_load:--} | ${st_step:--} | ${runners:--} | $step_ram | $ip / $ir / $is |" >>"$FOOT"
+  if [ "$prof" = size ] && command -v python3 >/dev/null; then
+    python3 "$FW/tools/code_split.py" "$elf" "$LLVM_NM" "$LLVM_OBJDUMP" >"$LOGS/code-split-$bin-$t.txt" 2>&1 || true
+  fi
+  record "$t: $label ($prof)" $status "text $text B, step $is instructions, $(elapsed $s)"
+  [ $status = pass ] || cat "$out"
+}
 for t in "${BARE[@]}"; do
   for prof in release size; do
     case "$t/$prof" in thumbv7m*/size | riscv*/size) continue ;; esac
-    s=$(date +%s)
-    log=$LOGS/build-step-$t-$prof.log
     # No default features: no fixture and no Gaussian policy, as a discrete firmware is.
-    if ! (cd "$FW" && cargo build --profile "$prof" --target "$t" --bin step --no-default-features) >"$log" 2>&1; then
-      tail -20 "$log"
-      record "$t: footprint probe ($prof)" fail "build failed"
-      continue
-    fi
-    elf=$TD/$t/$prof/step
-    out=$LOGS/step-$t-$prof.txt
-    status=pass
-    qemu_run "$elf" "$out" $(machine "$t") || status=fail
-    grep -q "^action " "$out" || status=fail
-    read -r ip ir is <<<"$(count_insns "$elf" $(machine "$t"))"
-    sec() { "$LLVM_SIZE" -A "$elf" | awk -v s="$1" '$1 == s {print $2}'; }
-    text=$(sec .text) rodata=$(sec .rodata) data=$(sec .data) bss=$(sec .bss)
-    st_load=$(sed -n 's/^stack load + runners: peak \([0-9]*\) bytes.*/\1/p' "$out")
-    st_step=$(sed -n 's/^stack 2 control steps: peak \([0-9]*\) bytes.*/\1/p' "$out")
-    runners=$(sed -n 's/^runners: \([0-9]*\) bytes/\1/p' "$out")
-    depth=$(sed -n 's/^stack 2 control steps: .*, \([0-9]*\) below main.s frame/\1/p' "$out")
-    step_ram=-
-    [ -n "$runners" ] && [ -n "$depth" ] && step_ram=$((runners + depth))
-    echo "| $t | $prof | $text | $MODEL_BYTES | $((${rodata:-0} - MODEL_BYTES)) | $((${data:-0} + ${bss:-0})) | ${st_load:--} | ${st_step:--} | ${runners:--} | $step_ram | $ip / $ir / $is |" >>"$FOOT"
-    if [ "$prof" = size ] && command -v python3 >/dev/null; then
-      python3 "$FW/tools/code_split.py" "$elf" "$LLVM_NM" "$LLVM_OBJDUMP" >"$LOGS/code-split-$t.txt" 2>&1 || true
-    fi
-    record "$t: footprint probe ($prof)" $status "text $text B, step $is instructions, $(elapsed $s)"
-    [ $status = pass ] || cat "$out"
+    probe_row "$t" "$prof" step "footprint probe" fixtures/gairl-n4.gairl --no-default-features
   done
+done
+# The Gaussian head's probe (firmware/src/bin/step_gaussian.rs: the Pendulum-v1 fixture's
+# policy, no reward; its "reward" count is the two markers' calls): M4F at opt 3 and "z",
+# M0 at "z".
+for tp in thumbv7em-none-eabihf/release thumbv7em-none-eabihf/size thumbv6m-none-eabi/size; do
+  [[ " ${BARE[*]} " == *" ${tp%/*} "* ]] || continue
+  probe_row "${tp%/*}" "${tp#*/}" step_gaussian "Gaussian probe" fixtures/pendulum-v1-expert.gairl \
+    --no-default-features --features gaussian
 done
 fi
 
