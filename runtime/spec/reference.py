@@ -12,12 +12,15 @@ softmax or a reward form (form-d, form-d-minus-one, form-log-d, form-neg-log-one
 `tests/tests/spec_reference.rs` pipes a sweep
 through it and compares with gairl-core.
 
-`reference.py replay MODEL GOLDEN RECORDS` reads a model file (FORMAT.md sections 1-7, or
-an int8 one: the section "int8") and a golden file (fixtures/README.md) and evaluates the
-policy and the reward model on
+`reference.py replay MODEL GOLDEN RECORDS` reads a model file (FORMAT.md sections 1-7, the
+sections of versions 3 and 4, or an int8 one: the section "int8") and a golden file
+(fixtures/README.md, version 1 or 2) and evaluates the policy and the reward model on
 the first RECORDS recorded observations of every episode: probabilities, greedy and
-sampled actions, reward, top option and gate, each compared bit for bit. It prints
-`N values compared, M mismatches` and exits 1 on a mismatch or a refused file.
+sampled actions, reward, top option and gate (version 1), or a Gaussian policy's mean,
+deterministic and sampled actions from the recorded draws (version 2), each compared bit
+for bit. It prints `N values compared, M mismatches` and exits 1 on a mismatch or a
+refused file. The environments' dynamics are not part of it: the policies and rewards
+are evaluated on the recorded observations.
 """
 import math
 import struct
@@ -279,6 +282,8 @@ class Reader:
 
 
 SCHEMA_HASH = 0xB4EB08EA337796A0
+# Versions 3 (the environment descriptor) and 4 (continuous actions): FORMAT.md's last sections.
+SCHEMA_HASHES = {1: SCHEMA_HASH, 3: 0x4B74FA24637D7844, 4: 0x7751EAD63F667B87}
 
 
 def f32s(raw):
@@ -286,19 +291,33 @@ def f32s(raw):
 
 
 def parse_model(data):
+    """An f32 model: version 1 (sections 1-7), 3 (the descriptor) or 4 (the policy head)."""
     magic, version, reserved, schema, length, crc = struct.unpack("<8sHHQII", data[:28])
-    if magic != b"GAIRLMDL" or version != 1 or reserved != 0 or schema != SCHEMA_HASH:
-        raise ValueError("not a version-1 gairl model")
+    if magic != b"GAIRLMDL" or reserved != 0 or SCHEMA_HASHES.get(version) != schema:
+        raise ValueError("not a version-1, 3 or 4 gairl model")
     payload = data[28:]
     if len(payload) != length or zlib.crc32(payload) != crc:
         raise ValueError("bad length or CRC-32")
     r = Reader(payload)
-    m = {"env": r.u8(), "obs_dim": r.varint(5), "n_actions": r.varint(5)}
+    m = {"version": version}
+    if version == 1:
+        m["env"] = r.u8()
+    else:
+        variant = r.varint(5)  # registered(tag) = 0, user(name) = 1
+        if variant > 1:
+            raise ValueError("bad environment descriptor")
+        m["env"] = r.u8() if variant == 0 else r.bytes().decode()
+    m.update(obs_dim=r.varint(5), n_actions=r.varint(5))
     r.bytes(), r.bytes(), r.varint(10), r.varint(10)  # metadata
     m["policy"] = None
     if r.option():
         h = (r.varint(5), r.varint(5))
-        m["policy"] = {"hidden": h, "act": r.u8(), "w": f32s(r.bytes())}
+        p = {"hidden": h, "act": r.u8(), "gaussian": None}
+        if version == 4 and r.varint(5) == 1:  # the head: categorical = 0, gaussian = 1
+            a = r.varint(5)
+            p["gaussian"] = {"action_dim": a, "low": f32s(r.bytes()), "high": f32s(r.bytes())}
+        p["w"] = f32s(r.bytes())
+        m["policy"] = p
     m["reward"] = None
     if r.option():
         rw = {"window": r.varint(5), "filters": (r.varint(5), r.varint(5))}
@@ -364,6 +383,35 @@ def policy_probs(m, obs):
     h = [act(v) for v in h]
     z, _ = dense(p["w"], at, h, m["n_actions"])
     return softmax(z)
+
+
+def gaussian_mean(m, obs):
+    """Version 4: the mean network (no output activation), then the state-independent
+    log_std after its parameters."""
+    p = m["policy"]
+    act = ACTS[p["act"]]
+    h, at = dense(p["w"], 0, obs, p["hidden"][0])
+    h = [act(v) for v in h]
+    h, at = dense(p["w"], at, h, p["hidden"][1])
+    h = [act(v) for v in h]
+    mu, at = dense(p["w"], at, h, p["gaussian"]["action_dim"])
+    return mu, p["w"][at:at + len(mu)]
+
+
+def clip(x, lo, hi):
+    """numpy.clip's rule: lo if x < lo, else hi if x > hi, else x."""
+    return lo if x < lo else (hi if x > hi else x)
+
+
+def gaussian_outputs(m, obs, z):
+    """The mean, the deterministic action clip(mu) and the sampled clip(mu + expf(log_std) z)."""
+    g = m["policy"]["gaussian"]
+    mu, log_std = gaussian_mean(m, obs)
+    bounds = list(zip(g["low"], g["high"]))
+    act = [clip(v, lo, hi) for v, (lo, hi) in zip(mu, bounds)]
+    sampled = [clip(add(v, mul(expf(s), zi)), lo, hi)
+               for v, s, zi, (lo, hi) in zip(mu, log_std, z, bounds)]
+    return [bits(v) for v in mu + act + sampled]
 
 
 def greedy(probs):
@@ -601,12 +649,51 @@ def step_outputs(m, obs, u):
     return [bits(p) for p in probs] + [greedy(probs), sample(probs, u)]
 
 
+# A version-2 golden file's initial state: the environment's float64 state, by tag.
+STATE_DIM = {4: 2, 5: 2}  # pendulum-v1 [theta, theta_dot], mountaincar-continuous-v0 [x, v]
+
+
+def replay_gaussian(m, g, records):
+    """A version-2 golden file (fixtures/README.md): per record the mean, the
+    deterministic and the sampled action from the recorded observation and draws."""
+    magic, _, env, d, a, options, episodes = struct.unpack("<8s6I", g[:32])
+    p = m["policy"]
+    if (magic != b"GAIRLGLD" or p is None or p["gaussian"] is None or env != m["env"] or d != m["obs_dim"]
+            or a != p["gaussian"]["action_dim"] or options != 0 or m["reward"]):
+        raise ValueError("golden file does not fit the model")
+    at, compared, bad = 32, 0, []
+    for ep in range(episodes):
+        (steps,) = struct.unpack_from("<I", g, at)
+        at += 4 + 8 * STATE_DIM[env]
+        for t in range(steps + 1):
+            obs = list(struct.unpack_from("<%df" % d, g, at))
+            z = list(struct.unpack_from("<%df" % a, g, at + 4 * d))
+            want = list(struct.unpack_from("<%dI" % (3 * a), g, at + 4 * (d + a)))
+            at += 4 * (d + 4 * a)
+            if t >= records:
+                continue
+            got = gaussian_outputs(m, obs, z)
+            compared += len(want)
+            bad += [(ep, t, i) for i, (x, y) in enumerate(zip(got, want)) if x != y]
+    if at != len(g):
+        raise ValueError("golden file length")
+    return compared, bad
+
+
 def replay(model_path, golden_path, records):
     m = parse_any(open(model_path, "rb").read())
     g = open(golden_path, "rb").read()
+    if g[8:12] == struct.pack("<I", 2):
+        compared, bad = replay_gaussian(m, g, records)
+        print("%d values compared, %d mismatches" % (compared, len(bad)))
+        if bad:
+            print("first mismatches (episode, step, value):", bad[:5])
+        return 0 if compared and not bad else 1
     magic, version, _env, d, na, options, episodes = struct.unpack("<8s6I", g[:32])
     if magic != b"GAIRLGLD" or version != 1 or d != m["obs_dim"] or na != m["n_actions"]:
         raise ValueError("golden file does not fit the model")
+    if m["policy"] is None or m["policy"].get("gaussian"):
+        raise ValueError("a version-1 golden file needs a categorical policy")
     at, compared, bad = 32, 0, []
     for ep in range(episodes):
         (steps,) = struct.unpack_from("<I", g, at)
