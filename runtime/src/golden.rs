@@ -288,15 +288,7 @@ impl<'a> Golden<'a> {
         };
         let golden = Golden { header, body: rest };
         // Walk every episode once so that iteration later cannot fail.
-        let mut walk = golden.raw_episodes();
-        for _ in 0..episodes {
-            walk.next_episode()?;
-        }
-        if !walk.rest.is_empty() {
-            return Err(GoldenError::TrailingBytes {
-                extra: sat32(walk.rest.len()),
-            });
-        }
+        golden.walk().check(episodes)?;
         Ok(golden)
     }
 
@@ -307,42 +299,70 @@ impl<'a> Golden<'a> {
 
     /// The episodes in file order.
     pub fn episodes(&self) -> impl Iterator<Item = Episode<'a>> + 'a {
-        let mut walk = self.raw_episodes();
-        let n = self.header.episodes;
-        (0..n).map_while(move |_| walk.next_episode().ok())
+        let header = self.header;
+        let mut walk = self.walk();
+        (0..header.episodes).map_while(move |_| {
+            let (steps, state, records) = walk.next_episode().ok()?;
+            Some(Episode {
+                header,
+                steps,
+                initial_state: F64s(state),
+                records,
+            })
+        })
     }
 
-    fn raw_episodes(&self) -> EpisodeWalk<'a> {
-        EpisodeWalk {
-            header: self.header,
-            rest: self.body,
-            total: self.body.len(),
-        }
+    fn walk(&self) -> Walk<'a> {
+        let h = &self.header;
+        Walk::new(self.body, 8 * h.obs_dim, h.record_len())
     }
 }
 
-struct EpisodeWalk<'a> {
-    header: GoldenHeader,
+/// The episodes of a golden file of either version, after its 32-byte header: each is
+/// `u32 T`, the initial state (`state_len` bytes), then `T + 1` records of `record_len`
+/// bytes. Both readers walk with it (once to check the file, then to iterate).
+pub(crate) struct Walk<'a> {
+    state_len: usize,
+    record_len: usize,
     rest: &'a [u8],
     total: usize,
 }
 
-impl<'a> EpisodeWalk<'a> {
-    fn next_episode(&mut self) -> Result<Episode<'a>, GoldenError> {
+impl<'a> Walk<'a> {
+    /// A walk over `body`, the bytes after the header.
+    pub(crate) fn new(body: &'a [u8], state_len: usize, record_len: usize) -> Self {
+        Walk {
+            state_len,
+            record_len,
+            rest: body,
+            total: body.len(),
+        }
+    }
+
+    /// The next episode: `T`, the initial state's bytes and the records' bytes.
+    pub(crate) fn next_episode(&mut self) -> Result<(u32, &'a [u8], &'a [u8]), GoldenError> {
         let base = GOLDEN_HEADER_LEN;
         let steps = take_u32(&mut self.rest, base, self.total)?;
-        let state = take(&mut self.rest, 8 * self.header.obs_dim, base, self.total)?;
+        let state = take(&mut self.rest, self.state_len, base, self.total)?;
         let len = (steps as usize)
             .checked_add(1)
-            .and_then(|n| n.checked_mul(self.header.record_len()))
+            .and_then(|n| n.checked_mul(self.record_len))
             .ok_or(GoldenError::TooLong)?;
         let records = take(&mut self.rest, len, base, self.total)?;
-        Ok(Episode {
-            header: self.header,
-            steps,
-            initial_state: F64s(state),
-            records,
-        })
+        Ok((steps, state, records))
+    }
+
+    /// Walks `episodes` episodes and requires the file to end right after the last.
+    pub(crate) fn check(mut self, episodes: u32) -> Result<(), GoldenError> {
+        for _ in 0..episodes {
+            self.next_episode()?;
+        }
+        if !self.rest.is_empty() {
+            return Err(GoldenError::TrailingBytes {
+                extra: sat32(self.rest.len()),
+            });
+        }
+        Ok(())
     }
 }
 

@@ -17,8 +17,7 @@ use gairl_core::env::{Action, Env, EnvId, Environment, MAX_OBS};
 
 use crate::gaussian::GaussianRunner;
 use crate::golden::{
-    F32s, F64s, GOLDEN_HEADER_LEN, GOLDEN_MAGIC, GoldenError, Quantity, Report, sat32, take,
-    take_u32,
+    F32s, F64s, GOLDEN_MAGIC, GoldenError, Quantity, Report, Walk, sat32, take, take_u32,
 };
 use crate::model::load;
 use crate::presets::PAPER_MAX_ACTION_DIM;
@@ -148,15 +147,7 @@ impl<'a> GaussianGolden<'a> {
             episodes,
         };
         let golden = GaussianGolden { header, body: rest };
-        let mut walk = golden.walk();
-        for _ in 0..episodes {
-            walk.next_episode()?;
-        }
-        if !walk.rest.is_empty() {
-            return Err(GoldenError::TrailingBytes {
-                extra: sat32(walk.rest.len()),
-            });
-        }
+        golden.walk().check(episodes)?;
         Ok(golden)
     }
 
@@ -167,41 +158,23 @@ impl<'a> GaussianGolden<'a> {
 
     /// The episodes in file order.
     pub fn episodes(&self) -> impl Iterator<Item = GaussianEpisode<'a>> + 'a {
+        let header = self.header;
         let mut walk = self.walk();
-        (0..self.header.episodes).map_while(move |_| walk.next_episode().ok())
-    }
-
-    fn walk(&self) -> Walk<'a> {
-        Walk {
-            header: self.header,
-            rest: self.body,
-            total: self.body.len(),
-        }
-    }
-}
-
-struct Walk<'a> {
-    header: GaussianGoldenHeader,
-    rest: &'a [u8],
-    total: usize,
-}
-
-impl<'a> Walk<'a> {
-    fn next_episode(&mut self) -> Result<GaussianEpisode<'a>, GoldenError> {
-        let base = GOLDEN_HEADER_LEN;
-        let steps = take_u32(&mut self.rest, base, self.total)?;
-        let state = take(&mut self.rest, 8 * self.header.state_dim, base, self.total)?;
-        let len = (steps as usize)
-            .checked_add(1)
-            .and_then(|n| n.checked_mul(self.header.record_len()))
-            .ok_or(GoldenError::TooLong)?;
-        let records = take(&mut self.rest, len, base, self.total)?;
-        Ok(GaussianEpisode {
-            header: self.header,
-            steps,
-            initial_state: F64s(state),
-            records,
+        (0..header.episodes).map_while(move |_| {
+            let (steps, state, records) = walk.next_episode().ok()?;
+            Some(GaussianEpisode {
+                header,
+                steps,
+                initial_state: F64s(state),
+                records,
+            })
         })
+    }
+
+    /// The shared walk ([`crate::golden`]'s), with this version's state and records.
+    fn walk(&self) -> Walk<'a> {
+        let h = &self.header;
+        Walk::new(self.body, 8 * h.state_dim, h.record_len())
     }
 }
 
