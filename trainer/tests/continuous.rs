@@ -5,6 +5,8 @@
 use gairl_core::env::{Action, Env, EnvId, Environment, Pendulum, Trig};
 use gairl_core::gaussian::GaussianShape;
 use gairl_core::math::Activation;
+use gairl_trainer::adversarial::frozen::{self, RewardTrainConfig};
+use gairl_trainer::adversarial::{self, Algo, TrainConfig};
 use gairl_trainer::data::rollout::{self, Actor, BatchSize};
 use gairl_trainer::data::{demos, eval};
 use gairl_trainer::grad::init;
@@ -507,6 +509,271 @@ fn the_cli_records_and_clones_continuous_demonstrations() {
         &p(&wrong),
     ]);
     assert!(!ok && err.contains("do not fit cartpole-v0"), "{err}");
+    assert!(!wrong.exists());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Demonstrations of a fresh Pendulum-v1 policy (its states are all the runs see).
+fn pendulum_demos(episodes: usize) -> demos::Demos {
+    let (shape, params) = pendulum_policy(-0.5);
+    demos::record_gaussian(
+        EnvId::PendulumV1,
+        &shape,
+        &params,
+        episodes,
+        1,
+        false,
+        "test".into(),
+    )
+    .unwrap()
+}
+
+/// A few short iterations of `algo` on Pendulum-v1 with its defaults.
+fn tiny_adversarial(algo: Algo) -> TrainConfig {
+    TrainConfig {
+        algo,
+        iterations: 3,
+        batch_steps: 400,
+        n_demos: 3,
+        eval_episodes: 2,
+        noise_paths: 1,
+        policy: PolicyConfig {
+            hidden: [16, 16],
+            ..TrainConfig::for_env(EnvId::PendulumV1).policy
+        },
+        ..TrainConfig::for_env(EnvId::PendulumV1)
+    }
+}
+
+/// GAIRL, MixGan and OptionGan train a Gaussian policy on a continuous task: a version-4
+/// model with the Gaussian policy and the reward, evaluated sampled and with the mean
+/// action, the same bits on one and two threads and when interrupted and resumed; the
+/// written reward then trains a Gaussian policy in `train-on-reward`.
+#[test]
+fn adversarial_methods_train_gaussian_policies_and_resume_bit_exactly() {
+    let d = pendulum_demos(4);
+    for algo in [Algo::Gairl, Algo::Mixgan, Algo::Optiongan] {
+        let c = tiny_adversarial(algo);
+        let (a, b, r) = (
+            tmp(&format!("{}-a", algo.name())),
+            tmp(&format!("{}-b", algo.name())),
+            tmp(&format!("{}-r", algo.name())),
+        );
+        let s = par::with_threads(1, || adversarial::run(&a, &c, &d, false)).unwrap();
+        par::with_threads(2, || adversarial::run(&b, &c, &d, false)).unwrap();
+        assert!(adversarial::run_until(&r, &c, &d, false, Some(2)).is_err());
+        adversarial::run(&r, &c, &d, true).unwrap();
+        let read = |p: &PathBuf, f: &str| std::fs::read(p.join(f)).unwrap();
+        let bytes = read(&a, "model.gairl");
+        assert!(
+            bytes == read(&b, "model.gairl"),
+            "{algo:?}: 1 and 2 threads differ"
+        );
+        assert!(
+            bytes == read(&r, "model.gairl"),
+            "{algo:?}: resumed differently"
+        );
+        let model = gairl_runtime::load(&bytes).unwrap();
+        assert_eq!(model.header().version, gairl_runtime::VERSION_GAUSSIAN);
+        let spec = model.to_spec();
+        let g = spec.gaussian.expect("a Gaussian policy");
+        let reward = spec.reward.expect("the reward");
+        assert!(spec.policy.is_none());
+        assert_eq!(reward.shape, c.reward_shape(EnvId::PendulumV1));
+        assert_eq!(spec.meta.algorithm, algo.name());
+        // The summary's evaluations are the written policy's, sampled and mean action.
+        let again = eval::evaluate_gaussian(EnvId::PendulumV1, &g.shape, &g.weights, 2, 1, false);
+        assert_eq!(again.unwrap(), s.eval);
+        let mean = s
+            .eval_mean_action
+            .clone()
+            .expect("a mean-action evaluation");
+        assert!(mean.greedy && !s.eval.greedy && mean.returns != s.eval.returns);
+        let summary: serde_json::Value = serde_json::from_slice(&read(&a, "summary.json")).unwrap();
+        assert!(summary.get("eval_mean_action").is_some());
+        for p in [b, r] {
+            std::fs::remove_dir_all(p).unwrap();
+        }
+        if algo == Algo::Gairl {
+            let on = tmp("on-reward");
+            let rc = RewardTrainConfig {
+                iterations: 2,
+                batch_steps: 400,
+                eval_episodes: 2,
+                policy: c.policy,
+                ..RewardTrainConfig::for_env(EnvId::PendulumV1)
+            };
+            let env = rc.validate().unwrap();
+            let frozen = frozen::load_reward(&a.join("model.gairl"), env).unwrap();
+            let s = frozen::run_in(&on, env, &rc, &frozen, false).unwrap();
+            assert!(s.eval_mean_action.is_some());
+            let m = gairl_runtime::load(&read(&on, "model.gairl"))
+                .unwrap()
+                .to_spec();
+            assert!(m.gaussian.is_some() && m.reward.is_some());
+            std::fs::remove_dir_all(on).unwrap();
+        }
+        std::fs::remove_dir_all(a).unwrap();
+    }
+}
+
+/// The continuous tasks' adversarial defaults are their expert recipes' policy side.
+#[test]
+fn adversarial_defaults_on_continuous_tasks_follow_the_expert_recipes() {
+    use gairl_trainer::rl::pg::BaselineKind;
+    for env in [EnvId::PendulumV1, EnvId::MountainCarContinuousV0] {
+        let (t, e) = (TrainConfig::for_env(env), ExpertConfig::for_env(env));
+        t.validate().unwrap();
+        assert_eq!(t.batch_steps, e.batch_steps, "{env:?}");
+        assert_eq!(
+            (t.policy.gamma, t.policy.gae_lambda, t.policy.init_log_std),
+            (e.policy.gamma, e.policy.gae_lambda, e.policy.init_log_std)
+        );
+        assert_eq!(t.policy.baseline.for_adversarial(env), BaselineKind::Mlp);
+        let r = RewardTrainConfig::for_env(env);
+        assert_eq!((r.policy, r.batch_steps), (t.policy, t.batch_steps));
+    }
+    // The discrete tasks keep the one default they always had.
+    for env in EnvId::DISCRETE {
+        let t = TrainConfig::for_env(env);
+        assert_eq!(t.env.id(), env);
+        assert_eq!(
+            TrainConfig {
+                env: EnvId::CartPoleV0.into(),
+                ..t
+            },
+            TrainConfig::default()
+        );
+    }
+    let f = TrainConfig::default();
+    assert_eq!(
+        f.reward_shape(EnvId::MountainCarContinuousV0).form,
+        gairl_core::reward::RewardForm::DMinusOne
+    );
+    let bad = TrainConfig {
+        obs_norm: true,
+        ..TrainConfig::for_env(EnvId::PendulumV1)
+    };
+    assert!(bad.validate().unwrap_err().to_string().contains("obs_norm"));
+}
+
+/// Uniform noise paths on a continuous task act within the action bounds.
+#[test]
+fn uniform_noise_on_a_continuous_task_stays_within_the_bounds() {
+    let streams = Streams::new(3);
+    let paths = rollout::collect(
+        EnvId::PendulumV1,
+        Actor::Uniform,
+        &streams,
+        Purpose::Noise,
+        0,
+        BatchSize::Episodes(2),
+    );
+    for p in &paths {
+        assert_eq!(p.len(), 200);
+        assert_eq!(p.continuous.len(), 200);
+        assert!(p.continuous.iter().all(|a| (-2.0..2.0).contains(a)));
+    }
+    let spread = paths[0].continuous.iter().filter(|a| **a > 0.0).count();
+    assert!((50..150).contains(&spread), "{spread} of 200 positive");
+}
+
+/// `gairl train` on a continuous task writes a model `gairl eval` runs; demonstrations
+/// of a discrete task for a continuous one, the reverse, and continuous actions of the
+/// wrong size are one-line errors with nothing written.
+#[test]
+fn the_cli_trains_adversarially_on_a_continuous_task_and_refuses_mixed_up_demos() {
+    let dir = tmp("cli-train");
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("pendulum.json");
+    pendulum_demos(3).save(&json).unwrap();
+    let p = |p: &PathBuf| p.to_str().unwrap().to_string();
+    let run = dir.join("gairl");
+    let (ok, out, err) = gairl(&[
+        "train",
+        "--env",
+        "pendulum-v1",
+        "--demos",
+        &p(&json),
+        "--n-demos",
+        "2",
+        "--iterations",
+        "2",
+        "--batch-steps",
+        "400",
+        "--out",
+        &p(&run),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("(mean action)"), "{out}");
+    let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(config.contains("gamma = 0.9\n"), "{config}");
+    let (ok, out, err) = gairl(&[
+        "eval",
+        "--model",
+        &p(&run.join("model.gairl")),
+        "--episodes",
+        "2",
+    ]);
+    assert!(ok && out.contains("pendulum-v1"), "{out}{err}");
+
+    // Continuous demonstrations for a discrete task (MountainCar-v0 has the same
+    // observations as MountainCarContinuous-v0).
+    let mcc = dir.join("mcc.json");
+    let d = demos::Demos {
+        env: EnvId::MountainCarContinuousV0.into(),
+        source: "test".into(),
+        episodes: vec![demos::DemoEpisode {
+            obs: vec![-0.5, 0.0, -0.49, 0.001],
+            actions: vec![],
+            continuous: vec![vec![0.5]],
+            ret: -0.025,
+            terminated: false,
+        }],
+    };
+    d.save(&mcc).unwrap();
+    let wrong = dir.join("wrong");
+    let args = |demos: &PathBuf, env: &str| {
+        vec![
+            "train".to_string(),
+            "--env".into(),
+            env.into(),
+            "--demos".into(),
+            p(demos),
+            "--n-demos".into(),
+            "1".into(),
+            "--out".into(),
+            p(&wrong),
+        ]
+    };
+    let call = |a: Vec<String>| gairl(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let (ok, _, err) = call(args(&mcc, "mountaincar-v0"));
+    assert!(
+        !ok && err.contains("continuous actions of 1 values"),
+        "{err}"
+    );
+    assert!(err.trim().lines().count() == 1, "{err}");
+    assert!(!wrong.exists());
+    // The reverse: MountainCar-v0's discrete demonstrations for the continuous task.
+    let mc = dir.join("mc.json");
+    let mut discrete = d.clone();
+    discrete.env = EnvId::MountainCarV0.into();
+    discrete.episodes[0].continuous.clear();
+    discrete.episodes[0].actions = vec![2];
+    discrete.episodes[0].ret = -1.0;
+    discrete.save(&mc).unwrap();
+    let (ok, _, err) = call(args(&mc, "mountaincar-continuous-v0"));
+    assert!(!ok && err.contains("3 discrete actions"), "{err}");
+    assert!(!wrong.exists());
+    // Continuous actions of the wrong size for the task they name.
+    let two = dir.join("two.json");
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&mcc).unwrap()).unwrap();
+    let acts = &mut v["episodes"][0]["continuous_actions"];
+    assert_eq!(*acts, serde_json::json!([[0.5]]));
+    *acts = serde_json::json!([[0.5, 0.5]]);
+    std::fs::write(&two, v.to_string()).unwrap();
+    let (ok, _, err) = call(args(&two, "mountaincar-continuous-v0"));
+    assert!(!ok && err.contains("values"), "{err}");
     assert!(!wrong.exists());
     std::fs::remove_dir_all(dir).unwrap();
 }

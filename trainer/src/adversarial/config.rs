@@ -136,6 +136,40 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
+    /// The defaults for `env`: [`TrainConfig::default`] on the discrete tasks; on the
+    /// continuous ones the policy side of their expert recipe
+    /// ([`ExpertConfig::for_env`](crate::rl::expert::ExpertConfig::for_env)), since the
+    /// policy learns the same task, only from a learned reward:
+    /// - Pendulum-v1: batches of 2000 steps (10 episodes of 200), zoo TRPO's discount 0.9
+    ///   and GAE 0.95, and 100 iterations (the expert's 50 twice over: the reward moves
+    ///   under the policy); the MLP baseline comes from `auto` ([`BaselineKind::for_adversarial`](crate::rl::pg::BaselineKind::for_adversarial)).
+    /// - MountainCarContinuous-v0: 100 iterations of 10000 steps (10 episodes of 999) and
+    ///   an initial log-std of 0 (sigma 1, as wide as the force range, so that early
+    ///   episodes swing); the expert's energy shaping is a true-reward device it cannot
+    ///   use, so the reward form `d-minus-one` ([`TrainConfig::effective_form`]) is what
+    ///   pays for ending episodes at the flag.
+    pub fn for_env(env: EnvId) -> TrainConfig {
+        let mut c = TrainConfig {
+            env: env.into(),
+            ..TrainConfig::default()
+        };
+        match env {
+            EnvId::PendulumV1 => {
+                c.iterations = 100;
+                c.batch_steps = 2_000;
+                c.policy.gamma = 0.9;
+                c.policy.gae_lambda = 0.95;
+            }
+            EnvId::MountainCarContinuousV0 => {
+                c.iterations = 100;
+                c.batch_steps = 10_000;
+                c.policy.init_log_std = Some(0.0);
+            }
+            EnvId::CartPoleV0 | EnvId::CartPoleV1 | EnvId::MountainCarV0 | EnvId::AcrobotV1 => {}
+        }
+        c
+    }
+
     /// Parses the environment and checks every setting.
     pub fn validate(&self) -> Result<EnvId> {
         let env = self.env.id();
@@ -145,9 +179,9 @@ impl TrainConfig {
 
     /// Checks every setting for a run on `env` (whatever the `env` setting names).
     pub fn validate_for(&self, env: EnvSource) -> Result<()> {
-        if env.is_continuous() {
+        if self.obs_norm && env.is_continuous() {
             bail!(
-                "{env} has continuous actions: GAIRL, MixGan and OptionGan train discrete policies only for now (`gairl expert --env {env}` trains a Gaussian policy)"
+                "obs_norm is for categorical policies; {env} has continuous actions (its policy file has no input scaling)"
             );
         }
         if self.iterations == 0
@@ -205,7 +239,10 @@ impl TrainConfig {
         self.reward_form.unwrap_or(match env.into().id() {
             // Tasks paying -1 per step until the goal: a reward below 0 keeps the policy
             // from lingering (D >= 0 would pay it to keep the episode going).
-            Some(EnvId::MountainCarV0 | EnvId::AcrobotV1) => RewardForm::DMinusOne,
+            // MountainCarContinuous's stand-still trap likewise: standing still must cost.
+            Some(EnvId::MountainCarV0 | EnvId::AcrobotV1 | EnvId::MountainCarContinuousV0) => {
+                RewardForm::DMinusOne
+            }
             _ => RewardForm::D,
         })
     }

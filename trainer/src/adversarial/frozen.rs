@@ -10,11 +10,12 @@
 use super::schedule::RewardDist;
 use super::{TrainLogRow, score_paths, write_logs};
 use crate::data::eval::{self, EvalResult};
-use crate::data::rollout::{self, Actor, BatchSize, Path};
+use crate::data::rollout::{self, BatchSize, Path};
 use crate::env::EnvSetting;
 use crate::env_source::EnvSource;
 use crate::formats::{fsio, model};
 use crate::rl::pg::{PolicyConfig, PolicyLearner};
+use crate::rl::written;
 use crate::rng::{Purpose, Streams};
 use crate::run::{self, driver};
 use crate::timing::{Laps, RunTimes};
@@ -30,7 +31,8 @@ use std::path::Path as FsPath;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardTrainConfig {
-    /// The base task (`cartpole-v0`, `cartpole-v1`, `mountaincar-v0`, `acrobot-v1`).
+    /// The base task (`cartpole-v0`, `cartpole-v1`, `mountaincar-v0`, `acrobot-v1`,
+    /// `pendulum-v1`, `mountaincar-continuous-v0`).
     pub env: EnvSetting,
     /// A variant of the base task (e.g. `long-pole`; none: the task itself).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -63,6 +65,21 @@ impl Default for RewardTrainConfig {
 }
 
 impl RewardTrainConfig {
+    /// The defaults for `env`: the iterations, batch and policy settings of an adversarial
+    /// run there ([`TrainConfig::for_env`](super::TrainConfig::for_env); on the discrete
+    /// tasks [`RewardTrainConfig::default`]'s), since the policy learns the same kind of
+    /// reward.
+    pub fn for_env(env: EnvId) -> RewardTrainConfig {
+        let t = super::TrainConfig::for_env(env);
+        RewardTrainConfig {
+            env: env.into(),
+            iterations: t.iterations,
+            batch_steps: t.batch_steps,
+            policy: t.policy,
+            ..RewardTrainConfig::default()
+        }
+    }
+
     /// The environment the settings name (the base task or its variant), every setting
     /// checked.
     pub fn validate(&self) -> Result<EnvSource> {
@@ -177,6 +194,10 @@ impl run::Resumable<RewardTrainConfig> for RewardTrainState {
 pub struct RewardTrainSummary {
     /// Final evaluation on the true reward (sampled actions).
     pub eval: EvalResult,
+    /// A Gaussian policy's evaluation with its mean action, on the same episodes' streams
+    /// (absent for a categorical policy).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_mean_action: Option<EvalResult>,
     /// The environment trained in.
     pub env: String,
     /// The environment the reward was learned on.
@@ -211,24 +232,18 @@ pub fn run_in(
     let trained = driver::train(out, &method, resume, None)?;
     let state = &trained.state;
     let iterations = state.log.len() as u64;
-    let spec = model::ModelSpec {
-        gaussian: None,
-        env: env.model_env(),
-        policy: Some(model::PolicySpec {
-            shape: state.policy.shape,
-            weights: state.policy.params.clone(),
-        }),
-        reward: Some(model::RewardSpec {
-            shape: reward.shape,
-            weights: reward.weights.clone(),
-        }),
-        meta: model::meta("trpo-on-reward", config.seed, iterations),
+    let frozen = model::RewardSpec {
+        shape: reward.shape,
+        weights: reward.weights.clone(),
     };
-    model::save(&out.join("model.gairl"), &spec)?;
+    let meta = model::meta("trpo-on-reward", config.seed, iterations);
+    let (learner, file) = (&state.policy, out.join("model.gairl"));
+    let spec = written::model_spec(env, learner, &learner.params, Some(frozen), meta)?;
+    model::save(&file, &spec)?;
     let t0 = std::time::Instant::now();
-    let (shape, params) = (&state.policy.shape, &state.policy.params);
-    let eval = eval::evaluate(env, shape, params, config.eval_episodes, config.seed, false)
-        .with_context(|| format!("{}/model.gairl", out.display()))?;
+    let episodes = (config.eval_episodes, config.seed);
+    let (eval, eval_mean_action) =
+        written::evaluate(env, learner, &learner.params, episodes, &file)?;
     let (time, _) = run::target::summary_parts(
         &state.log,
         |r| (&r.time, r.return_mean),
@@ -237,6 +252,7 @@ pub fn run_in(
     );
     let summary = RewardTrainSummary {
         eval,
+        eval_mean_action,
         env: env.name().into(),
         reward_learned_on: reward.learned_on.clone(),
         reward_algorithm: reward.algorithm.clone(),
@@ -304,11 +320,7 @@ impl driver::Method for OnReward<'_> {
     fn step(&self, state: &mut RewardTrainState, it: u64, clock: &driver::Clock) -> Result<f64> {
         let env = self.env;
         let mut laps = Laps::start();
-        let actor = Actor::Policy {
-            shape: &state.policy.shape,
-            params: &state.policy.params,
-            greedy: false,
-        };
+        let actor = state.policy.actor(None, false);
         let batch = BatchSize::MinSteps(self.config.batch_steps);
         let paths = rollout::collect_in(env, actor, &self.streams, Purpose::Rollout, it, batch)
             .map_err(|e| anyhow::anyhow!("iteration {it}: {e}"))?;

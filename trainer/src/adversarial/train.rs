@@ -11,11 +11,12 @@ use crate::env_source::EnvSource;
 use crate::formats::fsio;
 use crate::formats::model;
 use crate::rl::pg::{PolicyConfig, PolicyLearner};
+use crate::rl::written;
 use crate::rng::{Purpose, Streams};
 use crate::run::target::{self, TargetStop};
 use crate::run::{self, driver};
 use crate::timing::{Laps, RunTimes};
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
 
@@ -96,6 +97,10 @@ impl run::Resumable<TrainConfig> for TrainState {
 pub struct TrainSummary {
     /// Final evaluation on the true reward (sampled actions).
     pub eval: EvalResult,
+    /// A Gaussian policy's evaluation with its mean action, on the same episodes' streams
+    /// (absent for a categorical policy).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_mean_action: Option<EvalResult>,
     /// Training wall time, seconds.
     pub train_time_s: f64,
     /// Demonstrations used (indices into the file).
@@ -185,6 +190,7 @@ impl<'a> Adversarial<'a> {
                 env.name()
             );
         }
+        check_action_space(demos.env, env)?;
         let (chosen, demo_indices) = demos.choose(config.n_demos, config.seed)?;
         Ok(Adversarial {
             out,
@@ -206,26 +212,21 @@ impl<'a> Adversarial<'a> {
         // Iterations run: the configured count, unless the target stopped the run early.
         let iterations = state.log.len() as u64;
         // A plain MLP: any observation normalisation folded into its first layer. The file's
-        // policy on raw observations is evaluated, as the runtime runs it.
+        // policy on raw observations is evaluated, as the runtime runs it. A Gaussian policy
+        // is written with its head (format version 4) next to the reward.
         let weights = state.policy.exported(&state.policy.params);
-        let spec = model::ModelSpec {
-            gaussian: None,
-            env: env.model_env(),
-            policy: Some(model::PolicySpec {
-                shape: state.policy.shape,
-                weights: weights.clone(),
-            }),
-            reward: Some(model::RewardSpec {
-                shape: state.reward.shape,
-                weights: state.reward.params.clone(),
-            }),
-            meta: model::meta(config.algo.name(), config.seed, iterations),
+        let reward = model::RewardSpec {
+            shape: state.reward.shape,
+            weights: state.reward.params.clone(),
         };
-        model::save(&out.join("model.gairl"), &spec)?;
+        let meta = model::meta(config.algo.name(), config.seed, iterations);
+        let file = out.join("model.gairl");
+        let spec = written::model_spec(env, &state.policy, &weights, Some(reward), meta)?;
+        model::save(&file, &spec)?;
         let t0 = std::time::Instant::now();
-        let (shape, params) = (&state.policy.shape, &weights);
-        let eval = eval::evaluate(env, shape, params, config.eval_episodes, config.seed, false)
-            .with_context(|| format!("{}/model.gairl", out.display()))?;
+        let episodes = (config.eval_episodes, config.seed);
+        let (eval, eval_mean_action) =
+            written::evaluate(env, &state.policy, &weights, episodes, &file)?;
         let (time, target) = target::summary_parts(
             &state.log,
             |r| (&r.time, r.return_mean),
@@ -234,6 +235,7 @@ impl<'a> Adversarial<'a> {
         );
         let summary = TrainSummary {
             eval,
+            eval_mean_action,
             train_time_s,
             demo_indices: self.demo_indices.clone(),
             iterations,
@@ -243,6 +245,28 @@ impl<'a> Adversarial<'a> {
         fsio::write_json(&out.join("summary.json"), &summary)?;
         Ok(summary)
     }
+}
+
+/// Refuses demonstrations whose actions are of another kind or size than `env`'s: the
+/// runs see only their states, but a continuous task's demonstrations for a discrete
+/// task (or a 1-D force's for a 2-D one) are a mix-up, not a transfer.
+fn check_action_space(demos: EnvSource, env: EnvSource) -> Result<()> {
+    let kind = |e: EnvSource| match e.action_dim() {
+        Some(d) => format!("continuous actions of {d} values"),
+        None => format!("{} discrete actions", e.n_actions()),
+    };
+    if demos.action_dim() != env.action_dim()
+        || (env.action_dim().is_none() && demos.n_actions() != env.n_actions())
+    {
+        bail!(
+            "demonstrations of {} ({}) do not fit {} ({})",
+            demos.name(),
+            kind(demos),
+            env.name(),
+            kind(env)
+        );
+    }
+    Ok(())
 }
 
 impl driver::Method for Adversarial<'_> {

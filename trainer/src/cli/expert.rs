@@ -2,7 +2,7 @@
 
 use super::flags::{self, Overlay, flag_fields};
 use super::run_flags::RunFlags;
-use super::{config_from_bytes, overlay, read_config_bytes, validated};
+use super::{read_config_bytes, recipe_config, validated};
 use crate::rl::expert::{self, ExpertConfig};
 use anyhow::Result;
 use clap::Args;
@@ -13,12 +13,10 @@ use std::path::Path;
 /// environment from `env_flag`, else the file's `env`, else CartPole-v0) with the TOML file
 /// at `path`, if any, laid over them.
 fn read_expert_config(path: Option<&Path>, env_flag: Option<&str>) -> Result<ExpertConfig> {
-    let Some(path) = path else {
-        let env = env_flag.and_then(EnvId::parse);
-        // An unknown environment is named by `validate` once the flag is applied.
-        return Ok(env.map_or_else(ExpertConfig::default, ExpertConfig::for_env));
-    };
-    expert_config_from_bytes(&read_config_bytes(path)?, path, env_flag)
+    match path {
+        Some(path) => expert_config_from_bytes(&read_config_bytes(path)?, path, env_flag),
+        None => recipe_config(None, env_flag, ExpertConfig::for_env, env_of),
+    }
 }
 
 /// `read_expert_config` of a file held in `bytes`; `path` names it in errors.
@@ -27,15 +25,12 @@ pub fn expert_config_from_bytes(
     path: &Path,
     env_flag: Option<&str>,
 ) -> Result<ExpertConfig> {
-    // Parsing into the type first keeps its error messages (line, unknown key) for bad files.
-    let file: ExpertConfig = config_from_bytes(bytes, path)?;
-    let Some(env) = env_flag.map_or(Some(file.env.id()), EnvId::parse) else {
-        return Ok(file);
-    };
-    let user: toml::Table = config_from_bytes(bytes, path)?;
-    let mut merged = toml::Table::try_from(ExpertConfig::for_env(env))?;
-    overlay(&mut merged, user);
-    Ok(merged.try_into()?)
+    recipe_config(Some((bytes, path)), env_flag, ExpertConfig::for_env, env_of)
+}
+
+/// The environment an expert config names.
+fn env_of(c: &ExpertConfig) -> EnvId {
+    c.env.id()
 }
 
 /// `gairl expert`.

@@ -85,8 +85,36 @@ pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result
     }
 }
 
+/// A run's settings laid over its environment's recipe: `for_env` of the environment
+/// `env_flag` names, else the file's, else the default's, with the TOML file in `bytes`
+/// (read from `path`), if any, laid over it. `env_of` reads a config's environment.
+pub(crate) fn recipe_config<T>(
+    file: Option<(&[u8], &Path)>,
+    env_flag: Option<&str>,
+    for_env: fn(gairl_core::env::EnvId) -> T,
+    env_of: fn(&T) -> gairl_core::env::EnvId,
+) -> Result<T>
+where
+    T: DeserializeOwned + serde::Serialize + Default,
+{
+    let Some((bytes, path)) = file else {
+        let env = env_flag.and_then(gairl_core::env::EnvId::parse);
+        // An unknown environment is named by `validate` once the flag is applied.
+        return Ok(env.map_or_else(T::default, for_env));
+    };
+    // Parsing into the type first keeps its error messages (line, unknown key) for bad files.
+    let parsed: T = config_from_bytes(bytes, path)?;
+    let Some(env) = env_flag.map_or(Some(env_of(&parsed)), gairl_core::env::EnvId::parse) else {
+        return Ok(parsed);
+    };
+    let user: toml::Table = config_from_bytes(bytes, path)?;
+    let mut merged = toml::Table::try_from(for_env(env))?;
+    overlay(&mut merged, user);
+    Ok(merged.try_into()?)
+}
+
 /// The bytes of the config file at `path`, at most [`limits::MAX_TOML_BYTES`] of them.
-fn read_config_bytes(path: &Path) -> Result<Vec<u8>> {
+pub(crate) fn read_config_bytes(path: &Path) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();
     std::fs::File::open(path)
         .and_then(|f| {
@@ -305,7 +333,20 @@ mod tests {
             let h = help("train", id);
             assert!(h.ends_with(&format!("[default: {v}]")), "{id}: {h}");
         };
-        ends("iterations", d.iterations.to_string());
+        // The default, then each environment whose defaults differ, in `EnvId::ALL` order.
+        let mut iterations = d.iterations.to_string();
+        for id in EnvId::ALL {
+            let n = TrainConfig::for_env(id).iterations;
+            if n != d.iterations {
+                iterations += &format!("; {}: {n}", id.name());
+            }
+        }
+        assert_ne!(
+            iterations,
+            d.iterations.to_string(),
+            "a continuous task's own"
+        );
+        ends("iterations", iterations);
         ends("seed", d.seed.to_string());
         ends("importance", format!("{:?}", d.loss.importance_weight));
         ends("entropy_coef", format!("{:?}", d.policy.trpo.entropy_coef));

@@ -27,7 +27,7 @@ pub struct RunFlags {
     #[arg(long)]
     pub batch_steps: Option<usize>,
     /// Baseline of the policy's advantages: auto (an MLP for the adversarial methods on
-    /// MountainCar, linear otherwise), linear or mlp.
+    /// MountainCar and the continuous tasks, linear otherwise), linear or mlp.
     #[arg(long, value_enum)]
     pub baseline: Option<crate::rl::pg::BaselineKind>,
     /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate (0 = none).

@@ -2,7 +2,7 @@
 
 use super::flags::{self, Overlay, flag_fields};
 use super::run_flags::RunFlags;
-use super::{check_run_inputs, read_config, validated};
+use super::{check_run_inputs, read_config_bytes, recipe_config, validated};
 use crate::adversarial::TrainConfig;
 use crate::adversarial::schedule::Schedule;
 use crate::data::demos::Demos;
@@ -105,18 +105,30 @@ impl TrainArgs {
     /// The resolved configuration: the file's (or the defaults) with the flags laid over.
     pub fn config(&self) -> Result<TrainConfig> {
         let path = self.run.config.as_deref();
-        let file: TrainConfig = read_config(path)?;
+        let bytes = path.map(read_config_bytes).transpose()?;
+        let env_flag = self.run.env.as_ref().map(crate::env::EnvSetting::as_str);
+        let file = recipe_config(
+            bytes.as_deref().zip(path),
+            env_flag,
+            TrainConfig::for_env,
+            |c| c.env.id(),
+        )?;
         let mut c = file.clone();
         self.overlay(&mut c);
         validated(&c, path.map(|p| (p, &file)), TrainConfig::validate)?;
         Ok(c)
     }
 
-    /// Each flag's default as `--help` shows it; the reward form's, which the config
-    /// leaves to the environment, for each environment where it differs.
+    /// Each flag's default as `--help` shows it: the default's, and each environment's
+    /// where its defaults ([`TrainConfig::for_env`]) differ; the reward form's, which the
+    /// config leaves to the environment, for each environment where it differs.
     pub(crate) fn defaults() -> Vec<(&'static str, String)> {
         let d = TrainConfig::default();
-        let mut shown = flags::defaults::<TrainArgs, _>(&[("", d.clone())], "env");
+        let recipes: Vec<(&str, TrainConfig)> = EnvId::ALL
+            .iter()
+            .map(|&e| (e.name(), TrainConfig::for_env(e)))
+            .collect();
+        let mut shown = flags::defaults::<TrainArgs, _>(&recipes, "env");
         let forms: Vec<(&str, Option<String>)> = EnvId::ALL
             .iter()
             .map(|&e| (e.name(), flags::shown(&d.effective_form(e))))
@@ -148,6 +160,9 @@ pub fn train(a: TrainArgs) -> Result<()> {
     }
     let s = crate::adversarial::run(&a.run.out, &c, &demos, a.run.resume)?;
     println!("{}", s.eval);
+    if let Some(m) = &s.eval_mean_action {
+        println!("{m} (mean action)");
+    }
     if let Some(t) = &s.target {
         println!("{}", super::target_line(t));
     }

@@ -2,7 +2,7 @@
 //! the reward was learned on or a variant of it.
 
 use super::flags::{self, Overlay, flag_fields};
-use super::{read_config, validated};
+use super::{read_config_bytes, recipe_config, validated};
 use crate::adversarial::frozen::{self, RewardTrainConfig};
 use crate::formats::outputs::Files;
 use anyhow::Result;
@@ -16,7 +16,8 @@ pub struct TrainOnRewardArgs {
     /// `model.gairl`); it must have been learned on the task of --env or one of its variants.
     #[arg(long)]
     pub reward: PathBuf,
-    /// Base task: cartpole-v0, cartpole-v1, mountaincar-v0 or acrobot-v1.
+    /// Base task: cartpole-v0, cartpole-v1, mountaincar-v0, acrobot-v1, pendulum-v1 or
+    /// mountaincar-continuous-v0.
     #[arg(long)]
     pub env: Option<crate::env::EnvSetting>,
     /// Variant of the base task to train in (none: the task itself). The variants (the
@@ -32,8 +33,8 @@ pub struct TrainOnRewardArgs {
     /// Minimum steps per batch (whole episodes).
     #[arg(long)]
     pub batch_steps: Option<usize>,
-    /// Baseline of the policy's advantages: auto (an MLP on MountainCar and its variants,
-    /// linear otherwise), linear or mlp.
+    /// Baseline of the policy's advantages: auto (an MLP on MountainCar and its variants and
+    /// on the continuous tasks, linear otherwise), linear or mlp.
     #[arg(long, value_enum)]
     pub baseline: Option<crate::rl::pg::BaselineKind>,
     /// Entropy bonus: weight of the policy's mean entropy in TRPO's surrogate.
@@ -68,7 +69,14 @@ impl TrainOnRewardArgs {
     /// The resolved configuration.
     pub fn config(&self) -> Result<RewardTrainConfig> {
         let path = self.config.as_deref();
-        let file: RewardTrainConfig = read_config(path)?;
+        let bytes = path.map(read_config_bytes).transpose()?;
+        let env_flag = self.env.as_ref().map(crate::env::EnvSetting::as_str);
+        let file = recipe_config(
+            bytes.as_deref().zip(path),
+            env_flag,
+            RewardTrainConfig::for_env,
+            |c| c.env.id(),
+        )?;
         let mut c = file.clone();
         self.overlay(&mut c);
         validated(&c, path.map(|p| (p, &file)), RewardTrainConfig::validate)?;
@@ -77,8 +85,11 @@ impl TrainOnRewardArgs {
 
     /// Each flag's default as `--help` shows it.
     pub(crate) fn defaults() -> Vec<(&'static str, String)> {
-        let d = RewardTrainConfig::default();
-        flags::defaults::<TrainOnRewardArgs, _>(&[("cartpole-v0", d)], "env")
+        let recipes: Vec<(&str, RewardTrainConfig)> = gairl_core::env::EnvId::ALL
+            .iter()
+            .map(|&e| (e.name(), RewardTrainConfig::for_env(e)))
+            .collect();
+        flags::defaults::<TrainOnRewardArgs, _>(&recipes, "env")
     }
 }
 
@@ -95,6 +106,9 @@ pub fn train_on_reward(a: TrainOnRewardArgs) -> Result<()> {
     let reward = frozen::load_reward(&a.reward, env)?;
     let s = frozen::run_in(out, env, &c, &reward, a.resume)?;
     println!("{}", s.eval);
+    if let Some(m) = &s.eval_mean_action {
+        println!("{m} (mean action)");
+    }
     println!(
         "trained {} iterations in {} on {}'s reward (learned on {}) in {:.1} s; wrote {}/model.gairl, log.csv, log.jsonl, curve.svg, summary.json",
         s.iterations,

@@ -8,13 +8,15 @@
 //! Draw order per step: a categorical policy takes one uniform ([`Rng32::uniform_f32`]); a
 //! Gaussian policy takes one standard normal per action dimension, in ascending dimension
 //! order ([`Rng32::normal`], rounded to f32), even when it acts deterministically, so
-//! that streams stay aligned.
+//! that streams stay aligned. The uniform actor takes one [`Rng32::below`] per step on a
+//! discrete task, and on a continuous one one [`Rng32::uniform_range`] per dimension within
+//! the action bounds.
 
 use crate::env_source::EnvSource;
 use crate::par;
 use crate::rl::obs_norm::InputMap;
 use crate::rng::{Purpose, Rng32, Streams};
-use gairl_core::env::{Action, Env, EnvId, Environment};
+use gairl_core::env::{Action, Env, EnvId, Environment, Space};
 use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::{self, PolicyShape};
 
@@ -242,13 +244,8 @@ pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng
     };
     let mut scratch = vec![0.0; actor.scratch_len()];
     let mut normed = Vec::new();
-    if let Actor::Gaussian {
-        shape,
-        params,
-        deterministic,
-    } = actor
-    {
-        run_continuous(env, (shape, params, deterministic), rng, &mut path, obs);
+    if let Some(continuous) = ContinuousActor::of(actor, env) {
+        run_continuous(env, continuous, rng, &mut path, obs);
         return path;
     }
     loop {
@@ -277,23 +274,100 @@ pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng
     path
 }
 
-/// The steps of [`run_episode_on`] for a Gaussian actor, from the reset observation
+/// An actor of continuous actions: a Gaussian policy, or uniform noise within a `Box`
+/// action space's bounds.
+enum ContinuousActor<'a> {
+    /// A Gaussian policy: shape, parameters, mean action instead of a sample.
+    Gaussian(&'a GaussianShape, &'a [f32], bool),
+    /// Uniformly random actions: per dimension, in ascending order, one
+    /// [`Rng32::uniform_range`] draw in `[low, high)` rounded to f32 (the discriminator's
+    /// noise paths on a continuous task).
+    Uniform {
+        /// Lower bound of each dimension.
+        low: Vec<f32>,
+        /// Upper bound of each dimension.
+        high: Vec<f32>,
+    },
+}
+
+impl<'a> ContinuousActor<'a> {
+    /// `actor` as a continuous one: a Gaussian actor, or the uniform actor in an
+    /// environment with a `Box` action space (none otherwise).
+    fn of(actor: Actor<'a>, env: &dyn Environment) -> Option<Self> {
+        match (actor, env.action_space()) {
+            (
+                Actor::Gaussian {
+                    shape,
+                    params,
+                    deterministic,
+                },
+                _,
+            ) => Some(ContinuousActor::Gaussian(shape, params, deterministic)),
+            (Actor::Uniform, Space::Box { low, high }) => Some(ContinuousActor::Uniform {
+                low: low.to_vec(),
+                high: high.to_vec(),
+            }),
+            _ => None,
+        }
+    }
+
+    /// Values of one action.
+    fn action_dim(&self) -> usize {
+        match self {
+            ContinuousActor::Gaussian(shape, ..) => shape.action_dim,
+            ContinuousActor::Uniform { low, .. } => low.len(),
+        }
+    }
+
+    /// Scratch values the actor's forward pass needs.
+    fn scratch_len(&self) -> usize {
+        match self {
+            ContinuousActor::Gaussian(shape, ..) => shape.scratch_len(),
+            ContinuousActor::Uniform { .. } => 0,
+        }
+    }
+
+    /// One action in `obs` into `action` (`None` if the policy refuses the observation).
+    fn act(
+        &self,
+        obs: &[f32],
+        rng: &mut Rng32,
+        scratch: &mut [f32],
+        action: &mut [f32],
+    ) -> Option<()> {
+        match self {
+            ContinuousActor::Gaussian(shape, params, det) => {
+                gaussian_action((shape, params, *det), obs, rng, scratch, action)
+            }
+            ContinuousActor::Uniform { low, high } => {
+                for ((a, &lo), &hi) in action.iter_mut().zip(low).zip(high) {
+                    *a = rng.uniform_range(f64::from(lo), f64::from(hi)) as f32;
+                }
+                Some(())
+            }
+        }
+    }
+}
+
+/// The steps of [`run_episode_on`] for a continuous actor, from the reset observation
 /// `obs` (filled up to `path.obs`). A refused step (a discrete action space, a policy of
 /// another size) ends the path there.
 fn run_continuous(
     env: &mut dyn Environment,
-    gaussian: (&GaussianShape, &[f32], bool),
+    actor: ContinuousActor<'_>,
     rng: &mut Rng32,
     path: &mut Path,
     mut obs: Vec<f32>,
 ) {
     let d = env.obs_dim();
-    let a_n = gaussian.0.action_dim;
-    let mut scratch = vec![0.0; gaussian.0.scratch_len()];
+    let mut scratch = vec![0.0; actor.scratch_len()];
     let mut current = obs[obs.len() - d..].to_vec();
-    let mut action = vec![0.0f32; a_n];
+    let mut action = vec![0.0f32; actor.action_dim()];
     loop {
-        if gaussian_action(gaussian, &current, rng, &mut scratch, &mut action).is_none() {
+        if actor
+            .act(&current, rng, &mut scratch, &mut action)
+            .is_none()
+        {
             break;
         }
         let Ok(step) = env.step(Action::Continuous(&action), &mut current) else {

@@ -8,7 +8,7 @@
 //! reward.
 
 use crate::data::eval::{self, EvalResult};
-use crate::data::rollout::{self, Actor, BatchSize, Path};
+use crate::data::rollout::{self, BatchSize, Path};
 use crate::env_source::EnvSource;
 use crate::formats::csvlog;
 use crate::formats::fsio;
@@ -16,6 +16,7 @@ use crate::formats::model;
 use crate::formats::plot;
 use crate::limits;
 use crate::rl::pg::{BaselineKind, PolicyConfig, PolicyLearner};
+use crate::rl::written;
 use crate::rng::{Purpose, Streams};
 use crate::run::target::{self, TargetStop};
 use crate::run::{self, driver};
@@ -502,42 +503,19 @@ impl Expert<'_> {
     fn finish(&self, state: &ExpertState, train_time_s: f64, logs_s: f64) -> Result<ExpertSummary> {
         let (config, out, env) = (self.config, self.out, self.env);
         let (params, kept_iteration) = self.kept(state);
-        let params = &params[..];
-        let shape = state.learner.shape;
         // Iterations run: the configured count, unless the target stopped the run early.
         let iterations = state.log.len() as u64;
         let meta = model::meta("expert-trpo", config.seed, iterations);
+        let file = out.join("policy.gairl");
+        let spec = written::model_spec(env, &state.learner, &params, None, meta)?;
+        model::save(&file, &spec)?;
         let t0 = std::time::Instant::now();
-        let (eval, eval_mean_action) = match &state.learner.gaussian {
-            Some(g) => {
-                let Some(id) = env.id() else {
-                    anyhow::bail!(
-                        "{env}: a Gaussian policy is written for a registered continuous environment"
-                    );
-                };
-                model::save_gaussian(&out.join("policy.gairl"), id, *g, params, meta)?;
-                let (n, seed) = (config.eval_episodes, config.seed);
-                let sampled = eval::evaluate_gaussian(env, g, params, n, seed, false)?;
-                let mean = eval::evaluate_gaussian(env, g, params, n, seed, true)?;
-                (sampled, Some(mean))
-            }
-            // The file's plain MLP on raw observations is evaluated, as the runtime runs it;
-            // with normalisation it differs from the trained function only by rounding
-            // (see `InputMap::fold`).
-            None => {
-                model::save_policy(&out.join("policy.gairl"), env, shape, params, meta)?;
-                let eval = eval::evaluate(
-                    env,
-                    &shape,
-                    params,
-                    config.eval_episodes,
-                    config.seed,
-                    false,
-                )
-                .with_context(|| format!("{}/policy.gairl", out.display()))?;
-                (eval, None)
-            }
-        };
+        // The file's policy on raw observations is evaluated, as the runtime runs it; with
+        // normalisation it differs from the trained function only by rounding (see
+        // `InputMap::fold`).
+        let episodes = (config.eval_episodes, config.seed);
+        let (eval, eval_mean_action) =
+            written::evaluate(env, &state.learner, &params, episodes, &file)?;
         let (time, target) = target::summary_parts(
             &state.log,
             |r| (&r.time, r.return_mean),
@@ -595,14 +573,7 @@ impl driver::Method for Expert<'_> {
         let l = &mut state.learner;
         // Frozen for the batch: the statistics change in the update, after the rollouts.
         let input = l.input_map();
-        let actor = match &l.gaussian {
-            Some(g) => Actor::Gaussian {
-                shape: g,
-                params: &l.params,
-                deterministic: false,
-            },
-            None => l.actor(input.as_ref(), false),
-        };
+        let actor = l.actor(input.as_ref(), false);
         let batch = BatchSize::MinSteps(config.batch_steps);
         let paths = rollout::collect_in(env, actor, &self.streams, Purpose::Rollout, it, batch)
             .map_err(|e| anyhow::anyhow!("iteration {it}: {e}"))?;

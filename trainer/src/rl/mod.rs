@@ -13,3 +13,4 @@ pub mod pg;
 pub mod trpo;
 pub mod trpo_gaussian;
 pub mod value;
+pub mod written;

@@ -37,7 +37,8 @@ pub struct PolicyConfig {
     /// tells the policy that the states before the limit are bad; Pardo et al. 2018).
     pub bootstrap_truncated: bool,
     /// The baseline: rllab's linear feature baseline (the paper's), an MLP value function,
-    /// or `auto` (the default): linear, except for adversarial runs on MountainCar.
+    /// or `auto` (the default): linear, except for adversarial runs on MountainCar and the
+    /// continuous tasks.
     pub baseline: BaselineKind,
     /// Settings of the MLP value function (used with `baseline = "mlp"`).
     pub value: ValueConfig,
@@ -53,8 +54,8 @@ pub struct PolicyConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum BaselineKind {
-    /// The MLP for adversarial runs on MountainCar, the linear baseline everywhere else
-    /// (see [`BaselineKind::for_adversarial`]).
+    /// The MLP for adversarial runs on MountainCar and the continuous tasks, the linear
+    /// baseline everywhere else (see [`BaselineKind::for_adversarial`]).
     #[default]
     Auto,
     /// rllab's linear feature baseline (`baseline.rs`), as in the paper.
@@ -73,9 +74,16 @@ impl BaselineKind {
     /// The linear features `[o, o^2, t]` cannot represent a value that depends on the
     /// car's energy and the time left together. The experts keep the paper's linear baseline:
     /// with energy shaping it solves MountainCar, and the MLP had not after 84 iterations.
+    ///
+    /// The continuous tasks take the MLP too: Pendulum-v1's expert recipe uses it (a
+    /// swing-up's value depends on the angle and speed together), and
+    /// MountainCarContinuous-v0 has MountainCar-v0's dynamics and the same reason.
     pub fn for_adversarial(self, env: impl Into<EnvSource>) -> BaselineKind {
         match (self, env.into().id()) {
-            (BaselineKind::Auto, Some(EnvId::MountainCarV0)) => BaselineKind::Mlp,
+            (
+                BaselineKind::Auto,
+                Some(EnvId::MountainCarV0 | EnvId::PendulumV1 | EnvId::MountainCarContinuousV0),
+            ) => BaselineKind::Mlp,
             (BaselineKind::Auto, _) => BaselineKind::Linear,
             (k, _) => k,
         }
@@ -226,10 +234,18 @@ impl PolicyLearner {
         self.obs_norm.as_ref().map(ObsNorm::input_map)
     }
 
-    /// The categorical actor of the current policy, seeing observations through `input`
+    /// The actor of the current policy: the Gaussian head (its mean action when `greedy`),
+    /// or the categorical policy seeing observations through `input`
     /// ([`PolicyLearner::input_map`]).
     pub fn actor<'a>(&'a self, input: Option<&'a InputMap>, greedy: bool) -> Actor<'a> {
         let (shape, params) = (&self.shape, &self.params[..]);
+        if let Some(g) = &self.gaussian {
+            return Actor::Gaussian {
+                shape: g,
+                params,
+                deterministic: greedy,
+            };
+        }
         match input {
             Some(input) => Actor::NormalisedPolicy {
                 shape,
