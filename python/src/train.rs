@@ -368,10 +368,16 @@ fn demos_for(
     Ok(demos)
 }
 
-/// `config` (TOML text, with `algo`) over the adversarial defaults, for `target`.
+/// `config` (TOML text, with `algo`) over the adversarial defaults of `target` (a built-in
+/// task's own, as `gairl train --env` takes them: a continuous task's come from its expert
+/// recipe).
 fn train_config(target: &Target, algo: &str, config: &str, seed: u64) -> PyResult<TrainConfig> {
     let algo_toml = format!("algo = {:?}\n", algo.to_ascii_lowercase());
-    let mut c: TrainConfig = overlay(&TrainConfig::default(), &(algo_toml + config))
+    let defaults = match target {
+        Target::Registered(id) => TrainConfig::for_env(*id),
+        Target::Gym { .. } => TrainConfig::default(),
+    };
+    let mut c: TrainConfig = overlay(&defaults, &(algo_toml + config))
         .map_err(|e| value_err(format!("{e} (algo: gairl, mixgan or optiongan)")))?;
     if let Target::Registered(id) = target {
         c.env = (*id).into();
@@ -402,14 +408,6 @@ pub fn train_irl<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<String> {
     let target = Target::of(env)?;
-    if let Target::Registered(id) = target
-        && id.is_continuous()
-    {
-        return Err(value_err(format!(
-            "env: {} has continuous actions; GAIRL, MixGan and OptionGan do not train Gaussian policies from Python yet (gairl.train.expert, demos and bc do)",
-            id.gym_id()
-        )));
-    }
     let c = train_config(&target, algo, config, seed)?;
     // A built-in task's are refused before any run starts; a Gymnasium environment's on
     // the training thread, after its probe.

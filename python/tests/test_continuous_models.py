@@ -1,8 +1,8 @@
 """Gaussian policies (format version 4) from Python: the golden fixture's means and actions
 bit for bit, seeded sampling, errors; and training on the continuous tasks: an expert that
 improves on Pendulum-v1, demonstrations with continuous actions, BC, the learned-reward
-wrapper on a continuous env, and the clear refusals (GAIRL/MixGan/OptionGan, a Box
-Gymnasium env, a model of the other kind of actions)."""
+wrapper on a continuous env, GAIRL/MixGan/OptionGan on Pendulum-v1, and the clear refusals
+(a Box Gymnasium env, a model of the other kind of actions)."""
 
 import json
 import warnings
@@ -149,11 +149,26 @@ def test_expert_improves_on_pendulum(tmp_path):
     assert "eval_mean_action" in summary
 
 
-def test_adversarial_training_and_box_gym_envs_are_refused(tmp_path):
+def test_adversarial_methods_train_gaussian_policies(tmp_path):
+    """GAIRL, MixGan and OptionGan on Pendulum-v1 from Python: the task's defaults (its
+    expert recipe's policy side), a version-4 model with the Gaussian policy and the
+    reward, both evaluations in the summary, and the same bytes when run again."""
     demos = gairl.train.demos(PENDULUM, "Pendulum-v1", 2, seed=0)
+    config = {"iterations": 2, "batch_steps": 400, "n_demos": 2, "eval_episodes": 2}
     for algo in ("gairl", "mixgan", "optiongan"):
-        with pytest.raises(ValueError, match="has continuous actions; GAIRL, MixGan and OptionGan"):
-            gairl.train.train(algo, "Pendulum-v1", demos, tmp_path / algo)
+        model, log = gairl.train.train(algo, "Pendulum-v1", demos, tmp_path / algo, seed=1, config=config)
+        assert isinstance(model.policy, gairl.GaussianPolicy), algo
+        assert model.reward is not None and model.action_dim == 1, algo
+        assert len(log) == 2, algo
+        summary = json.loads((tmp_path / algo / "summary.json").read_text())
+        assert "eval_mean_action" in summary, algo
+        # The task's defaults: the expert recipe's discount, not the discrete tasks' 0.99.
+        assert "gamma = 0.9\n" in (tmp_path / algo / "config.toml").read_text(), algo
+    gairl.train.train("gairl", "Pendulum-v1", demos, tmp_path / "again", seed=1, config=config)
+    assert (tmp_path / "again" / "model.gairl").read_bytes() == (tmp_path / "gairl" / "model.gairl").read_bytes()
+
+
+def test_box_gym_envs_are_refused(tmp_path):
     with pytest.raises(TypeError, match='continuous \\(Box\\) action space.*pass env="MountainCarContinuous-v0"'):
         gairl.train.expert(gym.make("MountainCarContinuous-v0"), tmp_path / "x")
     assert not any(tmp_path.iterdir())

@@ -72,8 +72,12 @@ def test_bad_input_is_refused(expert, tmp_path):
         gairl.train.expert("CartPole-v0", tmp_path / "a", config={"iteration": 3})
     with pytest.raises(ValueError, match="unknown training environment \"Walker-v9\""):
         gairl.train.expert("Walker-v9", tmp_path / "b")
-    with pytest.raises(ValueError, match="Pendulum-v1 has continuous actions; GAIRL, MixGan and OptionGan"):
+    # CartPole episodes for Pendulum-v1: without returns, then with them.
+    with pytest.raises(ValueError, match="demos: episode 0 has no return"):
         gairl.train.train("gairl", "Pendulum-v1", episodes, tmp_path / "b")
+    with_returns = [gairl.train.Trajectory(o, a, t, 10.0) for o, a, t in episodes]
+    with pytest.raises(ValueError, match="is this a demo of another environment"):
+        gairl.train.train("gairl", "Pendulum-v1", with_returns, tmp_path / "b")
     assert not (tmp_path / "b").exists()
     with pytest.raises(ValueError, match="algo: gairl, mixgan or optiongan"):
         gairl.train.train("gail", "CartPole-v0", episodes, tmp_path / "c")
