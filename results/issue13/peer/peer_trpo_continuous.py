@@ -1,18 +1,19 @@
 #!/usr/bin/env python3
 """sb3-contrib TRPO on Pendulum-v1 and MountainCarContinuous-v0 with rl-baselines3-zoo's
-tuned hyperparameters (hyperparams/trpo.yml), through ../shared/peers/train_trpo.py.
+tuned hyperparameters (hyperparams/trpo.yml), through results/peers/train_trpo.py.
 
 train_trpo.py holds the zoo's CartPole-v1 and MountainCar-v0 entries; this adds the two
 continuous ones, as trpo.yml states them, and runs its main() unchanged (deterministic
 20-episode evaluation after every update, stop at the first mean >= --target).
 
-    PEERS=/work/shared/peers python peer_trpo_continuous.py --env Pendulum-v1 \
+    python peer_trpo_continuous.py --env Pendulum-v1 \
         --seed 1 --max-steps 100000 --target -200 --out pend-s1
 """
 import os
 import sys
 
-sys.path.insert(0, os.environ.get("PEERS", "/work/shared/peers"))
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.environ.get("PEERS", os.path.join(HERE, "..", "..", "peers")))
 import train_trpo  # noqa: E402
 
 train_trpo.ZOO.update(
