@@ -374,14 +374,19 @@ def disc(w, at, window, rw, d, outputs):
     return z, at
 
 
-def policy_probs(m, obs):
-    p = m["policy"]
+def policy_mlp(p, obs, outputs):
+    """The policy's three dense layers (hidden activation after the first two, none after
+    the last): the `outputs` values and the offset after the last layer's parameters."""
     act = ACTS[p["act"]]
     h, at = dense(p["w"], 0, obs, p["hidden"][0])
     h = [act(v) for v in h]
     h, at = dense(p["w"], at, h, p["hidden"][1])
     h = [act(v) for v in h]
-    z, _ = dense(p["w"], at, h, m["n_actions"])
+    return dense(p["w"], at, h, outputs)
+
+
+def policy_probs(m, obs):
+    z, _ = policy_mlp(m["policy"], obs, m["n_actions"])
     return softmax(z)
 
 
@@ -389,12 +394,7 @@ def gaussian_mean(m, obs):
     """Version 4: the mean network (no output activation), then the state-independent
     log_std after its parameters."""
     p = m["policy"]
-    act = ACTS[p["act"]]
-    h, at = dense(p["w"], 0, obs, p["hidden"][0])
-    h = [act(v) for v in h]
-    h, at = dense(p["w"], at, h, p["hidden"][1])
-    h = [act(v) for v in h]
-    mu, at = dense(p["w"], at, h, p["gaussian"]["action_dim"])
+    mu, at = policy_mlp(p, obs, p["gaussian"]["action_dim"])
     return mu, p["w"][at:at + len(mu)]
 
 

@@ -152,11 +152,7 @@ pub fn train_bc(
     eval_episodes: usize,
 ) -> Result<BcSummary> {
     check_demos_env(demos, env)?;
-    limits::check_count("eval_episodes", eval_episodes, limits::MAX_EVAL_EPISODES)?;
-    let files = [out.join("policy.gairl"), out.join("summary.json")];
-    if let Some(f) = files.iter().find(|f| f.exists()) {
-        bail!("{} exists; choose another out folder", f.display());
-    }
+    let files = bc_files(out, eval_episodes)?;
     let r = bc::train(demos, config)?;
     let episodes = eval_episodes.max(1);
     let ev = eval::evaluate(env, &r.shape, &r.params, episodes, config.seed, true)?;
@@ -165,12 +161,8 @@ pub fn train_bc(
         train_accuracy: r.train_accuracy,
         curve: r.curve,
     };
-    fresh_run(out, || {
-        let _lock = run::lock(out)?;
-        let meta = model::meta("bc", config.seed, config.steps as u64);
-        model::save_policy(&files[0], env, r.shape, &r.params, meta)?;
-        fsio::write_json(&files[1], &summary)?;
-        Ok(())
+    write_bc(out, &files, config, &summary, |path, meta| {
+        model::save_policy(path, env, r.shape, &r.params, meta)
     })?;
     Ok(summary)
 }
@@ -201,11 +193,7 @@ pub fn train_bc_gaussian(
     let Some(id) = env.id().filter(|id| id.is_continuous()) else {
         bail!("{env}: discrete actions; train_bc clones them");
     };
-    limits::check_count("eval_episodes", eval_episodes, limits::MAX_EVAL_EPISODES)?;
-    let files = [out.join("policy.gairl"), out.join("summary.json")];
-    if let Some(f) = files.iter().find(|f| f.exists()) {
-        bail!("{} exists; choose another out folder", f.display());
-    }
+    let files = bc_files(out, eval_episodes)?;
     let r = bc::train_gaussian(demos, config)?;
     let episodes = eval_episodes.max(1);
     let ev = eval::evaluate_gaussian(env, &r.shape, &r.params, episodes, config.seed, true)?;
@@ -214,14 +202,40 @@ pub fn train_bc_gaussian(
         train_mse: r.train_mse,
         curve: r.curve,
     };
-    fresh_run(out, || {
-        let _lock = run::lock(out)?;
-        let meta = model::meta("bc", config.seed, config.steps as u64);
-        model::save_gaussian(&files[0], id, r.shape, &r.params, meta)?;
-        fsio::write_json(&files[1], &summary)?;
-        Ok(())
+    write_bc(out, &files, config, &summary, |path, meta| {
+        model::save_gaussian(path, id, r.shape, &r.params, meta)
     })?;
     Ok(summary)
+}
+
+/// The two files a BC run writes into `out` (policy, summary), after checking
+/// `eval_episodes`; refused if either exists already.
+fn bc_files(out: &Path, eval_episodes: usize) -> Result<[PathBuf; 2]> {
+    limits::check_count("eval_episodes", eval_episodes, limits::MAX_EVAL_EPISODES)?;
+    let files = [out.join("policy.gairl"), out.join("summary.json")];
+    if let Some(f) = files.iter().find(|f| f.exists()) {
+        bail!("{} exists; choose another out folder", f.display());
+    }
+    Ok(files)
+}
+
+/// Writes a BC run under the run lock, leaving `out` as it was on failure: the policy by
+/// `save(path, metadata)`, then `summary`.
+fn write_bc(
+    out: &Path,
+    files: &[PathBuf; 2],
+    config: &BcConfig,
+    summary: &impl Serialize,
+    save: impl FnOnce(&Path, model::MetaSpec) -> Result<()>,
+) -> Result<()> {
+    fresh_run(out, || {
+        let _lock = run::lock(out)?;
+        save(
+            &files[0],
+            model::meta("bc", config.seed, config.steps as u64),
+        )?;
+        fsio::write_json(&files[1], summary)
+    })
 }
 
 /// Evaluates the policy in `model` (which must be one of `env`'s) on `env`'s true reward
