@@ -1,8 +1,8 @@
 //! `gairl experiment NAME --out DIR`: the paper's experiments, end to end and resumable.
 //!
 //! Each experiment
-//! 1. trains (or reuses) one TRPO expert per environment it needs (`acrobot`: one per
-//!    seed), in `DIR/experts/<env>-s<seed>/`, and records demonstrations from it
+//! 1. trains (or reuses) one TRPO expert per environment it needs (`acrobot`,
+//!    `continuous`: one per seed), in `DIR/experts/<env>-s<seed>/`, and records demonstrations from it
 //!    (`demos.json`, sampled actions);
 //! 2. plans its runs (behavioural cloning and GAIRL/MixGan/OptionGan runs, one per setting
 //!    and seed) and lists them with their full configuration and seed in
@@ -25,6 +25,7 @@
 //! MountainCar), reported both pooled over all seeds' episodes (comparable to the paper's
 //! single-policy `mean ± std`) and as the mean ± std of the per-seed means.
 
+mod bc_run;
 pub mod mesh;
 pub mod plan;
 pub mod report;
@@ -32,9 +33,9 @@ pub mod slurm;
 pub mod transfer;
 
 use crate::adversarial::{self, TrainConfig, TrainLogRow, TrainSummary};
-use crate::bc::{self, BcConfig};
+use crate::bc::BcConfig;
 use crate::data::demos::{self, Demos};
-use crate::data::eval::{self, EvalResult};
+use crate::data::eval::EvalResult;
 use crate::formats::fsio;
 use crate::formats::model;
 use crate::par;
@@ -55,7 +56,7 @@ pub use plan::{ExpertKey, Name, Scale};
 #[derive(Args, Debug, Clone)]
 pub struct ExperimentArgs {
     /// Which experiment: table1, frames, importance, mountaincar, options, schedule, acrobot,
-    /// transfer, or all (all but transfer).
+    /// transfer, continuous, or all (all but transfer and continuous).
     #[arg(value_enum)]
     pub name: Name,
     /// Output folder (each experiment writes `DIR/<name>/`, experts go to `DIR/experts/`).
@@ -76,7 +77,8 @@ pub struct ExperimentArgs {
     /// threads. Results do not depend on it.
     #[arg(long, default_value_t = 0)]
     pub jobs: usize,
-    /// Seed of the expert policies (acrobot trains one expert per run seed instead).
+    /// Seed of the expert policies (acrobot and continuous train one expert per run seed
+    /// instead).
     #[arg(long, default_value_t = 1)]
     pub expert_seed: u64,
     /// List the runs and their state, run nothing.
@@ -229,8 +231,13 @@ pub struct BcSummary {
     pub eval_greedy: EvalResult,
     /// Evaluation with sampled actions (the protocol of the other methods).
     pub eval_sampled: EvalResult,
-    /// Fraction of demonstrated actions reproduced.
-    pub train_accuracy: f64,
+    /// Discrete actions: the fraction of demonstrated actions reproduced.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train_accuracy: Option<f64>,
+    /// Continuous actions: the mean squared distance of the mean action to the
+    /// demonstrated one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train_mse: Option<f64>,
     /// Demonstrations used.
     pub demo_indices: Vec<usize>,
     /// Training time, seconds.
@@ -294,6 +301,8 @@ pub struct RunResult {
     pub eval: EvalResult,
     /// BC only: the sampled evaluation.
     pub eval_sampled: Option<EvalResult>,
+    /// Adversarial runs on continuous tasks: the mean-action evaluation.
+    pub eval_mean_action: Option<EvalResult>,
     /// Per-iteration log (empty for BC).
     pub log: Vec<TrainLogRow>,
     /// Demonstrations used.
@@ -967,35 +976,7 @@ pub fn status(root: &Path, exp: Name, job: &Job) -> Result<Status> {
 fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalResult> {
     match &job.kind {
         JobKind::Irl(c) => Ok(adversarial::run(dir, c, demos, resume)?.eval),
-        JobKind::Bc(b) => {
-            let t = Instant::now();
-            let env = job.env();
-            let (chosen, idx) = demos.choose(b.n_demos, b.bc.seed)?;
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("{}: cannot create folder", dir.display()))?;
-            fsio::write_atomic(&dir.join("config.toml"), toml::to_string(b)?.as_bytes())?;
-            let r = bc::train(&chosen, &b.bc)?;
-            let ev = |greedy| {
-                eval::evaluate(env, &r.shape, &r.params, b.eval_episodes, b.bc.seed, greedy)
-                    .with_context(|| format!("{}/policy.gairl", dir.display()))
-            };
-            model::save_policy(
-                &dir.join("policy.gairl"),
-                env,
-                r.shape,
-                &r.params,
-                model::meta("bc", b.bc.seed, b.bc.steps as u64),
-            )?;
-            let s = BcSummary {
-                eval_greedy: ev(true)?,
-                eval_sampled: ev(false)?,
-                train_accuracy: r.train_accuracy,
-                demo_indices: idx,
-                train_time_s: t.elapsed().as_secs_f64(),
-            };
-            fsio::write_json(&dir.join("summary.json"), &s)?;
-            Ok(s.eval_greedy)
-        }
+        JobKind::Bc(b) => bc_run::run(dir, job.env(), b, demos),
     }
 }
 
@@ -1020,6 +1001,7 @@ pub fn load_result(job: &Job, dir: &Path) -> Result<RunResult> {
                 dir: dir.to_path_buf(),
                 eval: s.eval,
                 eval_sampled: None,
+                eval_mean_action: s.eval_mean_action,
                 log,
                 demo_indices: s.demo_indices,
                 train_time_s: s.train_time_s,
@@ -1032,6 +1014,7 @@ pub fn load_result(job: &Job, dir: &Path) -> Result<RunResult> {
                 dir: dir.to_path_buf(),
                 eval: s.eval_greedy,
                 eval_sampled: Some(s.eval_sampled),
+                eval_mean_action: None,
                 log: Vec::new(),
                 demo_indices: s.demo_indices,
                 train_time_s: s.train_time_s,
@@ -1068,21 +1051,23 @@ pub fn ensure_expert(root: &Path, key: ExpertKey, scale: &Scale) -> Result<Exper
     let demos = if demos_path.exists() {
         Demos::load(&demos_path)?
     } else {
-        let (_, p) = model::load_policy(&dir.join("policy.gairl"), Some(env))?;
-        let d = demos::record(
-            env,
-            &p.shape,
-            &p.weights,
-            recorded,
-            demo_seed,
-            false,
-            format!(
-                "expert {} (seed {}), sampled actions, recording seed {demo_seed}",
-                dir.display(),
-                config.seed
+        let policy = dir.join("policy.gairl");
+        let (_, p) = model::load_any_policy(&policy, Some(env))?;
+        let source = format!(
+            "expert {} (seed {}), sampled actions, recording seed {demo_seed}",
+            dir.display(),
+            config.seed
+        );
+        // Sampled actions of either head, as `gairl demos --seed S` records them.
+        let d = match p {
+            model::AnyPolicy::Categorical(p) => demos::record(
+                env, &p.shape, &p.weights, recorded, demo_seed, false, source,
             ),
-        )
-        .with_context(|| format!("{}/policy.gairl", dir.display()))?;
+            model::AnyPolicy::Gaussian(g) => demos::record_gaussian(
+                env, &g.shape, &g.weights, recorded, demo_seed, false, source,
+            ),
+        }
+        .with_context(|| policy.display().to_string())?;
         d.save(&demos_path)?;
         d
     };

@@ -30,6 +30,10 @@ pub enum Name {
     /// Issue 18: Table 1's CartPole rewards and policies in changed dynamics (variants),
     /// against TRPO on the variant's true reward. Not part of `all`.
     Transfer,
+    /// Issue 13: Pendulum-v1 and MountainCarContinuous-v0, a TRPO expert per seed, BC,
+    /// GAIRL, MixGan and OptionGan from 20 of its demonstrations, each with the CLI's
+    /// recipe of its task. Not part of `all`.
+    Continuous,
     /// Every experiment, one after the other.
     All,
 }
@@ -57,6 +61,7 @@ impl Name {
             Name::Schedule => "schedule",
             Name::Acrobot => "acrobot",
             Name::Transfer => "transfer",
+            Name::Continuous => "continuous",
             Name::All => "all",
         }
     }
@@ -67,19 +72,21 @@ impl Name {
             Name::Table1 => vec![EnvId::CartPoleV0, EnvId::MountainCarV0],
             Name::Mountaincar => vec![EnvId::MountainCarV0],
             Name::Acrobot => vec![EnvId::AcrobotV1],
+            Name::Continuous => CONTINUOUS.to_vec(),
             Name::All => vec![EnvId::CartPoleV0, EnvId::MountainCarV0, EnvId::AcrobotV1],
             _ => vec![EnvId::CartPoleV0],
         }
     }
 
     /// The experts the experiment needs, in training order: one per environment (seed
-    /// `--expert-seed`), except Acrobot's, which has one per run seed.
+    /// `--expert-seed`), except Acrobot's and the continuous tasks', which have one per
+    /// run seed.
     pub fn experts(self, scale: &Scale) -> Vec<ExpertKey> {
         match self {
-            Name::Acrobot => scale
-                .seeds
-                .iter()
-                .map(|&seed| ExpertKey::new(EnvId::AcrobotV1, seed))
+            Name::Acrobot | Name::Continuous => self
+                .envs()
+                .into_iter()
+                .flat_map(|env| scale.seeds.iter().map(move |&s| ExpertKey::new(env, s)))
                 .collect(),
             Name::All => {
                 Name::EVERY
@@ -142,6 +149,11 @@ pub struct Scale {
     /// Acrobot-v1: its expert's settings are the recipe's, with the run's seed; each
     /// expert records exactly the `n_demos` demonstrations its runs learn from.
     pub acrobot: TaskScale,
+    /// Pendulum-v1, as Acrobot-v1: the expert's recipe with the run's seed, and the
+    /// adversarial runs' from `TrainConfig::for_env` ([`TaskScale::continuous`]).
+    pub pendulum: TaskScale,
+    /// MountainCarContinuous-v0, as Pendulum-v1.
+    pub mountaincar_continuous: TaskScale,
     /// Iterations of the frames and importance curves.
     pub curve_iterations: u64,
     /// Demonstrations of the frames and importance runs (the paper's section 5.4: 20).
@@ -199,6 +211,11 @@ impl Scale {
                     ..ExpertConfig::for_env(EnvId::AcrobotV1)
                 },
             },
+            pendulum: TaskScale::continuous(EnvId::PendulumV1, expert_seed),
+            mountaincar_continuous: TaskScale::continuous(
+                EnvId::MountainCarContinuousV0,
+                expert_seed,
+            ),
             curve_iterations: 50,
             curve_demos: 20,
             schedule_iterations: 200,
@@ -223,7 +240,13 @@ impl Scale {
     pub fn quick(seeds: u64, expert_seed: u64) -> Scale {
         let mut s = Scale::default_scale(seeds, expert_seed);
         s.mode = "quick";
-        for t in [&mut s.cartpole, &mut s.mountaincar, &mut s.acrobot] {
+        for t in [
+            &mut s.cartpole,
+            &mut s.mountaincar,
+            &mut s.acrobot,
+            &mut s.pendulum,
+            &mut s.mountaincar_continuous,
+        ] {
             t.iterations = 7;
             t.batch_steps = 1000;
             t.n_demos = 5;
@@ -246,7 +269,9 @@ impl Scale {
         match env {
             EnvId::MountainCarV0 => &self.mountaincar,
             EnvId::AcrobotV1 => &self.acrobot,
-            _ => &self.cartpole,
+            EnvId::PendulumV1 => &self.pendulum,
+            EnvId::MountainCarContinuousV0 => &self.mountaincar_continuous,
+            EnvId::CartPoleV0 | EnvId::CartPoleV1 => &self.cartpole,
         }
     }
 
@@ -274,39 +299,53 @@ impl Scale {
         }
     }
 
-    /// Demonstrations recorded from an expert of `env`. Acrobot's runs each learn from all
-    /// of their own expert's (20, as `results/acrobot-v1/run.sh` records them).
+    /// Whether the experts of `env` are one per run seed, recording all their runs'
+    /// demonstrations with that seed, as the CLI scripts did (`results/acrobot-v1/run.sh`,
+    /// `results/issue13/continuous/run.sh`: `gairl demos --episodes 20 --seed S`).
+    fn expert_per_seed(env: EnvId) -> bool {
+        matches!(
+            env,
+            EnvId::AcrobotV1 | EnvId::PendulumV1 | EnvId::MountainCarContinuousV0
+        )
+    }
+
+    /// Demonstrations recorded from an expert of `env`. Acrobot's and the continuous
+    /// tasks' runs each learn from all of their own expert's.
     pub fn recorded(&self, env: EnvId) -> usize {
-        match env {
-            EnvId::AcrobotV1 => self.acrobot.n_demos,
-            _ => self.recorded_demos,
+        if Self::expert_per_seed(env) {
+            self.task(env).n_demos
+        } else {
+            self.recorded_demos
         }
     }
 
     /// Seed of the recording of expert `key`'s demonstrations: 1000 + its seed, except on
-    /// Acrobot, where it is the expert's seed, as `gairl demos --seed S` in
-    /// `results/acrobot-v1/run.sh` records them (so the experiment's runs are the CLI's).
+    /// Acrobot and the continuous tasks, where it is the expert's seed, as `gairl demos
+    /// --seed S` records them in their scripts (so the experiment's runs are the CLI's).
     pub fn demo_seed(&self, key: ExpertKey) -> u64 {
-        match key.env {
-            EnvId::AcrobotV1 => key.seed,
-            _ => 1000 + key.seed,
+        if Self::expert_per_seed(key.env) {
+            key.seed
+        } else {
+            1000 + key.seed
         }
     }
 
-    /// The adversarial runs' settings on `env` with the task's scale.
+    /// The adversarial runs' settings on `env` with the task's scale: the task's defaults
+    /// ([`TrainConfig::for_env`]), the paper's importance weight 0.25 on its discrete tasks.
     pub fn irl(&self, env: EnvId, algo: Algo, seed: u64) -> TrainConfig {
         let t = self.task(env);
         let mut c = TrainConfig {
             algo,
-            env: env.into(),
             seed,
             iterations: t.iterations,
             batch_steps: t.batch_steps,
             n_demos: t.n_demos,
             eval_episodes: t.eval_episodes,
-            ..TrainConfig::default()
+            ..TrainConfig::for_env(env)
         };
-        c.loss.importance_weight = 0.25;
+        if !env.is_continuous() {
+            c.loss.importance_weight = 0.25;
+        }
         c
     }
 
@@ -325,11 +364,43 @@ impl Scale {
     }
 }
 
-/// Short name of an environment in run names.
+/// Short name of an environment in run names (the continuous tasks' as
+/// `results/issue13/continuous/run.sh` names its runs).
 fn short(env: EnvId) -> &'static str {
     match env {
         EnvId::MountainCarV0 => "mountaincar",
-        _ => "cartpole",
+        EnvId::PendulumV1 => "pend",
+        EnvId::MountainCarContinuousV0 => "mcc",
+        EnvId::AcrobotV1 => "acrobot",
+        EnvId::CartPoleV0 | EnvId::CartPoleV1 => "cartpole",
+    }
+}
+
+/// The continuous tasks, in the order the experiment runs them.
+pub const CONTINUOUS: [EnvId; 2] = [EnvId::PendulumV1, EnvId::MountainCarContinuousV0];
+
+/// Demonstrations per continuous run (all of its expert's) and evaluation episodes, as
+/// `results/issue13/continuous/run.sh` ran them.
+const CONTINUOUS_DEMOS: usize = 20;
+const CONTINUOUS_EVAL_EPISODES: usize = 100;
+
+impl TaskScale {
+    /// A continuous task at the CLI's scale: the adversarial runs' iterations and batches
+    /// from [`TrainConfig::for_env`], the expert's [`ExpertConfig::for_env`] (with
+    /// `seed`), 20 demonstrations and 100 evaluation episodes each.
+    fn continuous(env: EnvId, seed: u64) -> TaskScale {
+        let irl = TrainConfig::for_env(env);
+        TaskScale {
+            iterations: irl.iterations,
+            batch_steps: irl.batch_steps,
+            n_demos: CONTINUOUS_DEMOS,
+            eval_episodes: CONTINUOUS_EVAL_EPISODES,
+            expert: ExpertConfig {
+                seed,
+                eval_episodes: CONTINUOUS_EVAL_EPISODES,
+                ..ExpertConfig::for_env(env)
+            },
+        }
     }
 }
 
@@ -423,6 +494,7 @@ pub fn jobs(name: Name, scale: &Scale) -> Vec<Job> {
             irl(format!("{name}-s{seed}"), name.into(), c, scale)
         }),
         Name::Acrobot => acrobot_jobs(scale),
+        Name::Continuous => task_jobs(&CONTINUOUS, scale, ExpertKey::new),
         // The source runs: Table 1's on CartPole-v0 (the variant runs are the experiment's own).
         Name::Transfer => table1_jobs(scale)
             .into_iter()
@@ -489,24 +561,32 @@ fn acrobot_jobs(scale: &Scale) -> Vec<Job> {
     out
 }
 
-/// Table 1: per task and seed, BC then each adversarial method.
+/// Table 1: per task and seed, BC then each adversarial method, from the task's shared
+/// expert.
 fn table1_jobs(scale: &Scale) -> Vec<Job> {
+    let envs = [EnvId::CartPoleV0, EnvId::MountainCarV0];
+    task_jobs(&envs, scale, |env, _| scale.expert_key(env))
+}
+
+/// Per task and seed, BC then each adversarial method, all from the expert
+/// `expert(task, seed)`.
+fn task_jobs(envs: &[EnvId], scale: &Scale, expert: impl Fn(EnvId, u64) -> ExpertKey) -> Vec<Job> {
     let mut out = Vec::new();
-    for env in [EnvId::CartPoleV0, EnvId::MountainCarV0] {
+    for &env in envs {
         for &seed in &scale.seeds {
             out.push(Job {
                 name: format!("{}-bc-s{seed}", short(env)),
                 group: table1_group(env, "bc"),
                 seed,
-                expert: scale.expert_key(env),
+                expert: expert(env, seed),
                 kind: JobKind::Bc(scale.bc(env, seed)),
             });
             for algo in ALGOS {
-                out.push(irl(
+                out.push(irl_from(
                     format!("{}-{}-s{seed}", short(env), algo.name()),
                     table1_group(env, algo.name()),
                     scale.irl(env, algo, seed),
-                    scale,
+                    expert(env, seed),
                 ));
             }
         }

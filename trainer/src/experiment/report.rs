@@ -18,8 +18,10 @@
 //!   Gym threshold (195 on CartPole-v0, -110 on MountainCar-v0).
 
 pub mod acrobot;
+pub mod continuous;
 pub mod correlation;
 pub mod curves;
+pub mod expert_logs;
 pub mod options;
 pub mod rows;
 pub mod stats;
@@ -210,6 +212,9 @@ pub fn write(
         }
         Name::Acrobot => {
             return acrobot::write(&mut out, scale, experts, results).map(|()| out.files);
+        }
+        Name::Continuous => {
+            return continuous::write(&mut out, scale, experts, results).map(|()| out.files);
         }
         Name::Transfer => {
             let w = super::transfer::write(&mut out, dir, scale, results);

@@ -5,14 +5,12 @@
 
 use super::super::plan::{ALGOS, Scale};
 use super::super::{Expert, RunResult};
-use super::curves::{
-    CurveFigure, CurvePanel, curve_lines, curves_csv, display_name, panel, references,
-};
+use super::curves::{CURVES_HEADER, CurveFigure, CurvePanel, display_name};
+use super::expert_logs::{self, LoggedExpert};
 use super::rows::{self, GroupRow, md_table};
-use super::stats::{curve_of, pm};
+use super::stats::pm;
 use super::{Written, header};
-use crate::rl::expert::ExpertLogRow;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use gairl_core::env::EnvId;
 use std::fmt::Write as _;
 
@@ -56,12 +54,6 @@ fn run_progress(r: &RunResult) -> Progress {
         .collect()
 }
 
-/// An expert with its training log (`log.jsonl` in its folder).
-struct LoggedExpert<'a> {
-    expert: &'a Expert,
-    log: Vec<ExpertLogRow>,
-}
-
 impl LoggedExpert<'_> {
     fn progress(&self) -> Progress {
         self.log
@@ -69,18 +61,6 @@ impl LoggedExpert<'_> {
             .map(|l| (l.iteration, l.steps, l.wall_time_s, l.return_mean))
             .collect()
     }
-}
-
-fn read_log(e: &Expert) -> Result<LoggedExpert<'_>> {
-    let path = e.dir.join("log.jsonl");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    let log = text
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| serde_json::from_str(l).with_context(|| format!("{}: bad line", path.display())))
-        .collect::<Result<_>>()?;
-    Ok(LoggedExpert { expert: e, log })
 }
 
 /// Writes `acrobot.md`, `acrobot.csv`, `reach.csv`, `curves.csv` and `acrobot-curves.svg`.
@@ -91,11 +71,7 @@ pub fn write(
     results: &[RunResult],
 ) -> Result<()> {
     let env = EnvId::AcrobotV1;
-    let logged = experts
-        .iter()
-        .filter(|e| e.env == env)
-        .map(read_log)
-        .collect::<Result<Vec<_>>>()?;
+    let logged = expert_logs::read(experts, env)?;
     let rows = ALGOS
         .iter()
         .map(|a| {
@@ -124,24 +100,12 @@ pub fn write(
         "reach.csv",
         &reach_csv(&logged, &rows, env.reward_threshold()),
     )?;
-    let figure = curve_figure(scale);
-    let expert_curve = curve_of(&logged.iter().map(expert_curve_log).collect::<Vec<_>>());
-    let curves = curves_csv(std::slice::from_ref(&figure), results);
-    out.text(
-        "curves.csv",
-        &(curves + &curve_lines("expert", &expert_curve)),
-    )?;
     // The expert's panel first, then the methods' on the same y range.
-    let mut fig = figure.render(results, experts);
-    let title = format!("TRPO expert, true reward ({} seeds)", logged.len());
-    let lines = vec![("mean over seeds".to_string(), expert_curve)];
-    fig.panels
-        .insert(0, panel(title, lines, references(experts, env)));
-    out.figure(&figure.file, &fig.with_shared_y())
-}
-
-fn expert_curve_log(e: &LoggedExpert<'_>) -> Vec<(u64, f64)> {
-    e.log.iter().map(|l| (l.iteration, l.return_mean)).collect()
+    let figure = curve_figure(scale);
+    let (fig, lines) =
+        expert_logs::figure_with_experts(&figure, &logged, "expert", experts, results);
+    out.text("curves.csv", &(CURVES_HEADER.to_string() + &lines))?;
+    out.figure(&figure.file, &fig)
 }
 
 /// The methods' panels (the expert's is added by [`write`]).
