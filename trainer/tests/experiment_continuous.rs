@@ -63,17 +63,14 @@ fn the_continuous_plan_is_the_cli_recipe() {
         for seed in [1u64, 3] {
             let s = seed.to_string();
             let key = ExpertKey::new(env, seed);
-            let cli = Expert::parse_from([
-                "x",
-                "--env",
-                env.name(),
-                "--seed",
-                &s,
-                "--eval-episodes",
-                "100",
-                "--out",
-                "o",
-            ]);
+            // `--env E --seed S --eval-episodes 100`, and `more`.
+            let flags = |more: &[&str]| {
+                let mut v = vec!["x", "--env", env.name(), "--seed", &s];
+                v.extend(["--eval-episodes", "100", "--out", "o"]);
+                v.extend(more);
+                v.into_iter().map(String::from).collect::<Vec<_>>()
+            };
+            let cli = Expert::parse_from(flags(&[]));
             assert_eq!(scale.expert(key), cli.a.config().unwrap(), "{env:?} {seed}");
             assert_eq!(scale.demo_seed(key), seed);
             assert_eq!(scale.recorded(env), 20);
@@ -86,19 +83,7 @@ fn the_continuous_plan_is_the_cli_recipe() {
                 assert_eq!(job.expert, key, "{}", job.name);
                 match &job.kind {
                     JobKind::Bc(b) => {
-                        let cli = Bc::parse_from([
-                            "x",
-                            "--env",
-                            env.name(),
-                            "--demos",
-                            "d.json",
-                            "--seed",
-                            &s,
-                            "--eval-episodes",
-                            "100",
-                            "--out",
-                            "o",
-                        ]);
+                        let cli = Bc::parse_from(flags(&["--demos", "d.json"]));
                         assert_eq!(b.bc, cli.a.config().unwrap());
                         assert_eq!(b.eval_episodes, 100);
                         // All of them: the CLI gave no --n-demos.
