@@ -102,20 +102,7 @@ fn golden_episode(
         let u = rng.uniform_f32();
         let sampled = golden_policy_record(p, &obs, u, &mut scratch.policy, &mut records)?;
         if let (Some(r), Some(w)) = (&spec.reward, window.as_mut()) {
-            w.push(&obs).map_err(|e| anyhow::anyhow!("{e}"))?;
-            let win = w.window().unwrap_or(&[]);
-            let v = r
-                .shape
-                .forward(&r.weights[..], win, &mut scratch.reward)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            let (_, g) = r
-                .shape
-                .logits_and_gate(&scratch.reward)
-                .unwrap_or((&[], &[]));
-            records.extend_from_slice(&v.reward.to_le_bytes());
-            records.extend_from_slice(&(v.top_option as u32).to_le_bytes());
-            g.iter()
-                .for_each(|x| records.extend_from_slice(&x.to_le_bytes()));
+            golden_reward_record(r, w, &obs, &mut scratch.reward, &mut records)?;
         }
         if env.episode_over() {
             break;
@@ -128,6 +115,30 @@ fn golden_episode(
         .iter()
         .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
     out.extend_from_slice(&records);
+    Ok(())
+}
+
+/// Appends the reward's part of a record (both golden versions): pushes `obs` into the
+/// episode's `window`, then the reward model's value on it, the gate's top option and the
+/// gate's probabilities.
+fn golden_reward_record(
+    r: &model::RewardSpec,
+    window: &mut StateWindow<64>,
+    obs: &[f32],
+    scratch: &mut [f32],
+    records: &mut Vec<u8>,
+) -> Result<()> {
+    window.push(obs).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let win = window.window().unwrap_or(&[]);
+    let v = r
+        .shape
+        .forward(&r.weights[..], win, scratch)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (_, g) = r.shape.logits_and_gate(scratch).unwrap_or((&[], &[]));
+    records.extend_from_slice(&v.reward.to_le_bytes());
+    records.extend_from_slice(&(v.top_option as u32).to_le_bytes());
+    g.iter()
+        .for_each(|x| records.extend_from_slice(&x.to_le_bytes()));
     Ok(())
 }
 
@@ -303,8 +314,34 @@ pub fn pendulum_expert_config() -> ExpertConfig {
     c
 }
 
+/// The policy-and-reward fixture of Pendulum-v1: (file stem, configuration). OptionGan with
+/// 3 options, so that the gate and the mixture combine run on a continuous task, window 2,
+/// 16-16 policy and 32 hidden discriminator units (small enough for the 256 KiB flash
+/// parts), 3 iterations from the demonstrations of [`pendulum_expert_config`]'s expert
+/// (a fixture needs bits, not skill).
+pub(crate) fn pendulum_irl_config() -> (&'static str, TrainConfig) {
+    let mut c = TrainConfig::for_env(EnvId::PendulumV1);
+    c.algo = Algo::Optiongan;
+    c.seed = 17;
+    c.iterations = 3;
+    c.batch_steps = 1000;
+    c.n_demos = 10;
+    c.window = 2;
+    c.options = 3;
+    c.disc_hidden = 32;
+    c.schedule = Schedule::Fixed {
+        epochs: 2,
+        every: 3,
+    };
+    c.eval_episodes = 2;
+    c.policy.hidden = [16, 16];
+    ("pendulum-v1-optiongan", c)
+}
+
 /// The golden records (format version 2, continuous actions) of a model holding a Gaussian
-/// policy, over `episodes` sampled episodes from the `(Eval, 0, k)` streams of `seed`.
+/// policy, over `episodes` sampled episodes from the `(Eval, 0, k)` streams of `seed`. With
+/// a reward model the header's `options` field holds its gate outputs (1 without a gate)
+/// and every record ends with the reward's part, as in version 1; without one it is 0.
 pub fn golden_gaussian(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
     let Some(g) = &spec.gaussian else {
         bail!("a Gaussian golden file needs a model with a Gaussian policy")
@@ -312,6 +349,7 @@ pub fn golden_gaussian(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<V
     let Some(env_id) = spec.env.id().filter(EnvId::is_continuous) else {
         bail!("a Gaussian golden file needs a registered continuous environment")
     };
+    let options = spec.reward.as_ref().map_or(0, |r| r.shape.options);
     let mut out = Vec::new();
     out.extend_from_slice(GOLDEN_MAGIC);
     for v in [
@@ -319,28 +357,32 @@ pub fn golden_gaussian(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<V
         gairl_runtime::schema::env_tag(env_id) as u32,
         env_id.obs_dim() as u32,
         g.shape.action_dim as u32,
-        0,
+        options as u32,
         episodes as u32,
     ] {
         out.extend_from_slice(&v.to_le_bytes());
     }
     let streams = Streams::new(seed);
-    let mut scratch = vec![0.0f32; g.shape.scratch_len()];
+    let mut scratch = GoldenScratch {
+        policy: vec![0.0f32; g.shape.scratch_len()],
+        reward: vec![0.0f32; spec.reward.as_ref().map_or(0, |r| r.shape.scratch_len())],
+    };
     for k in 0..episodes {
         let mut rng = streams.get(Purpose::Eval, 0, k as u64);
-        golden_gaussian_episode(env_id, g, &mut rng, &mut scratch, &mut out)?;
+        golden_gaussian_episode(spec, env_id, g, &mut rng, &mut scratch, &mut out)?;
     }
     Ok(out)
 }
 
 /// Appends one Gaussian episode drawn from `rng`: its step count, its initial state, then
 /// per observation `obs`, the draws `z`, the mean, the clipped mean and the clipped sample
-/// (the action taken).
+/// (the action taken), and with a reward model the reward's part.
 fn golden_gaussian_episode(
+    spec: &ModelSpec,
     env_id: EnvId,
     g: &model::GaussianSpec,
     rng: &mut crate::rng::Rng32,
-    scratch: &mut [f32],
+    scratch: &mut GoldenScratch,
     out: &mut Vec<u8>,
 ) -> Result<()> {
     let err = |e: gairl_core::Error| anyhow::anyhow!("{e}");
@@ -350,19 +392,29 @@ fn golden_gaussian_episode(
     let state: Vec<f64> = env.state().to_vec();
     let mut obs = vec![0.0f32; env_id.obs_dim()];
     env.observe(&mut obs)?;
+    let mut window = spec
+        .reward
+        .as_ref()
+        .map(|r| StateWindow::<64>::new(r.shape.disc.window, env_id.obs_dim()))
+        .transpose()
+        .map_err(err)?;
     let mut records = Vec::new();
     let mut steps = 0u32;
     let mut sampled = vec![0.0f32; s.action_dim];
     loop {
         let z: Vec<f32> = (0..s.action_dim).map(|_| rng.normal() as f32).collect();
-        let mean = s.mean(w, &obs, scratch).map_err(err)?.to_vec();
+        let mean = s.mean(w, &obs, &mut scratch.policy).map_err(err)?.to_vec();
         let mut act = mean.clone();
         clip_action(&mut act, &g.low, &g.high).map_err(err)?;
-        s.sample(w, &obs, &z, scratch, &mut sampled).map_err(err)?;
+        s.sample(w, &obs, &z, &mut scratch.policy, &mut sampled)
+            .map_err(err)?;
         clip_action(&mut sampled, &g.low, &g.high).map_err(err)?;
         for part in [&obs, &z, &mean, &act, &sampled] {
             part.iter()
                 .for_each(|v| records.extend_from_slice(&v.to_le_bytes()));
+        }
+        if let (Some(r), Some(win)) = (&spec.reward, window.as_mut()) {
+            golden_reward_record(r, win, &obs, &mut scratch.reward, &mut records)?;
         }
         if env.episode_over() {
             break;
@@ -450,10 +502,35 @@ pub fn generate(out: &Path) -> Result<Vec<String>> {
     let pc = pendulum_expert_config();
     expert::run(&work.join("pendulum-expert"), &pc, false)?;
     let path = work.join("pendulum-expert/policy.gairl");
+    let pendulum_spec = model::load(&path)?;
     save("pendulum-v1-expert.gairl", &std::fs::read(&path)?)?;
     save(
         "pendulum-v1-expert.golden",
-        &golden_gaussian(&model::load(&path)?, GOLDEN_EPISODES, 11)?,
+        &golden_gaussian(&pendulum_spec, GOLDEN_EPISODES, 11)?,
+    )?;
+    let pg = pendulum_spec
+        .gaussian
+        .as_ref()
+        .expect("expert has a policy");
+    let pendulum_demos = demos::record_gaussian(
+        EnvId::PendulumV1,
+        &pg.shape,
+        &pg.weights,
+        10,
+        3,
+        false,
+        "fixtures pendulum expert".into(),
+    )?;
+    let (stem, cfg) = pendulum_irl_config();
+    let dir = work.join(stem);
+    adversarial::run(&dir, &cfg, &pendulum_demos, false)?;
+    save(
+        &format!("{stem}.gairl"),
+        &std::fs::read(dir.join("model.gairl"))?,
+    )?;
+    save(
+        &format!("{stem}.golden"),
+        &golden_gaussian(&model::load(&dir.join("model.gairl"))?, GOLDEN_EPISODES, 11)?,
     )?;
     let _ = std::fs::remove_dir_all(&work);
     Ok(written)
