@@ -71,6 +71,12 @@ static FIXTURES: &[(&str, &[u8], &[u8])] = &[
         gairl_firmware::aligned_model!("../../fixtures/pendulum-v1-expert.gairl"),
         include_bytes!("../../fixtures/pendulum-v1-expert.golden"),
     ),
+    #[cfg(feature = "fx-pendulum-optiongan")]
+    (
+        "pendulum-v1-optiongan",
+        gairl_firmware::aligned_model!("../../fixtures/pendulum-v1-optiongan.gairl"),
+        include_bytes!("../../fixtures/pendulum-v1-optiongan.golden"),
+    ),
 ];
 
 fn quantity(q: Quantity) -> &'static str {

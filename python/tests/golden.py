@@ -85,14 +85,18 @@ class GaussianEpisode:
     mean: np.ndarray  # float32 (T+1, action_dim), unclipped
     act: np.ndarray  # float32 (T+1, action_dim), the mean clipped
     sampled: np.ndarray  # float32 (T+1, action_dim), clipped; the action taken for t < T
+    reward: np.ndarray = field(default=None)  # float32 (T+1,), with a reward model
+    top: np.ndarray = field(default=None)
+    gate: np.ndarray = field(default=None)  # float32 (T+1, options)
 
 
 def read_gaussian(path: Path) -> tuple[str, list]:
-    """A version-2 golden file: (Gymnasium id, episodes)."""
+    """A version-2 golden file: (Gymnasium id, episodes); `options > 0` adds each record's
+    reward part (reward f32, top u32, gate f32 x options)."""
     b = path.read_bytes()
     assert b[:8] == b"GAIRLGLD"
     version, tag, d, k, options, n_eps = struct.unpack_from("<6I", b, 8)
-    assert version == 2 and options == 0
+    assert version == 2
     env_id, state_dim = GAUSSIAN_ENVS[tag]
     pos, episodes = 32, []
     for _ in range(n_eps):
@@ -100,12 +104,17 @@ def read_gaussian(path: Path) -> tuple[str, list]:
         pos += 4
         init = np.frombuffer(b, "<f8", state_dim, pos).astype(np.float64)
         pos += 8 * state_dim
-        width = d + 4 * k
-        records = np.frombuffer(b, "<f4", (t + 1) * width, pos).reshape(t + 1, width)
-        pos += 4 * records.size
+        policy = d + 4 * k
+        width = policy + (2 + options if options else 0)
+        raw = np.frombuffer(b, "<u4", (t + 1) * width, pos).reshape(t + 1, width)
+        pos += 4 * raw.size
+        records = raw.view("<f4").astype(np.float32)
         cols = [d, d + k, d + 2 * k, d + 3 * k]
-        obs, z, mean, act, sampled = np.split(records.astype(np.float32), cols, axis=1)
-        episodes.append(GaussianEpisode(init, obs, z, mean, act, sampled))
+        obs, z, mean, act, sampled = np.split(records[:, :policy], cols, axis=1)
+        ep = GaussianEpisode(init, obs, z, mean, act, sampled)
+        if options:
+            ep.reward, ep.top, ep.gate = records[:, policy], raw[:, policy + 1].astype(np.int64), records[:, policy + 2 :]
+        episodes.append(ep)
     assert pos == len(b), "trailing bytes"
     return env_id, episodes
 

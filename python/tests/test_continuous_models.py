@@ -19,7 +19,7 @@ PENDULUM = FIXTURES / "pendulum-v1-expert.gairl"
 
 
 def test_there_is_a_gaussian_fixture():
-    assert gaussian_fixtures() == ["pendulum-v1-expert"]
+    assert gaussian_fixtures() == ["pendulum-v1-expert", "pendulum-v1-optiongan"]
 
 
 def test_model_holds_a_gaussian_policy():
@@ -58,6 +58,27 @@ def test_golden_means_actions_and_dynamics_bit_for_bit(name):
         # A batch gives every row's values.
         assert np.array_equal(bits(p.mean(ep.obs)), bits(ep.mean))
         assert np.array_equal(bits(p.act(ep.obs, z=ep.z)), bits(ep.sampled))
+
+
+def test_golden_reward_of_the_pendulum_optiongan_fixture_bit_for_bit():
+    """The policy-and-reward fixture: the reward model's reward, top option and gate on
+    every recorded window, scored and online."""
+    name = "pendulum-v1-optiongan"
+    env_id, episodes = read_gaussian(FIXTURES / f"{name}.golden")
+    r = gairl.load(FIXTURES / f"{name}.gairl").reward
+    assert env_id == "Pendulum-v1" and r.options == 3
+    for ep in episodes:
+        rewards, gates, tops = r.score(ep.obs)
+        assert np.array_equal(bits(rewards), bits(ep.reward))
+        assert np.array_equal(bits(gates), bits(ep.gate))
+        assert np.array_equal(tops, ep.top)
+        r.reset()
+        for t in range(0, len(ep.obs)):
+            r.observe(ep.obs[t])
+            v = r.value()
+            assert bits(v.reward) == bits(ep.reward[t]) and v.top_option == ep.top[t], t
+            assert np.array_equal(bits(v.gate), bits(ep.gate[t])), t
+    assert set(np.concatenate([ep.top for ep in episodes]).tolist()) == {0, 1, 2}
 
 
 def test_sampling_is_seeded_and_clipped():

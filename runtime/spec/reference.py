@@ -17,8 +17,8 @@ sections of versions 3 and 4, or an int8 one: the section "int8") and a golden f
 (fixtures/README.md, version 1 or 2) and evaluates the policy and the reward model on
 the first RECORDS recorded observations of every episode: probabilities, greedy and
 sampled actions, reward, top option and gate (version 1), or a Gaussian policy's mean,
-deterministic and sampled actions from the recorded draws (version 2), each compared bit
-for bit. It prints `N values compared, M mismatches` and exits 1 on a mismatch or a
+deterministic and sampled actions from the recorded draws and, with a reward model, the
+same reward, top option and gate (version 2), each compared bit for bit. It prints `N values compared, M mismatches` and exits 1 on a mismatch or a
 refused file. The environments' dynamics are not part of it: the policies and rewards
 are evaluated on the recorded observations.
 """
@@ -649,30 +649,48 @@ def step_outputs(m, obs, u):
     return [bits(p) for p in probs] + [greedy(probs), sample(probs, u)]
 
 
+def reward_outputs(m, win, t, obs):
+    """Step t's window (the backward window, the first state repeated: section 8) and the
+    reward, top option and gate on it (either golden version)."""
+    win = [obs] * m["reward"]["window"] if t == 0 else win[1:] + [obs]
+    value = q_reward_value if m.get("int8") else reward_value
+    r, top, gate = value(m, [v for s in win for v in s])
+    return win, [bits(r), top] + [bits(v) for v in gate]
+
+
 # A version-2 golden file's initial state: the environment's float64 state, by tag.
 STATE_DIM = {4: 2, 5: 2}  # pendulum-v1 [theta, theta_dot], mountaincar-continuous-v0 [x, v]
 
 
 def replay_gaussian(m, g, records):
     """A version-2 golden file (fixtures/README.md): per record the mean, the
-    deterministic and the sampled action from the recorded observation and draws."""
+    deterministic and the sampled action from the recorded observation and draws, then
+    (options > 0) the reward, top option and gate as in version 1."""
     magic, _, env, d, a, options, episodes = struct.unpack("<8s6I", g[:32])
     p = m["policy"]
+    reward_fits = m["reward"]["options"] == options if m["reward"] else options == 0
     if (magic != b"GAIRLGLD" or p is None or p["gaussian"] is None or env != m["env"] or d != m["obs_dim"]
-            or a != p["gaussian"]["action_dim"] or options != 0 or m["reward"]):
+            or a != p["gaussian"]["action_dim"] or not reward_fits):
         raise ValueError("golden file does not fit the model")
     at, compared, bad = 32, 0, []
     for ep in range(episodes):
         (steps,) = struct.unpack_from("<I", g, at)
         at += 4 + 8 * STATE_DIM[env]
+        win = []
         for t in range(steps + 1):
             obs = list(struct.unpack_from("<%df" % d, g, at))
             z = list(struct.unpack_from("<%df" % a, g, at + 4 * d))
             want = list(struct.unpack_from("<%dI" % (3 * a), g, at + 4 * (d + a)))
             at += 4 * (d + 4 * a)
+            if options:
+                want += list(struct.unpack_from("<%dI" % (2 + options), g, at))
+                at += 4 * (2 + options)
             if t >= records:
                 continue
             got = gaussian_outputs(m, obs, z)
+            if options:
+                win, reward = reward_outputs(m, win, t, obs)
+                got += reward
             compared += len(want)
             bad += [(ep, t, i) for i, (x, y) in enumerate(zip(got, want)) if x != y]
     if at != len(g):
@@ -712,11 +730,8 @@ def replay(model_path, golden_path, records):
                 continue
             got = step_outputs(m, obs, u)
             if options:
-                # The backward window, the first state repeated (section 8).
-                win = [obs] * m["reward"]["window"] if t == 0 else win[1:] + [obs]
-                value = q_reward_value if m.get("int8") else reward_value
-                r, top, gate = value(m, [v for s in win for v in s])
-                got += [bits(r), top] + [bits(v) for v in gate]
+                win, reward = reward_outputs(m, win, t, obs)
+                got += reward
             compared += len(want)
             bad += [(ep, t, i) for i, (a, b) in enumerate(zip(got, want)) if a != b]
     print("%d values compared, %d mismatches" % (compared, len(bad)))

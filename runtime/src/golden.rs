@@ -741,21 +741,32 @@ pub(crate) fn replay<P: ReplayPolicy, R: ReplayReward>(
                 Ok(a) => report.compare(at, Quantity::Sampled, 0, rec.sampled, sat32(a)),
                 Err(_) => report.failed(at, 1),
             }
-            // Reward.
             if let (Some(rr), Some(want)) = (rr.as_deref_mut(), rec.reward) {
-                if t == 0 {
-                    rr.reset();
-                }
-                match rr.observe_value(obs) {
-                    Ok((reward, top, gate)) => {
-                        report.compare_f32(at, Quantity::Reward, 0, want.reward, reward);
-                        report.compare(at, Quantity::TopOption, 0, want.top, sat32(top));
-                        report.compare_f32s(at, Quantity::Gate, want.gate, gate);
-                    }
-                    Err(_) => report.failed(at, 2 + want.gate.len()),
-                }
+                compare_reward(&mut report, at, rr, obs, &want);
             }
         }
     }
     report
+}
+
+/// The reward runner's reward, top option and gate after observing `obs` against one
+/// record's (both golden versions); the window starts afresh at step `at.1 == 0`.
+pub(crate) fn compare_reward<R: ReplayReward>(
+    report: &mut Report,
+    at: (u32, u32),
+    rr: &mut R,
+    obs: &[f32],
+    want: &RewardRecord<'_>,
+) {
+    if at.1 == 0 {
+        rr.reset();
+    }
+    match rr.observe_value(obs) {
+        Ok((reward, top, gate)) => {
+            report.compare_f32(at, Quantity::Reward, 0, want.reward, reward);
+            report.compare(at, Quantity::TopOption, 0, want.top, sat32(top));
+            report.compare_f32s(at, Quantity::Gate, want.gate, gate);
+        }
+        Err(_) => report.failed(at, 2 + want.gate.len()),
+    }
 }

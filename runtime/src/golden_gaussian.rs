@@ -11,16 +11,20 @@
 //! state, later after stepping the environment with the previous record's sampled action)
 //! and whether the episode is over; then, on the *recorded* observation, the runner's
 //! unclipped [`GaussianRunner::mean`], its deterministic [`GaussianRunner::act`] and its
-//! [`GaussianRunner::act_sampled`] with the recorded standard-normal draws.
+//! [`GaussianRunner::act_sampled`] with the recorded standard-normal draws; with a reward
+//! model (header field `options` > 0), the [`RewardRunner`]'s reward, top option and gate
+//! after observing the recorded `s_t`, reset at `t = 0`, as in version 1.
 
 use gairl_core::env::{Action, Env, EnvId, Environment, MAX_OBS};
 
 use crate::gaussian::GaussianRunner;
 use crate::golden::{
-    F32s, F64s, GOLDEN_MAGIC, GoldenError, Quantity, Report, Walk, sat32, take, take_u32,
+    F32s, F64s, GOLDEN_MAGIC, GoldenError, MAX_GOLDEN_OPTIONS, Quantity, ReplayReward, Report,
+    RewardRecord, Walk, compare_reward, le32, sat32, take, take_u32,
 };
 use crate::model::load;
-use crate::presets::PAPER_MAX_ACTION_DIM;
+use crate::presets::{PAPER_MAX_ACTION_DIM, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP};
+use crate::reward::RewardRunner;
 use crate::schema::env_from_v4_tag;
 
 /// The golden format version of continuous-action (Gaussian policy) files.
@@ -37,15 +41,24 @@ pub struct GaussianGoldenHeader {
     pub action_dim: usize,
     /// Length of the environment's float64 state (each episode's initial state).
     pub state_dim: usize,
+    /// Gate outputs per record: 0 without a reward model, 1 without a gate.
+    pub options: usize,
     /// Number of episodes.
     pub episodes: u32,
 }
 
 impl GaussianGoldenHeader {
-    /// Bytes in one step record: `obs`, then `z`, `mean`, `act`, `sampled` (f32 each).
+    /// Bytes in one step record: `obs`, then `z`, `mean`, `act`, `sampled` (f32 each),
+    /// then with `options > 0` the reward's part (`reward`, `top`, `gate[options]`).
     pub fn record_len(&self) -> usize {
-        // Bounded by the header checks: obs_dim <= MAX_OBS, action_dim <= 6.
-        4 * (self.obs_dim + 4 * self.action_dim)
+        // Bounded by the header checks: obs_dim <= MAX_OBS, action_dim <= 6,
+        // options <= MAX_GOLDEN_OPTIONS.
+        let reward = if self.options > 0 {
+            2 + self.options
+        } else {
+            0
+        };
+        4 * (self.obs_dim + 4 * self.action_dim + reward)
     }
 }
 
@@ -62,6 +75,8 @@ pub struct GaussianRecord<'a> {
     pub act: F32s<'a>,
     /// `mean + exp(log_std) * z`, clipped: for `t < T` the action taken.
     pub sampled: F32s<'a>,
+    /// With a reward model: its outputs.
+    pub reward: Option<RewardRecord<'a>>,
 }
 
 /// One recorded episode.
@@ -78,23 +93,39 @@ pub struct GaussianEpisode<'a> {
 impl<'a> GaussianEpisode<'a> {
     /// The `T + 1` step records, `t = 0 .. T`.
     pub fn records(&self) -> impl Iterator<Item = GaussianRecord<'a>> + 'a {
-        let (d, a) = (self.header.obs_dim, self.header.action_dim);
+        let h = self.header;
         self.records
-            .chunks_exact(self.header.record_len())
-            .map(move |r| {
-                // `r` is exactly record_len() bytes: every split is in range.
-                let (obs, r) = r.split_at((4 * d).min(r.len()));
-                let (z, r) = r.split_at((4 * a).min(r.len()));
-                let (mean, r) = r.split_at((4 * a).min(r.len()));
-                let (act, sampled) = r.split_at((4 * a).min(r.len()));
-                GaussianRecord {
-                    obs: F32s(obs),
-                    z: F32s(z),
-                    mean: F32s(mean),
-                    act: F32s(act),
-                    sampled: F32s(sampled),
-                }
-            })
+            .chunks_exact(h.record_len())
+            .map(move |r| GaussianRecord::split(&h, r))
+    }
+}
+
+impl<'a> GaussianRecord<'a> {
+    /// Cuts a record of exactly [`GaussianGoldenHeader::record_len`] bytes (shorter input
+    /// gives empty fields, never a panic).
+    fn split(h: &GaussianGoldenHeader, r: &'a [u8]) -> Self {
+        let mut rest = r;
+        let mut f32s = |n: usize| {
+            let (a, b) = rest.split_at(n.saturating_mul(4).min(rest.len()));
+            rest = b;
+            a
+        };
+        let a = h.action_dim;
+        let (obs, z, mean, act) = (f32s(h.obs_dim), f32s(a), f32s(a), f32s(a));
+        let sampled = F32s(f32s(a));
+        let reward = (h.options > 0).then(|| RewardRecord {
+            reward: f32::from_bits(le32(f32s(1))),
+            top: le32(f32s(1)),
+            gate: F32s(f32s(h.options)),
+        });
+        GaussianRecord {
+            obs: F32s(obs),
+            z: F32s(z),
+            mean: F32s(mean),
+            act: F32s(act),
+            sampled,
+            reward,
+        }
     }
 }
 
@@ -106,8 +137,8 @@ pub struct GaussianGolden<'a> {
 }
 
 impl<'a> GaussianGolden<'a> {
-    /// Checks the header (magic, version 2, a continuous environment and its sizes, no
-    /// reward options) and the length of every episode (the file must end exactly after
+    /// Checks the header (magic, version 2, a continuous environment and its sizes, at
+    /// most [`MAX_GOLDEN_OPTIONS`] reward options) and the length of every episode (the file must end exactly after
     /// the last one).
     pub fn parse(bytes: &'a [u8]) -> Result<Self, GoldenError> {
         let total = bytes.len();
@@ -131,11 +162,10 @@ impl<'a> GaussianGolden<'a> {
         }
         let [obs_dim, action_dim, options, episodes] = fields;
         let env_action_dim = env.action_dim().unwrap_or(0);
-        // Version 2 records a policy only: the options field is kept at 0.
         if obs_dim as usize != env.obs_dim()
             || action_dim as usize != env_action_dim
             || env_action_dim > PAPER_MAX_ACTION_DIM
-            || options != 0
+            || options > MAX_GOLDEN_OPTIONS
         {
             return Err(GoldenError::BadHeader);
         }
@@ -144,6 +174,7 @@ impl<'a> GaussianGolden<'a> {
             obs_dim: env.obs_dim(),
             action_dim: env_action_dim,
             state_dim: Env::new(env).state().len(),
+            options: options as usize,
             episodes,
         };
         let golden = GaussianGolden { header, body: rest };
@@ -179,25 +210,51 @@ impl<'a> GaussianGolden<'a> {
 }
 
 /// Replays a version-2 `golden` against `model` (a Gaussian policy of the same
-/// environment, no reward model) with a [`GaussianRunner`] of `SCRATCH` values.
+/// environment, with a reward model exactly when the file records one) with a
+/// [`GaussianRunner`] of `SCRATCH` values and the paper presets' reward buffers
+/// ([`crate::PaperRewardRunner`]).
 pub fn verify_gaussian<const SCRATCH: usize>(
+    model: &[u8],
+    golden: &[u8],
+) -> Result<Report, GoldenError> {
+    verify_gaussian_with::<SCRATCH, PAPER_WINDOW_CAP, PAPER_REWARD_SCRATCH>(model, golden)
+}
+
+/// [`verify_gaussian`] with a [`RewardRunner`] of `WINDOW_CAP` window values and
+/// `REWARD_SCRATCH` scratch values (unused without a reward model).
+pub fn verify_gaussian_with<
+    const SCRATCH: usize,
+    const WINDOW_CAP: usize,
+    const REWARD_SCRATCH: usize,
+>(
     model: &[u8],
     golden: &[u8],
 ) -> Result<Report, GoldenError> {
     let golden = GaussianGolden::parse(golden)?;
     let h = *golden.header();
     let model = load(model).map_err(GoldenError::Load)?;
-    if model.env() != h.env || model.reward().is_some() {
+    if model.env() != h.env {
         return Err(GoldenError::ModelMismatch);
     }
     let policy = model.gaussian().ok_or(GoldenError::NoPolicy)?;
     let mut pi = GaussianRunner::<SCRATCH>::new(policy).map_err(GoldenError::Eval)?;
-    Ok(replay(&golden, &mut pi))
+    let mut rr = match (model.reward(), h.options) {
+        (None, 0) => None,
+        (Some(r), o) if o == r.options() => {
+            Some(RewardRunner::<WINDOW_CAP, REWARD_SCRATCH>::new(r).map_err(GoldenError::Eval)?)
+        }
+        _ => return Err(GoldenError::ModelMismatch),
+    };
+    Ok(replay(&golden, &mut pi, rr.as_mut()))
 }
 
 /// Every episode: the dynamics from the initial state, stepped with the recorded sampled
-/// actions, then the policy's three outputs per record.
-fn replay<const S: usize>(golden: &GaussianGolden<'_>, pi: &mut GaussianRunner<'_, S>) -> Report {
+/// actions, then the policy's three outputs and the reward's per record.
+fn replay<const S: usize, R: ReplayReward>(
+    golden: &GaussianGolden<'_>,
+    pi: &mut GaussianRunner<'_, S>,
+    mut rr: Option<&mut R>,
+) -> Report {
     let h = *golden.header();
     let (d, a) = (h.obs_dim, h.action_dim);
     let mut report = Report::default();
@@ -248,6 +305,9 @@ fn replay<const S: usize>(golden: &GaussianGolden<'_>, pi: &mut GaussianRunner<'
             z.iter_mut().zip(rec.z.iter()).for_each(|(x, v)| *x = v);
             let out = buf.out.get_mut(..a).unwrap_or(&mut []);
             compare_policy(&mut report, at, pi, (obs, z, out), &rec);
+            if let (Some(rr), Some(want)) = (rr.as_deref_mut(), rec.reward) {
+                compare_reward(&mut report, at, rr, obs, &want);
+            }
         }
     }
     report

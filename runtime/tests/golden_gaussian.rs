@@ -1,13 +1,18 @@
-//! The Gaussian-policy golden fixture (golden format version 2, `fixtures/README.md`):
-//! the Pendulum-v1 dynamics and the runtime's `GaussianRunner` reproduce every recorded
-//! value bit for bit, through the same `golden::verify` as the discrete fixtures. Embedded
-//! with `include_bytes!`, so `.ci/cross.sh` runs it on the Linux cross targets too.
+//! The Gaussian-policy golden fixtures (golden format version 2, `fixtures/README.md`):
+//! the Pendulum-v1 dynamics, the runtime's `GaussianRunner` and (for the OptionGan
+//! fixture) its `RewardRunner` reproduce every recorded value bit for bit, through the same
+//! `golden::verify` as the discrete fixtures. Embedded with `include_bytes!`, so
+//! `.ci/cross.sh` runs it on the Linux cross targets too.
 
 use gairl_runtime::golden::{GoldenError, Quantity, verify};
 use gairl_runtime::golden_gaussian::GaussianGolden;
 
 const MODEL: &[u8] = include_bytes!("../../fixtures/pendulum-v1-expert.gairl");
 const GOLDEN: &[u8] = include_bytes!("../../fixtures/pendulum-v1-expert.golden");
+const IRL_MODEL: &[u8] = include_bytes!("../../fixtures/pendulum-v1-optiongan.gairl");
+const IRL_GOLDEN: &[u8] = include_bytes!("../../fixtures/pendulum-v1-optiongan.golden");
+/// The OptionGan fixture's gate outputs.
+const OPTIONS: usize = 3;
 
 /// Offsets walked by hand from `fixtures/README.md` (independently of the reader):
 /// header 32 bytes, `T` (u32), the 2 f64 of Pendulum's state, then records of `obs` (3),
@@ -99,8 +104,8 @@ fn malformed_or_mismatched_files_are_errors_not_panics() {
         verify(MODEL, &long).unwrap_err(),
         GoldenError::TrailingBytes { extra: 1 }
     );
-    // A discrete environment's tag, a wrong action size, reward options.
-    for (at, v) in [(12, 1u32), (20, 2), (24, 1)] {
+    // A discrete environment's tag, a wrong action size, too many reward options.
+    for (at, v) in [(12, 1u32), (20, 2), (24, 4097)] {
         let mut bad = GOLDEN.to_vec();
         bad[at..at + 4].copy_from_slice(&v.to_le_bytes());
         assert!(
@@ -117,9 +122,83 @@ fn malformed_or_mismatched_files_are_errors_not_panics() {
         verify(cartpole, GOLDEN).unwrap_err(),
         GoldenError::ModelMismatch
     );
+    // Reward options in a policy-only file: its records no longer fit.
+    let mut bad = GOLDEN.to_vec();
+    bad[24..28].copy_from_slice(&1u32.to_le_bytes());
+    assert!(matches!(
+        verify(MODEL, &bad).unwrap_err(),
+        GoldenError::Truncated { .. } | GoldenError::TrailingBytes { .. }
+    ));
     let cartpole_golden = include_bytes!("../../fixtures/cartpole-v0-expert.golden");
     assert_eq!(
         verify(MODEL, cartpole_golden).unwrap_err(),
         GoldenError::ModelMismatch
     );
+}
+
+#[test]
+fn the_pendulum_optiongan_fixture_reproduces_policy_and_reward_bit_for_bit() {
+    let r = verify(IRL_MODEL, IRL_GOLDEN).unwrap();
+    println!(
+        "pendulum-v1-optiongan: {} values compared over {} episodes, {} records, {} mismatches",
+        r.checked, r.episodes, r.records, r.mismatches
+    );
+    assert_eq!(r.first_mismatch, None);
+    assert!(r.passed());
+    assert_eq!((r.episodes, r.records), (3, 3 * 201));
+    // obs (3), episode over, mean, act, sampled, then reward, top option and the gate.
+    assert_eq!(r.checked, r.records * (3 + 1 + 3 + 2 + OPTIONS as u32));
+    let g = GaussianGolden::parse(IRL_GOLDEN).unwrap();
+    assert_eq!(g.header().options, OPTIONS);
+    // The gate ranks every option first somewhere: the top option is exercised.
+    let mut tops = [0u32; OPTIONS];
+    for e in g.episodes() {
+        for rec in e.records() {
+            let top = rec.reward.unwrap().top as usize;
+            tops[top] += 1;
+        }
+    }
+    assert!(tops.iter().all(|&n| n > 0), "top options {tops:?}");
+}
+
+#[test]
+fn a_flipped_bit_in_a_reward_record_is_detected() {
+    // Episode 0's records start after the header, T and Pendulum's 2 f64 of state; the
+    // reward's part follows obs (3), z, mean, act and sampled (1 each).
+    let record1 = FIRST_RECORD + 4 * (3 + 4 + 2 + OPTIONS);
+    let reward = record1 + RECORD;
+    for (at, byte, what) in [
+        (reward, 0, Quantity::Reward),
+        (reward + 4, 0, Quantity::TopOption),
+        (reward + 8, 0, Quantity::Gate),
+        (reward + 8 + 4 * (OPTIONS - 1), 0, Quantity::Gate),
+    ] {
+        let mut bad = IRL_GOLDEN.to_vec();
+        bad[at + byte] ^= 1;
+        let m = verify(IRL_MODEL, &bad).unwrap().first_mismatch.unwrap();
+        assert_eq!(
+            (m.what, m.episode, m.step),
+            (what, 0, 1),
+            "byte {at}: {m:?}"
+        );
+    }
+}
+
+#[test]
+fn a_reward_golden_file_needs_the_models_reward() {
+    // The policy-only model against the reward file and the reverse.
+    assert_eq!(
+        verify(MODEL, IRL_GOLDEN).unwrap_err(),
+        GoldenError::ModelMismatch
+    );
+    assert_eq!(
+        verify(IRL_MODEL, GOLDEN).unwrap_err(),
+        GoldenError::ModelMismatch
+    );
+    for len in (0..IRL_GOLDEN.len()).step_by(11) {
+        assert!(
+            verify(IRL_MODEL, &IRL_GOLDEN[..len]).is_err(),
+            "length {len}"
+        );
+    }
 }

@@ -6,8 +6,9 @@
 //! probabilities, actions, rewards and gates: the layers, sums, windows, combine modes and
 //! reward forms are specified completely too. FORMAT.md's int8 section is complete the same
 //! way: the script reproduces every record of the int8 fixtures (format version 2), and
-//! its sections of versions 3 and 4 every record of the Gaussian fixture (mean,
-//! deterministic and sampled actions of `pendulum-v1-expert`, golden format version 2).
+//! its sections of versions 3 and 4 every record of the two Gaussian fixtures (golden
+//! format version 2: mean, deterministic and sampled actions of `pendulum-v1-expert`, and
+//! those plus the reward, top option and gate of `pendulum-v1-optiongan`).
 //! (Needs `python3` on the PATH, as the machines that run CI have.)
 
 use gairl_core::math;
@@ -263,33 +264,53 @@ fn the_spec_alone_replays_every_fixture() {
     }
 }
 
-/// The Gaussian fixture (model format version 4, golden format version 2), replayed whole:
-/// per record the mean, the deterministic and the sampled action.
+/// The Gaussian fixtures (model format version 4, golden format version 2), replayed
+/// whole: per record the mean, the deterministic and the sampled action, and for the
+/// OptionGan one the reward, top option and gate.
 #[test]
-fn the_spec_alone_replays_the_gaussian_fixture() {
-    let model = fixture("pendulum-v1-expert.gairl");
-    let golden = fixture("pendulum-v1-expert.golden");
-    let bytes = std::fs::read(&golden).unwrap();
-    let g = gairl_runtime::golden_gaussian::GaussianGolden::parse(&bytes).unwrap();
-    let per = 3 * g.header().action_dim;
-    let want: usize = g.episodes().map(|e| (e.steps as usize + 1) * per).sum();
-    let (ok, line) = replay(&model, &golden, u32::MAX);
-    assert!(ok, "{line}");
-    assert_eq!(line, format!("{want} values compared, 0 mismatches"));
-    println!("pendulum-v1-expert: {line}");
-    // Episode 0, record 0 (after the header, T and the 2 f64 of the state): obs[3], z,
-    // mean, act, then the sampled action, whose lowest bit is flipped.
-    let dir = std::env::temp_dir().join(format!("gairl-spec-gauss-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut flipped = bytes.clone();
-    flipped[32 + 4 + 8 * 2 + 4 * (3 + 3)] ^= 1;
-    let bad = dir.join("bad.golden");
-    std::fs::write(&bad, &flipped).unwrap();
-    let (ok, line) = replay(&model, &bad, 1);
-    assert!(!ok, "a flipped sampled-action bit passed: {line}");
-    assert!(line.ends_with(" 1 mismatches"), "{line}");
-    std::fs::remove_dir_all(&dir).unwrap();
+fn the_spec_alone_replays_the_gaussian_fixtures() {
+    for name in GAUSSIAN_FIXTURES {
+        let model = fixture(&format!("{name}.gairl"));
+        let golden = fixture(&format!("{name}.golden"));
+        let bytes = std::fs::read(&golden).unwrap();
+        let g = gairl_runtime::golden_gaussian::GaussianGolden::parse(&bytes).unwrap();
+        let h = *g.header();
+        let reward = if h.options > 0 { 2 + h.options } else { 0 };
+        let per = 3 * h.action_dim + reward;
+        let want: usize = g.episodes().map(|e| (e.steps as usize + 1) * per).sum();
+        let (ok, line) = replay(&model, &golden, u32::MAX);
+        assert!(ok, "{name}: {line}");
+        assert_eq!(
+            line,
+            format!("{want} values compared, 0 mismatches"),
+            "{name}"
+        );
+        println!("{name}: {line}");
+        // Episode 0, record 0 (after the header, T and the 2 f64 of the state): obs[3], z,
+        // mean, act, then the sampled action, whose lowest bit is flipped; with a reward,
+        // the last gate value's too.
+        let record0 = 32 + 4 + 8 * 2;
+        let mut flips = vec![record0 + 4 * (3 + 3)];
+        if reward > 0 {
+            flips.push(record0 + 4 * (3 + 4 + reward - 1));
+        }
+        for at in flips {
+            let dir = std::env::temp_dir().join(format!("gairl-spec-gauss-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).unwrap();
+            let mut flipped = bytes.clone();
+            flipped[at] ^= 1;
+            let bad = dir.join("bad.golden");
+            std::fs::write(&bad, &flipped).unwrap();
+            let (ok, line) = replay(&model, &bad, 1);
+            assert!(!ok, "{name}: a flipped bit at byte {at} passed: {line}");
+            assert!(line.ends_with(" 1 mismatches"), "{name}: {line}");
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
+    }
 }
+
+/// The continuous-action fixtures (golden format version 2).
+const GAUSSIAN_FIXTURES: [&str; 2] = ["pendulum-v1-expert", "pendulum-v1-optiongan"];
 
 /// The int8 fixtures (format version 2), replayed whole: every record of every episode.
 const INT8_FIXTURES: [&str; 4] = [
