@@ -122,12 +122,14 @@ fn malformed_or_mismatched_files_are_errors_not_panics() {
         verify(cartpole, GOLDEN).unwrap_err(),
         GoldenError::ModelMismatch
     );
-    // Reward options in a policy-only file: its records no longer fit.
+    // Reward options in a policy-only file: its records no longer fit (the second
+    // episode's step count is then read from record bytes: on 32-bit targets its size
+    // overflows, TooLong).
     let mut bad = GOLDEN.to_vec();
     bad[24..28].copy_from_slice(&1u32.to_le_bytes());
     assert!(matches!(
         verify(MODEL, &bad).unwrap_err(),
-        GoldenError::Truncated { .. } | GoldenError::TrailingBytes { .. }
+        GoldenError::Truncated { .. } | GoldenError::TrailingBytes { .. } | GoldenError::TooLong
     ));
     let cartpole_golden = include_bytes!("../../fixtures/cartpole-v0-expert.golden");
     assert_eq!(
