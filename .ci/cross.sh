@@ -357,10 +357,14 @@ for t in "${BARE[@]}"; do
 done
 # The Gaussian head's probe (firmware/src/bin/step_gaussian.rs: the Pendulum-v1 fixture's
 # policy, no reward; its "reward" count is the two markers' calls): M4F at opt 3 and "z",
-# M0 at "z".
+# M0 at "z". GAIRL_CROSS_GAUSSIAN_MODEL=FILE (a developer's switch, never set by CI)
+# measures another version-4 model instead, with its reward step if it has a reward model
+# (the paper-size rows of docs/embedded.md).
+export GAIRL_PROBE_GAUSSIAN_MODEL
+GAIRL_PROBE_GAUSSIAN_MODEL=$(realpath "${GAIRL_CROSS_GAUSSIAN_MODEL:-fixtures/pendulum-v1-expert.gairl}")
 for tp in thumbv7em-none-eabihf/release thumbv7em-none-eabihf/size thumbv6m-none-eabi/size; do
   [[ " ${BARE[*]} " == *" ${tp%/*} "* ]] || continue
-  probe_row "${tp%/*}" "${tp#*/}" step_gaussian "Gaussian probe" fixtures/pendulum-v1-expert.gairl \
+  probe_row "${tp%/*}" "${tp#*/}" step_gaussian "Gaussian probe" "$GAIRL_PROBE_GAUSSIAN_MODEL" \
     --no-default-features --features gaussian
 done
 fi

@@ -1,4 +1,5 @@
-//! Picks `memory/<target>.x` as `memory.x` and adds the runtime crate's linker script.
+//! Picks `memory/<target>.x` as `memory.x` and adds the runtime crate's linker script;
+//! places the Gaussian probe's model (`step_gaussian`) in `OUT_DIR`.
 
 use std::env;
 use std::fs;
@@ -11,6 +12,7 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed={}", src.display());
     println!("cargo:rustc-env=FW_TARGET={target}");
+    gaussian_probe_model(&out);
     let Ok(memory) = fs::read(&src) else {
         // Any other target (e.g. `cargo check` on the host): nothing to link.
         return;
@@ -22,4 +24,29 @@ fn main() {
         println!("cargo:rustc-link-arg=-Tmemory.x");
     }
     println!("cargo:rustc-link-arg=-Tlink.x");
+}
+
+/// The Gaussian probe's model: the file named by `GAIRL_PROBE_GAUSSIAN_MODEL` (a path,
+/// absolute or relative to `firmware/`), by default the Pendulum-v1 fixture, copied to
+/// `OUT_DIR/gaussian-probe.gairl`. A model with a reward model sets `cfg(probe_reward)`,
+/// so the probe adds the reward step only then (the policy-only build keeps its code).
+fn gaussian_probe_model(out: &std::path::Path) {
+    const VAR: &str = "GAIRL_PROBE_GAUSSIAN_MODEL";
+    println!("cargo:rerun-if-env-changed={VAR}");
+    println!("cargo::rustc-check-cfg=cfg(probe_reward)");
+    let path = env::var_os(VAR)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("../fixtures/pendulum-v1-expert.gairl"));
+    println!("cargo:rerun-if-changed={}", path.display());
+    let bytes =
+        fs::read(&path).unwrap_or_else(|e| panic!("{VAR}: cannot read {}: {e}", path.display()));
+    let model = gairl_runtime::load(&bytes)
+        .unwrap_or_else(|e| panic!("{VAR}: {} is not a model file: {e}", path.display()));
+    if model.gaussian().is_none() {
+        panic!("{VAR}: {} has no Gaussian policy", path.display());
+    }
+    if model.reward().is_some() {
+        println!("cargo:rustc-cfg=probe_reward");
+    }
+    fs::write(out.join("gaussian-probe.gairl"), &bytes).expect("write the probe's model");
 }

@@ -20,10 +20,11 @@ use riscv_semihosting as sh;
 /// is a `&'static [u8]` of the file, placed after
 /// [`gairl_runtime::placement::aligning_pad`] bytes of padding at a 4-byte boundary, so
 /// that the kernel reads its (larger) weights field with aligned loads. The bits are
-/// those of any other placement.
+/// those of any other placement. The path is any `include_bytes!` argument (a literal, or
+/// e.g. `concat!(env!("OUT_DIR"), "/file")`).
 #[macro_export]
 macro_rules! aligned_model {
-    ($path:literal) => {{
+    ($path:expr) => {{
         const FILE: &[u8] = include_bytes!($path);
         const PAD: usize = gairl_runtime::placement::aligning_pad(FILE);
         #[repr(C, align(4))]
