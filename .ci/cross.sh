@@ -213,14 +213,14 @@ machine() {
     riscv32imac-unknown-none-elf) echo "qemu-system-riscv32 -machine virt -bios none" ;;
   esac
 }
-# Fixture sets per firmware build: all nine fit the 4 MiB / 16 MiB machines; the 256 KiB
+# Fixture sets per firmware build: all ten fit the 4 MiB / 16 MiB machines; the 256 KiB
 # flash parts take three builds: two of about 140 KB of models and golden files each (plus
-# about 60 KB of code) and one of the four small coverage fixtures and the Gaussian one.
+# about 60 KB of code) and one of the four small coverage fixtures and the two Gaussian ones.
 fixture_sets() {
   case $1 in
     thumbv7m-none-eabi | thumbv6m-none-eabi)
-      echo "fx-expert,fx-optiongan fx-gairl-n4,fx-mixgan fx-mixed-logit,fx-sigmoid,fx-cartpole-v1,fx-mountaincar,fx-pendulum" ;;
-    *) echo "fx-expert,fx-gairl-n4,fx-mixgan,fx-optiongan,fx-mixed-logit,fx-sigmoid,fx-cartpole-v1,fx-mountaincar,fx-pendulum" ;;
+      echo "fx-expert,fx-optiongan fx-gairl-n4,fx-mixgan fx-mixed-logit,fx-sigmoid,fx-cartpole-v1,fx-mountaincar,fx-pendulum,fx-pendulum-optiongan" ;;
+    *) echo "fx-expert,fx-gairl-n4,fx-mixgan,fx-optiongan,fx-mixed-logit,fx-sigmoid,fx-cartpole-v1,fx-mountaincar,fx-pendulum,fx-pendulum-optiongan" ;;
   esac
 }
 qemu_run() { # elf, output file, machine args...: semihosting, stdin closed, never piped
@@ -357,10 +357,14 @@ for t in "${BARE[@]}"; do
 done
 # The Gaussian head's probe (firmware/src/bin/step_gaussian.rs: the Pendulum-v1 fixture's
 # policy, no reward; its "reward" count is the two markers' calls): M4F at opt 3 and "z",
-# M0 at "z".
+# M0 at "z". GAIRL_CROSS_GAUSSIAN_MODEL=FILE (a developer's switch, never set by CI)
+# measures another version-4 model instead, with its reward step if it has a reward model
+# (the paper-size rows of docs/embedded.md).
+export GAIRL_PROBE_GAUSSIAN_MODEL
+GAIRL_PROBE_GAUSSIAN_MODEL=$(realpath "${GAIRL_CROSS_GAUSSIAN_MODEL:-fixtures/pendulum-v1-expert.gairl}")
 for tp in thumbv7em-none-eabihf/release thumbv7em-none-eabihf/size thumbv6m-none-eabi/size; do
   [[ " ${BARE[*]} " == *" ${tp%/*} "* ]] || continue
-  probe_row "${tp%/*}" "${tp#*/}" step_gaussian "Gaussian probe" fixtures/pendulum-v1-expert.gairl \
+  probe_row "${tp%/*}" "${tp#*/}" step_gaussian "Gaussian probe" "$GAIRL_PROBE_GAUSSIAN_MODEL" \
     --no-default-features --features gaussian
 done
 fi
