@@ -10,7 +10,7 @@ expert = {s: mean(runs / f"experts/expert-s{s}/summary.json") for s in seeds}
 print("| budget | method | " + " | ".join(f"seed {s}" for s in seeds) + " | within 10% | CPU s per run (mean) |")
 print("|---|---|" + "---:|" * (len(seeds) + 2))
 print("| expert (mean action) | TRPO | " + " | ".join(f"{expert[s]:.1f}" for s in seeds) + " | | |")
-for v, label in [("v0", "100 x 2000 (default)"), ("v1", "200 x 2000"), ("v2", "100 x 5000")]:
+for v, label in [("v0", "100 x 2000 (default)"), ("v1", "200 x 2000"), ("v2", "100 x 5000"), ("v3", "100 x 2000, reward log D")]:
     for a in ["gairl", "mixgan", "optiongan"]:
         ratios = [mean(runs / v / f"{a}-s{s}/summary.json") / expert[s] for s in seeds]
         cpu = [sum(map(float, (runs / v / f"{a}-s{s}.time").read_text().split()[:2])) for s in seeds]

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Three adversarial budgets on Pendulum-v1 for GAIRL, MixGan and OptionGan, on fresh seeds
 # 6-10 (not the reported seeds 1-5): v0 is TrainConfig::for_env's (100 iterations of 2000
-# steps), v1 twice the iterations, v2 batches of 5000 steps. Experts and their 20
+# steps), v1 twice the iterations, v2 batches of 5000 steps, v3 the default budget with
+# GAIL's cost form log D instead of the default reward form D. Experts and their 20
 # demonstrations as results/issue13/side-by-side and continuous/run.sh make them.
 #   GAIRL=path/to/gairl OUT=dir JOBS=2 bash run.sh
 set -u
@@ -22,3 +23,4 @@ variant() { # name, extra TOML lines
 variant v0 ""
 variant v1 "iterations = 200\n"
 variant v2 "batch_steps = 5000\n"
+variant v3 'reward_form = "log-d"\n'
