@@ -234,12 +234,7 @@ impl GoldenHeader {
     /// Bytes in one step record.
     pub fn record_len(&self) -> usize {
         // Bounded by the header checks: obs_dim <= 4, n_actions <= 3, options <= 4096.
-        let reward = if self.options > 0 {
-            2 + self.options
-        } else {
-            0
-        };
-        4 * (self.obs_dim + 1 + self.n_actions + 2 + reward)
+        4 * (self.obs_dim + 1 + self.n_actions + 2 + RewardRecord::words(self.options))
     }
 }
 
@@ -419,33 +414,50 @@ impl<'a> StepRecord<'a> {
     /// Cuts a record of exactly [`GoldenHeader::record_len`] bytes (shorter input gives
     /// empty fields, never a panic).
     fn split(h: &GoldenHeader, r: &'a [u8]) -> Self {
-        let mut rest = r;
-        let mut f32s = |n: usize| {
-            let (a, b) = rest.split_at(n.saturating_mul(4).min(rest.len()));
-            rest = b;
-            a
-        };
-        let obs = F32s(f32s(h.obs_dim));
-        let u = f32::from_bits(le32(f32s(1)));
-        let probs = F32s(f32s(h.n_actions));
-        let greedy = le32(f32s(1));
-        let sampled = le32(f32s(1));
-        let reward = if h.options > 0 {
-            let reward = f32::from_bits(le32(f32s(1)));
-            let top = le32(f32s(1));
-            let gate = F32s(f32s(h.options));
-            Some(RewardRecord { reward, top, gate })
-        } else {
-            None
-        };
+        let mut f = Fields(r);
         StepRecord {
-            obs,
-            u,
-            probs,
-            greedy,
-            sampled,
-            reward,
+            obs: f.f32s(h.obs_dim),
+            u: f32::from_bits(f.word()),
+            probs: f.f32s(h.n_actions),
+            greedy: f.word(),
+            sampled: f.word(),
+            reward: RewardRecord::split(h.options, &mut f),
         }
+    }
+}
+
+/// A cursor over a record's 4-byte fields, shared by both golden versions: a take past
+/// the end gives the bytes that are left (a shorter field, read as 0), never a panic.
+pub(crate) struct Fields<'a>(pub(crate) &'a [u8]);
+
+impl<'a> Fields<'a> {
+    /// The next `n` f32 values.
+    pub(crate) fn f32s(&mut self, n: usize) -> F32s<'a> {
+        let (a, b) = self.0.split_at(n.saturating_mul(4).min(self.0.len()));
+        self.0 = b;
+        F32s(a)
+    }
+
+    /// The next little-endian u32 (an action, an option, or an f32's bits).
+    pub(crate) fn word(&mut self) -> u32 {
+        le32(self.f32s(1).0)
+    }
+}
+
+impl<'a> RewardRecord<'a> {
+    /// 4-byte words in the reward part of a record with `options` gate outputs
+    /// (`reward`, `top`, `gate[options]`); none without a reward model (`options == 0`).
+    pub(crate) fn words(options: usize) -> usize {
+        if options > 0 { 2 + options } else { 0 }
+    }
+
+    /// Cuts the reward part off the front of `f`, the same in both golden versions.
+    pub(crate) fn split(options: usize, f: &mut Fields<'a>) -> Option<Self> {
+        (options > 0).then(|| RewardRecord {
+            reward: f32::from_bits(f.word()),
+            top: f.word(),
+            gate: f.f32s(options),
+        })
     }
 }
 

@@ -19,8 +19,8 @@ use gairl_core::env::{Action, Env, EnvId, Environment, MAX_OBS};
 
 use crate::gaussian::GaussianRunner;
 use crate::golden::{
-    F32s, F64s, GOLDEN_MAGIC, GoldenError, MAX_GOLDEN_OPTIONS, Quantity, ReplayReward, Report,
-    RewardRecord, Walk, compare_reward, le32, sat32, take, take_u32,
+    F32s, F64s, Fields, GOLDEN_MAGIC, GoldenError, MAX_GOLDEN_OPTIONS, Quantity, ReplayReward,
+    Report, RewardRecord, Walk, compare_reward, sat32, take, take_u32,
 };
 use crate::model::load;
 use crate::presets::{PAPER_MAX_ACTION_DIM, PAPER_REWARD_SCRATCH, PAPER_WINDOW_CAP};
@@ -53,12 +53,7 @@ impl GaussianGoldenHeader {
     pub fn record_len(&self) -> usize {
         // Bounded by the header checks: obs_dim <= MAX_OBS, action_dim <= 6,
         // options <= MAX_GOLDEN_OPTIONS.
-        let reward = if self.options > 0 {
-            2 + self.options
-        } else {
-            0
-        };
-        4 * (self.obs_dim + 4 * self.action_dim + reward)
+        4 * (self.obs_dim + 4 * self.action_dim + RewardRecord::words(self.options))
     }
 }
 
@@ -104,27 +99,14 @@ impl<'a> GaussianRecord<'a> {
     /// Cuts a record of exactly [`GaussianGoldenHeader::record_len`] bytes (shorter input
     /// gives empty fields, never a panic).
     fn split(h: &GaussianGoldenHeader, r: &'a [u8]) -> Self {
-        let mut rest = r;
-        let mut f32s = |n: usize| {
-            let (a, b) = rest.split_at(n.saturating_mul(4).min(rest.len()));
-            rest = b;
-            a
-        };
-        let a = h.action_dim;
-        let (obs, z, mean, act) = (f32s(h.obs_dim), f32s(a), f32s(a), f32s(a));
-        let sampled = F32s(f32s(a));
-        let reward = (h.options > 0).then(|| RewardRecord {
-            reward: f32::from_bits(le32(f32s(1))),
-            top: le32(f32s(1)),
-            gate: F32s(f32s(h.options)),
-        });
+        let (mut f, a) = (Fields(r), h.action_dim);
         GaussianRecord {
-            obs: F32s(obs),
-            z: F32s(z),
-            mean: F32s(mean),
-            act: F32s(act),
-            sampled,
-            reward,
+            obs: f.f32s(h.obs_dim),
+            z: f.f32s(a),
+            mean: f.f32s(a),
+            act: f.f32s(a),
+            sampled: f.f32s(a),
+            reward: RewardRecord::split(h.options, &mut f),
         }
     }
 }
