@@ -21,6 +21,7 @@
 
 use crate::grad::cpu::{self, CpuPath, Kernel};
 use core::ops::{Add, Mul};
+use gairl_core::math::{self, Activation};
 
 /// The element types of the products: `f32` (forward passes, bit-identical to the core's)
 /// and `f64` (tangent and backward passes).
@@ -627,6 +628,32 @@ pub fn add_column_sums(k: usize, n: usize, a: &[f64], lda: usize, out: &mut [f64
     for p in 0..k {
         for (o, &v) in out.iter_mut().zip(&a[p * lda..p * lda + n]) {
             *o += v;
+        }
+    }
+}
+
+/// The core's activation applied to every value of `v` on the [`cpu::chosen`] path: each
+/// value goes through the same per-value function as [`Activation::apply`]'s (no value
+/// depends on another), so every path gives its bits; AVX2 takes eight values a step
+/// instead of four. Spelled out here rather than calling `apply`, which is only
+/// `#[inline]` and so may stay a portable call inside the AVX2 entry.
+pub fn activate(activation: Activation, v: &mut [f32]) {
+    cpu::run(Activate(activation, v));
+}
+
+struct Activate<'a>(Activation, &'a mut [f32]);
+
+impl Kernel for Activate<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self, _on: CpuPath) {
+        let v = self.1;
+        match self.0 {
+            Activation::Identity => {}
+            Activation::Tanh => v.iter_mut().for_each(|x| *x = math::tanh(*x)),
+            Activation::Relu => v.iter_mut().for_each(|x| *x = math::relu(*x)),
+            Activation::Sigmoid => v.iter_mut().for_each(|x| *x = math::sigmoid(*x)),
         }
     }
 }

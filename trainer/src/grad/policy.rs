@@ -12,7 +12,7 @@
 //!   per chunk, for TRPO's Fisher-vector products. The batched passes agree with the
 //!   per-sample ones to rounding (the layer-2 and layer-3 weight gradients bit for bit).
 
-use crate::grad::linalg::{add_column_sums, gemm_nn, gemm_tn};
+use crate::grad::linalg::{activate, add_column_sums, gemm_nn, gemm_tn};
 use gairl_core::layers::Dense;
 use gairl_core::policy::PolicyShape;
 
@@ -277,9 +277,9 @@ pub fn forward_batch(shape: &PolicyShape, params: &[f32], obs: &[f32]) -> BatchF
         ..BatchForward::default()
     };
     dense_forward_batch(&l1, &params[o1..], n, obs, &mut f.h1);
-    shape.activation.apply(&mut f.h1);
+    activate(shape.activation, &mut f.h1);
     dense_forward_batch(&l2, &params[o2..], n, &f.h1, &mut f.h2);
-    shape.activation.apply(&mut f.h2);
+    activate(shape.activation, &mut f.h2);
     dense_forward_batch(&l3, &params[o3..], n, &f.h2, &mut f.logits);
     let a = shape.n_actions;
     f.probs = vec![0.0; n * a];

@@ -1,12 +1,20 @@
 //! The one training loop every iterative method runs: open or resume the run folder, take
-//! one iteration step at a time, checkpoint after each, show progress, stop cleanly on
-//! Ctrl-C, and write the logs. A method says only what one iteration does ([`Method`]).
+//! one iteration step at a time, checkpoint (after the first, then at most every
+//! [`CHECKPOINT_INTERVAL`], and always on a stop or at the end), show progress, stop cleanly
+//! on Ctrl-C, and write the logs. A method says only what one iteration does ([`Method`]).
 
 use super::{Checkpoint, Lock, Resumable};
 use anyhow::{Result, bail};
 use serde::{Serialize, de::DeserializeOwned};
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
+
+/// The least wall time between two checkpoints after the first. A checkpoint costs a few
+/// milliseconds (JSON of the whole state and an fsync), which iterations of 50 ms paid
+/// again and again (7% of a CartPole-v1 expert's run); a run killed without warning now loses
+/// at most this much work. Ctrl-C, `stop_after` and the last iteration always save, and
+/// resuming from any checkpoint gives the same bits, so the interval changes no result.
+pub const CHECKPOINT_INTERVAL: Duration = Duration::from_secs(5);
 
 /// Wall time of a run across resumptions: what earlier sessions spent plus this one's.
 #[derive(Debug)]
@@ -101,21 +109,26 @@ pub fn train<M: Method>(
     let total = method.iterations();
     let pb = super::progress(total, &method.label());
     pb.set_position(it);
+    let mut saved: Option<Instant> = None;
     while it < total && !method.target_reached(&state) {
         let mean = method.step(&mut state, it, &clock)?;
         it += 1;
-        let checkpoint = Checkpoint {
-            config: method.config(),
-            iteration: it,
-            elapsed_s: clock.seconds(),
-            state: &state,
-        };
-        let t0 = Instant::now();
-        super::save(out, &checkpoint)?;
-        method.record_checkpoint(&mut state, t0.elapsed().as_secs_f64());
+        let stop = super::interrupted() || stop_after.is_some_and(|k| it >= k);
+        let last = it >= total || method.target_reached(&state);
+        if stop || last || saved.is_none_or(|t| t.elapsed() >= CHECKPOINT_INTERVAL) {
+            let checkpoint = Checkpoint {
+                config: method.config(),
+                iteration: it,
+                elapsed_s: clock.seconds(),
+                state: &state,
+            };
+            let t0 = Instant::now();
+            super::save(out, &checkpoint)?;
+            method.record_checkpoint(&mut state, t0.elapsed().as_secs_f64());
+            saved = Some(t0);
+        }
         pb.set_position(it);
         pb.set_message(format!("return {mean:.1}"));
-        let stop = super::interrupted() || stop_after.is_some_and(|k| it >= k);
         if stop && it < total {
             drop(pb);
             method.write_logs(out, &state)?;
