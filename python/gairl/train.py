@@ -17,7 +17,8 @@ resumable with ``resume=True``), with the GIL released. Ctrl-C stops the run cle
 iteration in progress finishes, the checkpoint is saved, and ``KeyboardInterrupt`` reaches
 the caller (``resume=True`` continues it bit for bit). ``progress``, if given, is called
 with the newest log row (a dict) after each iteration (at most once per iteration; rows may
-be skipped if iterations finish faster than it is polled, every 20 ms); an exception it
+be skipped if iterations finish faster than it is polled, every 20 ms, or much faster than
+a checkpoint is written); an exception it
 raises stops the run the same way and reaches the caller.
 
 ``config`` is a dict of the CLI's TOML configuration keys laid over the defaults, e.g.

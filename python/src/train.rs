@@ -164,7 +164,7 @@ fn overlay<T: serde::Serialize + serde::de::DeserializeOwned>(base: &T, text: &s
 }
 
 /// Calls a Python callback with the newest log row whenever the run's checkpoint (written
-/// after every iteration) changes.
+/// after every iteration but short ones: `run::driver::CHECKPOINT_SPACING`) changes.
 struct Progress<'py> {
     callback: Option<Bound<'py, PyAny>>,
     path: PathBuf,

@@ -8,7 +8,7 @@
 //!   the setting `imitation`'s GAIL needed about 130 s for on this kind of machine.
 //!
 //! The clock is the run's own `wall_time_s` log column: everything a user waits for
-//! (rollouts, discriminator and TRPO updates, checkpoints and logs written every iteration),
+//! (rollouts, discriminator and TRPO updates, checkpoints and logs),
 //! not the expert's training or the recording of demonstrations. The CartPole-v0
 //! demonstrations come from the committed fixture expert; the CartPole-v1 expert is trained
 //! once (about a minute) and kept in `target/`. Seeds: `GAIRL_BENCH_SEEDS` (default 3).

@@ -1,6 +1,6 @@
 //! The one training loop every iterative method runs: open or resume the run folder, take
-//! one iteration step at a time, checkpoint (after the first, then at most every
-//! [`CHECKPOINT_INTERVAL`], and always on a stop or at the end), show progress, stop cleanly
+//! one iteration step at a time, checkpoint (after the first, then spaced by
+//! [`CHECKPOINT_SPACING`], and always on a stop or at the end), show progress, stop cleanly
 //! on Ctrl-C, and write the logs. A method says only what one iteration does ([`Method`]).
 
 use super::{Checkpoint, Lock, Resumable};
@@ -9,12 +9,15 @@ use serde::{Serialize, de::DeserializeOwned};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-/// The least wall time between two checkpoints after the first. A checkpoint costs a few
-/// milliseconds (JSON of the whole state and an fsync), which iterations of 50 ms paid
-/// again and again (7% of a CartPole-v1 expert's run); a run killed without warning now loses
-/// at most this much work. Ctrl-C, `stop_after` and the last iteration always save, and
-/// resuming from any checkpoint gives the same bits, so the interval changes no result.
-pub const CHECKPOINT_INTERVAL: Duration = Duration::from_secs(5);
+/// A checkpoint after the first is written once the wall time since the last one started
+/// is at least this many times what the last one took, so checkpoints take at most about
+/// 1/50 of a run. A checkpoint costs milliseconds (JSON of the whole state and an fsync),
+/// which iterations of 50 ms paid every time (7% of a CartPole-v1 expert's run on a quiet
+/// machine, 13% under load); iterations longer than that are still saved after each one.
+/// A run killed without warning loses at most about 50 checkpoints' time of work. Ctrl-C,
+/// `stop_after` and the last iteration always save, and resuming from any checkpoint gives
+/// the same bits, so the spacing changes no result.
+pub const CHECKPOINT_SPACING: u32 = 50;
 
 /// Wall time of a run across resumptions: what earlier sessions spent plus this one's.
 #[derive(Debug)]
@@ -109,13 +112,15 @@ pub fn train<M: Method>(
     let total = method.iterations();
     let pb = super::progress(total, &method.label());
     pb.set_position(it);
-    let mut saved: Option<Instant> = None;
+    // When the last checkpoint started, and what it took.
+    let mut saved: Option<(Instant, Duration)> = None;
     while it < total && !method.target_reached(&state) {
         let mean = method.step(&mut state, it, &clock)?;
         it += 1;
         let stop = super::interrupted() || stop_after.is_some_and(|k| it >= k);
         let last = it >= total || method.target_reached(&state);
-        if stop || last || saved.is_none_or(|t| t.elapsed() >= CHECKPOINT_INTERVAL) {
+        let due = saved.is_none_or(|(at, took)| at.elapsed() >= took * CHECKPOINT_SPACING);
+        if stop || last || due {
             let checkpoint = Checkpoint {
                 config: method.config(),
                 iteration: it,
@@ -124,8 +129,9 @@ pub fn train<M: Method>(
             };
             let t0 = Instant::now();
             super::save(out, &checkpoint)?;
-            method.record_checkpoint(&mut state, t0.elapsed().as_secs_f64());
-            saved = Some(t0);
+            let took = t0.elapsed();
+            method.record_checkpoint(&mut state, took.as_secs_f64());
+            saved = Some((t0, took));
         }
         pb.set_position(it);
         pb.set_message(format!("return {mean:.1}"));

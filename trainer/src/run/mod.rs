@@ -1,7 +1,8 @@
 //! What every long-running command shares: its output folder, checkpoints that make it
 //! resumable bit for bit, Ctrl-C handling and a progress bar.
 //!
-//! A run writes `checkpoint.json` atomically after every iteration. It holds the resolved
+//! A run writes `checkpoint.json` atomically after its iterations (after every one but
+//! when iterations are short: [`driver::CHECKPOINT_SPACING`]). It holds the resolved
 //! configuration, the iteration count and the complete learner state (parameters, baseline,
 //! optimiser moments, log rows). Since every random stream is a function of (seed, purpose,
 //! iteration, index), continuing from a checkpoint draws exactly what the uninterrupted run
