@@ -103,14 +103,33 @@ fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
         unit: experiment::Unit::Queue,
     };
     let r = experiment::run(Name::Transfer, &opts).unwrap();
-    let variants = transfer::variant_names();
-    // 4 source runs per seed, then 4 trained runs per variant and seed.
-    assert_eq!(r[0].total, 8);
-    assert_eq!(r[0].ran, 8 + variants.len() * 2 * 4);
+    let variants = transfer::task_variants();
+    // Both of Table 1's tasks, each with at least one variant.
+    assert_eq!(transfer::TASKS, [EnvId::CartPoleV0, EnvId::MountainCarV0]);
+    for task in transfer::TASKS {
+        assert!(variants.iter().any(|(t, _)| *t == task), "{task:?}");
+    }
+    // 4 source runs per task and seed, then 4 trained runs per variant and seed.
+    assert_eq!(r[0].total, 2 * 4 * 2);
+    assert_eq!(r[0].ran, 2 * 4 * 2 + variants.len() * 2 * 4);
     let dir = out.join("transfer");
     let md = std::fs::read_to_string(dir.join("transfer.md")).unwrap();
-    for v in &variants {
-        assert!(md.contains(&format!("## cartpole-v0.{v}")), "{md}");
+    assert!(!md.contains("NaN"), "{md}");
+    // One section per task, in order: its original-task row, then each of its variants.
+    let mut at = 0;
+    for task in transfer::TASKS {
+        let t = task.name();
+        let mut headings = vec![format!("## {t}\n"), format!("### {t} (original task)\n")];
+        headings.extend(
+            variants
+                .iter()
+                .filter(|(vt, _)| *vt == task)
+                .map(|(_, v)| format!("### {t}.{v}\n")),
+        );
+        for h in headings {
+            let k = md[at..].find(&h).unwrap_or_else(|| panic!("{h}: {md}"));
+            at += k + h.len();
+        }
     }
     for method in [
         "(a) TRPO",
@@ -122,14 +141,42 @@ fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
         assert!(md.contains(method), "{method}: {md}");
     }
     let csv = std::fs::read_to_string(dir.join("transfer.csv")).unwrap();
-    // Original task: 4 methods; each variant: 1 + 3 + 3 + 1; 2 seeds each.
-    assert_eq!(csv.lines().count(), 1 + (4 + variants.len() * 8) * 2);
+    // Each original task: 4 methods; each variant: 1 + 3 + 3 + 1; 2 seeds each.
+    assert_eq!(csv.lines().count(), 1 + (2 * 4 + variants.len() * 8) * 2);
     assert!(!csv.contains("NaN"));
+    for (task, v) in &variants {
+        let rows = format!("\n{}.{v},", task.name());
+        assert_eq!(csv.matches(&rows).count(), 8 * 2, "{rows}: {csv}");
+    }
     let svg = std::fs::read_to_string(dir.join("transfer-curves.svg")).unwrap();
-    assert!(svg.starts_with("<svg") && svg.contains("long-pole"));
-    let spec =
-        model::load(&dir.join("cartpole-v0.heavy-cart/mixgan-reward-s1/model.gairl")).unwrap();
-    assert_eq!(spec.env.as_model_env().name(), "cartpole-v0.heavy-cart");
+    assert!(svg.starts_with("<svg"));
+    for (task, v) in &variants {
+        assert!(svg.contains(&format!("{}.{v}", task.name())), "{v}");
+    }
+    // The trained policies are for their variant: (b)'s model, (a)'s policy file.
+    for file in [
+        "cartpole-v0.heavy-cart/mixgan-reward-s1/model.gairl",
+        "mountaincar-v0.weak-engine/gairl-reward-s2/model.gairl",
+        "mountaincar-v0.weak-engine/trpo-s1/policy.gairl",
+    ] {
+        let spec = model::load(&dir.join(file)).unwrap();
+        let env = file.split('/').next().unwrap();
+        assert_eq!(spec.env.as_model_env().name(), env, "{file}");
+    }
+    // The MountainCar (a) and (b) runs keep the MountainCar source runs' budget.
+    let c = std::fs::read_to_string(dir.join("mountaincar-v0.weak-engine/trpo-s1/config.toml"))
+        .unwrap();
+    let mc = &opts.scale.mountaincar;
+    assert!(
+        c.contains(&format!("batch_steps = {}", mc.batch_steps)),
+        "{c}"
+    );
+    assert!(
+        c.contains(&format!("iterations = {}", mc.iterations)),
+        "{c}"
+    );
+    // No shaping asked for: on a variant that is none (the expert recipe's is not used).
+    assert!(!c.contains("shaping"), "{c}");
     // Invoked again: nothing trains, the same table.
     let again = experiment::run(Name::Transfer, &opts).unwrap();
     assert_eq!(again[0].ran, 0);

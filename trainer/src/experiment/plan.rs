@@ -27,8 +27,9 @@ pub enum Name {
     /// Acrobot-v1 (issue 12): a TRPO expert per seed, GAIRL, MixGan and OptionGan from 20 of
     /// its demonstrations' states.
     Acrobot,
-    /// Issue 18: Table 1's CartPole rewards and policies in changed dynamics (variants),
-    /// against TRPO on the variant's true reward. Not part of `all`.
+    /// Issue 18: Table 1's CartPole-v0 and MountainCar-v0 rewards and policies in changed
+    /// dynamics (each task's variants), against TRPO on the variant's true reward. Not
+    /// part of `all`.
     Transfer,
     /// Issue 13: Pendulum-v1 and MountainCarContinuous-v0, a TRPO expert per seed, BC,
     /// GAIRL, MixGan and OptionGan from 20 of its demonstrations, each with the CLI's
@@ -69,7 +70,7 @@ impl Name {
     /// Environments whose experts the experiment needs.
     pub fn envs(self) -> Vec<EnvId> {
         match self {
-            Name::Table1 => vec![EnvId::CartPoleV0, EnvId::MountainCarV0],
+            Name::Table1 | Name::Transfer => TABLE1_TASKS.to_vec(),
             Name::Mountaincar => vec![EnvId::MountainCarV0],
             Name::Acrobot => vec![EnvId::AcrobotV1],
             Name::Continuous => CONTINUOUS.to_vec(),
@@ -404,6 +405,9 @@ impl TaskScale {
     }
 }
 
+/// Table 1's tasks, in its order.
+pub const TABLE1_TASKS: [EnvId; 2] = [EnvId::CartPoleV0, EnvId::MountainCarV0];
+
 /// The three adversarial methods.
 pub const ALGOS: [Algo; 3] = [Algo::Gairl, Algo::Mixgan, Algo::Optiongan];
 
@@ -495,11 +499,8 @@ pub fn jobs(name: Name, scale: &Scale) -> Vec<Job> {
         }),
         Name::Acrobot => acrobot_jobs(scale),
         Name::Continuous => task_jobs(&CONTINUOUS, scale, ExpertKey::new),
-        // The source runs: Table 1's on CartPole-v0 (the variant runs are the experiment's own).
-        Name::Transfer => table1_jobs(scale)
-            .into_iter()
-            .filter(|j| j.env() == EnvId::CartPoleV0)
-            .collect(),
+        // The source runs: Table 1's (the variant runs are the experiment's own).
+        Name::Transfer => table1_jobs(scale),
     }
 }
 
@@ -564,8 +565,7 @@ fn acrobot_jobs(scale: &Scale) -> Vec<Job> {
 /// Table 1: per task and seed, BC then each adversarial method, from the task's shared
 /// expert.
 fn table1_jobs(scale: &Scale) -> Vec<Job> {
-    let envs = [EnvId::CartPoleV0, EnvId::MountainCarV0];
-    task_jobs(&envs, scale, |env, _| scale.expert_key(env))
+    task_jobs(&TABLE1_TASKS, scale, |env, _| scale.expert_key(env))
 }
 
 /// Per task and seed, BC then each adversarial method, all from the expert

@@ -2,22 +2,33 @@
 //! dynamics better than a policy does, and does decomposition (MixGan, OptionGan) transfer
 //! better than one discriminator (GAIRL)?
 //!
-//! The source runs are Table 1's CartPole-v0 runs (BC, GAIRL, MixGan, OptionGan per seed,
-//! from the one expert's demonstrations; reused from `DIR/table1/` when finished there).
-//! Then, in each CartPole-v0 variant ([`gairl_core::env::variant`]) and for each seed, the
-//! true return of
+//! It covers both of Table 1's tasks ([`TASKS`]: CartPole-v0, variants `long-pole` and
+//! `heavy-cart`; MountainCar-v0, variant `weak-engine`). The source runs are Table 1's
+//! runs of each task (BC, GAIRL, MixGan, OptionGan per seed, from the task's one expert's
+//! demonstrations, with Table 1's settings; reused from `DIR/table1/` when finished
+//! there). Then, in each variant of a task ([`gairl_core::env::variant`]) and for each
+//! seed, the true return of
 //! - (a) `trpo`: TRPO on the variant's true reward (the ceiling),
 //! - (b) `<algo>-reward`: a fresh TRPO policy on each source run's reward, frozen
 //!   ([`crate::adversarial::frozen`]),
 //! - (c) `<algo>-policy`: each source run's policy, unchanged in the variant,
 //! - (d) `bc-policy`: the BC policy, unchanged (greedy, its Table-1 protocol).
 //!
-//! (a) and (b) train with the source runs' policy settings, budget and seed (the policy
-//! side of Table 1: 30 iterations of 4000 steps), (a) keeping its last iterate as (b) must.
-//! Every evaluation uses the source runs' episode count and the run's seed; (c) and (d) are
-//! computed when the report is written (deterministic, a few seconds).
+//! (a) and (b) in a variant train with its task's GAIRL source run's policy settings,
+//! budget and seed (the policy side of Table 1: on CartPole 30 iterations of 4000 steps,
+//! on MountainCar 100 of 10000 at the default scale), (a) keeping its last iterate as (b)
+//! must. Every evaluation uses the source runs' episode count and the run's seed; (c) and
+//! (d) are computed when the report is written (deterministic, a few seconds).
+//!
+//! The MountainCar ceiling is TRPO on the variant's true reward alone, like CartPole's:
+//! not the expert recipe's energy shaping (that is a training aid of the expert, and a
+//! variant is a user environment, which gets no shaping by default). The true reward is
+//! -1 per step until the flag, so while no sampled episode reaches the flag every return
+//! is -200 and the ceiling has no signal to learn from (the reason the expert is shaped);
+//! a ceiling near -200 then says that the true reward is hard to learn from with this
+//! budget, not that the variant cannot be solved. Nothing else differs between the tasks.
 
-use super::plan::{ALGOS, Scale};
+use super::plan::{ALGOS, Scale, TABLE1_TASKS, table1_group};
 use super::report::Written;
 use super::report::curves::display_name;
 use super::report::stats::{curve_of, pm};
@@ -35,15 +46,25 @@ use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The task whose variants the experiment runs on.
-pub const TASK: EnvId = EnvId::CartPoleV0;
+/// The tasks whose variants the experiment runs on: Table 1's, in its order (its source
+/// runs are Table 1's runs of these tasks).
+pub const TASKS: [EnvId; 2] = TABLE1_TASKS;
 
-/// The variants of [`TASK`], in [`variant::ALL`] order.
-pub fn variant_names() -> Vec<&'static str> {
+/// The variants of `task`, in [`variant::ALL`] order.
+pub fn variant_names(task: EnvId) -> Vec<&'static str> {
     variant::ALL
         .iter()
-        .filter(|v| v.base == TASK)
+        .filter(|v| v.base == task)
         .map(|v| v.name)
+        .collect()
+}
+
+/// Every `(task, variant name)` of the experiment: [`TASKS`] in order, each task's
+/// variants in [`variant::ALL`] order.
+pub fn task_variants() -> Vec<(EnvId, &'static str)> {
+    TASKS
+        .iter()
+        .flat_map(|&task| variant_names(task).into_iter().map(move |v| (task, v)))
         .collect()
 }
 
@@ -69,12 +90,19 @@ impl Trained {
     }
 }
 
-/// The source run of `method` (`bc` or an algorithm) with `seed` among `results`.
-fn source<'a>(results: &'a [RunResult], method: &str, seed: u64) -> Result<&'a RunResult> {
+/// The source run on `task` of `method` (`bc` or an algorithm) with `seed` among
+/// `results`: the Table 1 run of that group and seed.
+fn source<'a>(
+    results: &'a [RunResult],
+    task: EnvId,
+    method: &str,
+    seed: u64,
+) -> Result<&'a RunResult> {
+    let group = table1_group(task, method);
     results
         .iter()
-        .find(|r| r.job.seed == seed && r.job.name == format!("cartpole-{method}-s{seed}"))
-        .ok_or_else(|| anyhow::anyhow!("no source run cartpole-{method}-s{seed}"))
+        .find(|r| r.job.seed == seed && r.job.env() == task && r.job.group == group)
+        .ok_or_else(|| anyhow::anyhow!("no source run {group} with seed {seed}"))
 }
 
 fn irl_config(r: &RunResult) -> Result<&crate::adversarial::TrainConfig> {
@@ -84,11 +112,17 @@ fn irl_config(r: &RunResult) -> Result<&crate::adversarial::TrainConfig> {
     }
 }
 
-/// The settings of (a) and (b) in `env`, from the GAIRL source run of the seed.
-fn settings(results: &[RunResult], name: &str, seed: u64) -> Result<RewardTrainConfig> {
-    let c = irl_config(source(results, "gairl", seed)?)?;
+/// The settings of (a) and (b) in variant `name` of `task`, from the task's GAIRL source
+/// run of the seed.
+fn settings(
+    results: &[RunResult],
+    task: EnvId,
+    name: &str,
+    seed: u64,
+) -> Result<RewardTrainConfig> {
+    let c = irl_config(source(results, task, "gairl", seed)?)?;
     Ok(RewardTrainConfig {
-        env: TASK.into(),
+        env: task.into(),
         variant: Some(name.into()),
         seed,
         iterations: c.iterations,
@@ -105,13 +139,13 @@ fn settings(results: &[RunResult], name: &str, seed: u64) -> Result<RewardTrainC
 /// as user-environment runs do). Returns the runs trained.
 pub fn run_variants(exp_dir: &Path, scale: &Scale, results: &[RunResult]) -> Result<usize> {
     let mut todo = Vec::new();
-    for name in variant_names() {
-        let env = variants::source(TASK, name)?;
+    for (task, name) in task_variants() {
+        let env = variants::source(task, name)?;
         for &seed in &scale.seeds {
             for t in Trained::all() {
                 let dir = exp_dir.join(env.name()).join(t.dir_name(seed));
                 if !dir.join("summary.json").exists() {
-                    todo.push((env, settings(results, name, seed)?, t, dir));
+                    todo.push((env, settings(results, task, name, seed)?, t, dir));
                 }
             }
         }
@@ -175,8 +209,9 @@ fn train_one(
 ) -> Result<EvalResult> {
     match t {
         Trained::Ceiling => {
+            // No shaping: on a variant (a user environment) that is no shaping at all.
             let e = ExpertConfig {
-                env: TASK.into(),
+                env: c.env.clone(),
                 seed: c.seed,
                 iterations: c.iterations,
                 batch_steps: c.batch_steps,
@@ -190,7 +225,7 @@ fn train_one(
             Ok(expert::run_in(dir, env, &e, false, None)?.eval)
         }
         Trained::Reward(algo) => {
-            let src = source(results, algo.name(), c.seed)?;
+            let src = source(results, c.env.id(), algo.name(), c.seed)?;
             let reward = frozen::load_reward(&src.dir.join("model.gairl"), env)?;
             Ok(frozen::run_in(dir, env, c, &reward, false)?.eval)
         }
@@ -218,9 +253,11 @@ impl Cell {
     }
 }
 
-/// The cells of one variant: (a), (b) per algorithm, (c) per algorithm, (d).
+/// The cells of one variant `env` of `task`: (a), (b) per algorithm, (c) per algorithm,
+/// (d).
 fn variant_cells(
     exp_dir: &Path,
+    task: EnvId,
     env: EnvSource,
     scale: &Scale,
     results: &[RunResult],
@@ -251,7 +288,7 @@ fn variant_cells(
             logs: Vec::new(),
         };
         for &seed in &scale.seeds {
-            let src = source(results, method, seed)?;
+            let src = source(results, task, method, seed)?;
             let file = if method == "bc" {
                 "policy.gairl"
             } else {
@@ -304,8 +341,8 @@ fn read_trained(dir: &Path, t: Trained) -> Result<(EvalResult, Vec<(u64, f64)>)>
     })
 }
 
-/// The source runs' own evaluations in the original task, as a reference row.
-fn original_cells(scale: &Scale, results: &[RunResult]) -> Result<Vec<Cell>> {
+/// The source runs' own evaluations in the original `task`, as a reference row.
+fn original_cells(task: EnvId, scale: &Scale, results: &[RunResult]) -> Result<Vec<Cell>> {
     let mut cells = Vec::new();
     for (label, method) in ALGOS
         .iter()
@@ -324,14 +361,15 @@ fn original_cells(scale: &Scale, results: &[RunResult]) -> Result<Vec<Cell>> {
         };
         for &seed in &scale.seeds {
             cell.evals
-                .push((seed, source(results, method, seed)?.eval.clone()));
+                .push((seed, source(results, task, method, seed)?.eval.clone()));
         }
         cells.push(cell);
     }
     Ok(cells)
 }
 
-/// Writes `transfer.md`, `transfer.csv` and `transfer-curves.svg`.
+/// Writes `transfer.md`, `transfer.csv` and `transfer-curves.svg`: one section per task
+/// in [`TASKS`] order, one curve panel per variant.
 pub fn write(
     out: &mut Written<'_>,
     exp_dir: &Path,
@@ -340,36 +378,30 @@ pub fn write(
 ) -> Result<()> {
     let mut md = String::new();
     let mut csv = String::from("env,method,seed,mean,std,episodes\n");
+    let tasks: Vec<&str> = TASKS.iter().map(|t| t.name()).collect();
     let _ = writeln!(
         md,
-        "# Transfer to changed dynamics (issue 18)\n\nRewards and policies learned on {} (Table 1's CartPole setting, seeds {:?}), then run in each variant. Per cell: mean ± std across seeds of the per-seed mean true return (per-seed means in brackets); sampled actions except BC (greedy).\n",
-        TASK.name(),
+        "# Transfer to changed dynamics (issue 18)\n\nRewards and policies learned on each of Table 1's tasks ({}; Table 1's settings, seeds {:?}), then run in each variant of that task. Per cell: mean ± std across seeds of the per-seed mean true return (per-seed means in brackets); sampled actions except BC (greedy).\n",
+        tasks.join(", "),
         scale.seeds
     );
     let mut panels = Vec::new();
-    let mut sections = vec![(TASK.name().to_string(), original_cells(scale, results)?)];
-    for name in variant_names() {
-        let env = variants::source(TASK, name)?;
-        let cells = variant_cells(exp_dir, env, scale, results)?;
-        panels.push(curve_panel(env.name(), &cells));
-        sections.push((env.name().to_string(), cells));
-    }
-    for (env, cells) in &sections {
-        let _ = writeln!(md, "## {env}\n\n| Method | Return |\n|---|---|");
-        for c in cells {
-            let _ = writeln!(md, "| {} | {} |", c.method, c.text());
-            for (seed, e) in &c.evals {
-                let _ = writeln!(
-                    csv,
-                    "{env},{},{seed},{},{},{}",
-                    c.method,
-                    e.mean,
-                    e.std,
-                    e.returns.len()
-                );
-            }
+    for task in TASKS {
+        let mut sections = vec![(
+            task.name(),
+            " (original task)",
+            original_cells(task, scale, results)?,
+        )];
+        for name in variant_names(task) {
+            let env = variants::source(task, name)?;
+            let cells = variant_cells(exp_dir, task, env, scale, results)?;
+            panels.push(curve_panel(env.name(), &cells));
+            sections.push((env.name(), "", cells));
         }
-        md.push('\n');
+        let _ = writeln!(md, "## {}\n", task.name());
+        for (env, note, cells) in &sections {
+            write_section(&mut md, &mut csv, env, note, cells);
+        }
     }
     out.text("transfer.md", &md)?;
     out.text("transfer.csv", &csv)?;
@@ -381,6 +413,25 @@ pub fn write(
         columns: 2,
     };
     out.figure("transfer-curves.svg", &fig)
+}
+
+/// One environment's table in `md` (headed by its name and `note`) and its rows in `csv`.
+fn write_section(md: &mut String, csv: &mut String, env: &str, note: &str, cells: &[Cell]) {
+    let _ = writeln!(md, "### {env}{note}\n\n| Method | Return |\n|---|---|");
+    for c in cells {
+        let _ = writeln!(md, "| {} | {} |", c.method, c.text());
+        for (seed, e) in &c.evals {
+            let _ = writeln!(
+                csv,
+                "{env},{},{seed},{},{},{}",
+                c.method,
+                e.mean,
+                e.std,
+                e.returns.len()
+            );
+        }
+    }
+    md.push('\n');
 }
 
 /// One variant's learning curves: (a) and (b), mean over seeds, band lowest to highest;
