@@ -537,6 +537,16 @@ fn plan_listing(name: Name, opts: &Options) -> Result<ExperimentReport> {
     for (j, st) in jobs.iter().zip(statuses(&opts.out, name, &jobs)?) {
         println!("  {:<28} seed {:<3} {:?}", j.name, j.seed, st);
     }
+    if name == Name::Transfer {
+        let runs = transfer::variant_runs(&opts.scale)?;
+        println!("then {} runs in the variants:", runs.len());
+        let exp_dir = opts.out.join(name.as_str());
+        for (run, seed) in runs {
+            let done = exp_dir.join(&run).join("summary.json").exists();
+            let st = if done { "Done" } else { "New" };
+            println!("  {run:<44} seed {seed:<3} {st}");
+        }
+    }
     Ok(empty_report(name, jobs.len()))
 }
 

@@ -186,3 +186,55 @@ fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
     );
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// The plan is Table 1's runs of both tasks, then every variant's (a) and (b) runs; `--plan`
+/// lists both (default scale: 5 seeds).
+#[test]
+fn the_transfer_plan_lists_both_tasks_source_and_variant_runs() {
+    let scale = Scale::default_scale(5, 1);
+    let names = |n: Name| -> Vec<String> {
+        experiment::plan::jobs(n, &scale)
+            .into_iter()
+            .map(|j| j.name)
+            .collect()
+    };
+    let sources = names(Name::Transfer);
+    assert_eq!(sources, names(Name::Table1));
+    for task in ["cartpole", "mountaincar"] {
+        assert_eq!(
+            sources.iter().filter(|n| n.starts_with(task)).count(),
+            4 * 5
+        );
+    }
+    let runs = transfer::variant_runs(&scale).unwrap();
+    assert_eq!(runs.len(), transfer::task_variants().len() * 5 * 4);
+    let out = tmp("plan");
+    let listed = std::process::Command::new(env!("CARGO_BIN_EXE_gairl"))
+        .args(["experiment", "transfer", "--plan", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(listed.status.success(), "{listed:?}");
+    let text = String::from_utf8(listed.stdout).unwrap();
+    assert!(
+        text.contains("experts for cartpole-v0-s1, mountaincar-v0-s1"),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!("then {} runs in the variants:", runs.len())),
+        "{text}"
+    );
+    for run in sources.iter().chain(runs.iter().map(|(r, _)| r)) {
+        assert!(text.contains(&format!("  {run} ")), "{run}: {text}");
+    }
+    for run in [
+        "mountaincar-gairl-s5",
+        "mountaincar-v0.weak-engine/trpo-s1",
+        "mountaincar-v0.weak-engine/optiongan-reward-s5",
+    ] {
+        assert!(text.contains(&format!("  {run} ")), "{run}: {text}");
+    }
+    // BC has no run in a variant (its policy runs unchanged).
+    assert!(!text.contains("/bc-"), "{text}");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -132,6 +132,22 @@ fn settings(
     })
 }
 
+/// The runs of (a) and (b) that follow the source runs, in training order: per task,
+/// variant, seed and run, its folder `<variant env>/<run>-s<seed>` in the experiment's
+/// folder and its seed (what `--plan` lists after the source runs).
+pub fn variant_runs(scale: &Scale) -> Result<Vec<(String, u64)>> {
+    let mut runs = Vec::new();
+    for (task, name) in task_variants() {
+        let env = variants::source(task, name)?;
+        for &seed in &scale.seeds {
+            for t in Trained::all() {
+                runs.push((format!("{}/{}", env.name(), t.dir_name(seed)), seed));
+            }
+        }
+    }
+    Ok(runs)
+}
+
 /// Trains every missing run of (a) and (b) into `exp_dir/<variant env>/`, several at a
 /// time on the current pool (each is seeded by its own settings and writes only its own
 /// folder, so neither the pool nor the order changes a bit): a folder with a
