@@ -175,8 +175,12 @@ fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
         c.contains(&format!("iterations = {}", mc.iterations)),
         "{c}"
     );
-    // No shaping asked for: on a variant that is none (the expert recipe's is not used).
-    assert!(!c.contains("shaping"), "{c}");
+    // The MountainCar ceiling trains with the expert recipe's energy shaping, CartPole's
+    // with none (its config as before).
+    assert!(c.contains("[shaping]") && c.contains("energy"), "{c}");
+    let cp =
+        std::fs::read_to_string(dir.join("cartpole-v0.long-pole/trpo-s1/config.toml")).unwrap();
+    assert!(!cp.contains("shaping"), "{cp}");
     // Invoked again: nothing trains, the same table.
     let again = experiment::run(Name::Transfer, &opts).unwrap();
     assert_eq!(again[0].ran, 0);

@@ -20,13 +20,10 @@
 //! must. Every evaluation uses the source runs' episode count and the run's seed; (c) and
 //! (d) are computed when the report is written (deterministic, a few seconds).
 //!
-//! The MountainCar ceiling is TRPO on the variant's true reward alone, like CartPole's:
-//! not the expert recipe's energy shaping (that is a training aid of the expert, and a
-//! variant is a user environment, which gets no shaping by default). The true reward is
-//! -1 per step until the flag, so while no sampled episode reaches the flag every return
-//! is -200 and the ceiling has no signal to learn from (the reason the expert is shaped);
-//! a ceiling near -200 then says that the true reward is hard to learn from with this
-//! budget, not that the variant cannot be solved. Nothing else differs between the tasks.
+//! The ceiling trains as its task's expert does: on MountainCar with the expert recipe's
+//! potential-based energy shaping ([`Shaping::Energy`]; evaluation and the logged returns
+//! are the true reward's), since -1 per step gives no signal before the flag; on CartPole
+//! with none. Nothing else differs between the tasks.
 
 use super::plan::{ALGOS, Scale, TABLE1_TASKS, table1_group};
 use super::report::Written;
@@ -38,7 +35,7 @@ use crate::adversarial::{Algo, TrainLogRow};
 use crate::data::eval::{self, EvalResult};
 use crate::env_source::EnvSource;
 use crate::formats::{fsio, plot};
-use crate::rl::expert::{self, ExpertConfig, ExpertLogRow, ExpertSummary, Keep};
+use crate::rl::expert::{self, ExpertConfig, ExpertLogRow, ExpertSummary, Keep, Shaping};
 use crate::variants;
 use anyhow::{Context, Result, bail};
 use gairl_core::env::{EnvId, variant};
@@ -216,6 +213,19 @@ fn train_fresh(
     train_one(dir, env, c, t, results)
 }
 
+/// The ceiling's training-time shaping: its base task's expert recipe's (MountainCar's
+/// energy potential; none on CartPole, where `None` keeps the files as they were). It is
+/// potential-based, so the true reward's optimal policies are unchanged, and without it
+/// MountainCar's -1 per step gives TRPO no signal before an episode reaches the flag. The
+/// variants keep gravity, so the potential is the same quantity there; a variant source
+/// alone would get none (it is a user environment to the expert).
+fn ceiling_shaping(task: EnvId) -> Option<Shaping> {
+    match ExpertConfig::for_env(task).effective_shaping(task.into()) {
+        Shaping::None => None,
+        s => Some(s),
+    }
+}
+
 fn train_one(
     dir: &Path,
     env: EnvSource,
@@ -225,14 +235,14 @@ fn train_one(
 ) -> Result<EvalResult> {
     match t {
         Trained::Ceiling => {
-            // No shaping: on a variant (a user environment) that is no shaping at all.
+            let task = c.env.id();
             let e = ExpertConfig {
                 env: c.env.clone(),
                 seed: c.seed,
                 iterations: c.iterations,
                 batch_steps: c.batch_steps,
                 policy: c.policy_for(env),
-                shaping: None,
+                shaping: ceiling_shaping(task),
                 eval_episodes: c.eval_episodes,
                 keep: Keep::Last,
                 target: None,

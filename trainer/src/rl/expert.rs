@@ -22,7 +22,7 @@ use crate::run::target::{self, TargetStop};
 use crate::run::{self, driver};
 use crate::timing::{IterTimes, Laps, RunTimes};
 use anyhow::{Context, Result, bail};
-use gairl_core::env::{EnvId, mountaincar};
+use gairl_core::env::{EnvId, mountaincar, variant};
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
 
@@ -172,7 +172,14 @@ impl ExpertConfig {
             if !scale.is_finite() {
                 bail!("shaping.scale must be finite");
             }
-            if env != EnvId::MountainCarV0 && env != EnvId::MountainCarContinuousV0 {
+            // A variant of MountainCar keeps its gravity, so the energy is the same quantity.
+            let base = env
+                .id()
+                .or_else(|| variant::by_env_name(env.name()).map(|v| v.base));
+            if !matches!(
+                base,
+                Some(EnvId::MountainCarV0 | EnvId::MountainCarContinuousV0)
+            ) {
                 bail!("energy shaping is MountainCar's; {env} has none");
             }
         }
