@@ -22,7 +22,7 @@ use crate::run::target::{self, TargetStop};
 use crate::run::{self, driver};
 use crate::timing::{IterTimes, Laps, RunTimes};
 use anyhow::{Context, Result, bail};
-use gairl_core::env::{EnvId, mountaincar, variant};
+use gairl_core::env::{EnvId, mountaincar};
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
 
@@ -173,11 +173,8 @@ impl ExpertConfig {
                 bail!("shaping.scale must be finite");
             }
             // A variant of MountainCar keeps its gravity, so the energy is the same quantity.
-            let base = env
-                .id()
-                .or_else(|| variant::by_env_name(env.name()).map(|v| v.base));
             if !matches!(
-                base,
+                crate::variants::base_of(env),
                 Some(EnvId::MountainCarV0 | EnvId::MountainCarContinuousV0)
             ) {
                 bail!("energy shaping is MountainCar's; {env} has none");
