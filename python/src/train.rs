@@ -20,7 +20,7 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, SystemTime};
 
 use gairl_core::env::{EnvId, cartpole, mountaincar};
-use gairl_trainer::adversarial::{self, TrainConfig};
+use gairl_trainer::adversarial::{self, Algo, TrainConfig};
 use gairl_trainer::api::{self, BcConfig, EnvSource, SharedUserEnv};
 use gairl_trainer::data::demos::{DemoEpisode, Demos};
 use gairl_trainer::rl::expert::{self, ExpertConfig};
@@ -368,13 +368,17 @@ fn demos_for(
     Ok(demos)
 }
 
-/// `config` (TOML text, with `algo`) over the adversarial defaults of `target` (a built-in
-/// task's own, as `gairl train --env` takes them: a continuous task's come from its expert
-/// recipe).
+/// `config` (TOML text, with `algo`) over the adversarial defaults of `target` for the
+/// method (a built-in task's own, as `gairl train --env --algo` takes them: a continuous
+/// task's come from its expert recipe, and Pendulum-v1's window from the method).
 fn train_config(target: &Target, algo: &str, config: &str, seed: u64) -> PyResult<TrainConfig> {
     let algo_toml = format!("algo = {:?}\n", algo.to_ascii_lowercase());
+    // The method's own recipe; an unknown name is left for the overlay's error below.
+    let method = Algo::ALL
+        .into_iter()
+        .find(|a| a.name() == algo.to_ascii_lowercase());
     let defaults = match target {
-        Target::Registered(id) => TrainConfig::for_env(*id),
+        Target::Registered(id) => TrainConfig::recipe(*id, method.unwrap_or(Algo::Gairl)),
         Target::Gym { .. } => TrainConfig::default(),
     };
     let mut c: TrainConfig = overlay(&defaults, &(algo_toml + config))

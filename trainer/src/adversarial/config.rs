@@ -27,6 +27,9 @@ pub enum Algo {
 }
 
 impl Algo {
+    /// The three, in the paper's order.
+    pub const ALL: [Algo; 3] = [Algo::Gairl, Algo::Mixgan, Algo::Optiongan];
+
     /// Lower-case name.
     pub fn name(self) -> &'static str {
         match self {
@@ -136,20 +139,30 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The defaults for `env`: [`TrainConfig::default`] on the discrete tasks; on the
-    /// continuous ones the policy side of their expert recipe
+    /// GAIRL's defaults for `env` ([`TrainConfig::recipe`] with [`Algo::Gairl`]); the
+    /// policy side, which every method shares, is the one to read for the task's policy.
+    pub fn for_env(env: EnvId) -> TrainConfig {
+        TrainConfig::recipe(env, Algo::Gairl)
+    }
+
+    /// The defaults of `algo` on `env`: [`TrainConfig::default`] on the discrete tasks; on
+    /// the continuous ones the policy side of their expert recipe
     /// ([`ExpertConfig::for_env`](crate::rl::expert::ExpertConfig::for_env)), since the
     /// policy learns the same task, only from a learned reward:
     /// - Pendulum-v1: batches of 2000 steps (10 episodes of 200), zoo TRPO's discount 0.9
     ///   and GAE 0.95, and 100 iterations (the expert's 50 twice over: the reward moves
     ///   under the policy); the MLP baseline comes from `auto` ([`BaselineKind::for_adversarial`](crate::rl::pg::BaselineKind::for_adversarial)).
+    ///   Windows of 2 states for GAIRL and MixGan, 4 for OptionGan: with 2, GAIRL and
+    ///   MixGan came within 10% of their experts on 4 of 5 fresh seeds each (1 and 3 with
+    ///   4), OptionGan on 3 of 5 with either (`results/issue13/pendulum-recipes/`).
     /// - MountainCarContinuous-v0: 100 iterations of 10000 steps (10 episodes of 999) and
     ///   an initial log-std of 0 (sigma 1, as wide as the force range, so that early
     ///   episodes swing); the expert's energy shaping is a true-reward device it cannot
     ///   use, so the reward form `d-minus-one` ([`TrainConfig::effective_form`]) is what
     ///   pays for ending episodes at the flag.
-    pub fn for_env(env: EnvId) -> TrainConfig {
+    pub fn recipe(env: EnvId, algo: Algo) -> TrainConfig {
         let mut c = TrainConfig {
+            algo,
             env: env.into(),
             ..TrainConfig::default()
         };
@@ -159,6 +172,9 @@ impl TrainConfig {
                 c.batch_steps = 2_000;
                 c.policy.gamma = 0.9;
                 c.policy.gae_lambda = 0.95;
+                if algo != Algo::Optiongan {
+                    c.window = 2;
+                }
             }
             EnvId::MountainCarContinuousV0 => {
                 c.iterations = 100;

@@ -15,7 +15,7 @@ use std::path::Path;
 fn read_expert_config(path: Option<&Path>, env_flag: Option<&str>) -> Result<ExpertConfig> {
     match path {
         Some(path) => expert_config_from_bytes(&read_config_bytes(path)?, path, env_flag),
-        None => recipe_config(None, env_flag, ExpertConfig::for_env, env_of),
+        None => recipe_config(None, env_flag, |e, _| ExpertConfig::for_env(e), env_of),
     }
 }
 
@@ -25,7 +25,12 @@ pub fn expert_config_from_bytes(
     path: &Path,
     env_flag: Option<&str>,
 ) -> Result<ExpertConfig> {
-    recipe_config(Some((bytes, path)), env_flag, ExpertConfig::for_env, env_of)
+    recipe_config(
+        Some((bytes, path)),
+        env_flag,
+        |e, _| ExpertConfig::for_env(e),
+        env_of,
+    )
 }
 
 /// The environment an expert config names.

@@ -74,16 +74,46 @@ pub(crate) fn defaults<A: Overlay<C>, C>(
     configs: &[(&str, C)],
     picks: &str,
 ) -> Vec<(&'static str, String)> {
-    let shown: Vec<(&str, Shown)> = configs.iter().map(|(env, c)| (*env, A::shown(c))).collect();
-    let Some((_, first)) = shown.first() else {
+    let groups: Vec<(&str, Vec<(&str, &C)>)> = configs
+        .iter()
+        .map(|(env, c)| (*env, vec![("", c)]))
+        .collect();
+    grouped_defaults::<A, C>(&groups, &[picks])
+}
+
+/// [`defaults`] where an environment has one config per choice of another setting (the
+/// method): a flag whose value is the same for all of an environment's choices is
+/// labelled with the environment, else each choice as `env (choice)`. The flags in
+/// `picks` choose among the configs and show only the first one's value.
+pub(crate) fn grouped_defaults<A: Overlay<C>, C>(
+    groups: &[(&str, Vec<(&str, &C)>)],
+    picks: &[&str],
+) -> Vec<(&'static str, String)> {
+    let shown: Vec<(&str, Vec<(&str, Shown)>)> = groups
+        .iter()
+        .map(|(env, cs)| (*env, cs.iter().map(|(k, c)| (*k, A::shown(c))).collect()))
+        .collect();
+    let Some(first) = shown.first().and_then(|(_, cs)| cs.first()) else {
         return Vec::new();
     };
     let mut out = Vec::new();
-    for (i, (flag, _)) in first.iter().enumerate() {
-        let n = if *flag == picks { 1 } else { shown.len() };
-        let values: Vec<(&str, Option<String>)> = shown[..n]
+    for (i, (flag, _)) in first.1.iter().enumerate() {
+        let mut values: Vec<(String, Option<String>)> = Vec::new();
+        let of = |s: &Shown| s[i].1.clone();
+        for (env, cs) in &shown {
+            let same = cs.iter().all(|(_, s)| of(s) == of(&cs[0].1));
+            if same || picks.contains(flag) {
+                values.push((env.to_string(), of(&cs[0].1)));
+            } else {
+                values.extend(cs.iter().map(|(k, s)| (format!("{env} ({k})"), of(s))));
+            }
+            if picks.contains(flag) {
+                break;
+            }
+        }
+        let values: Vec<(&str, Option<String>)> = values
             .iter()
-            .map(|(env, s)| (*env, s[i].1.clone()))
+            .map(|(l, v)| (l.as_str(), v.clone()))
             .collect();
         if let Some(text) = default_text(&values) {
             out.push((*flag, text));

@@ -85,13 +85,15 @@ pub fn read_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result
     }
 }
 
-/// A run's settings laid over its environment's recipe: `for_env` of the environment
+/// A run's settings laid over its environment's recipe: `recipe` of the environment
 /// `env_flag` names, else the file's, else the default's, with the TOML file in `bytes`
-/// (read from `path`), if any, laid over it. `env_of` reads a config's environment.
+/// (read from `path`), if any, laid over it. `recipe` also gets the file as parsed, for
+/// settings the recipe depends on (the method of `gairl train`); `env_of` reads a
+/// config's environment.
 pub(crate) fn recipe_config<T>(
     file: Option<(&[u8], &Path)>,
     env_flag: Option<&str>,
-    for_env: fn(gairl_core::env::EnvId) -> T,
+    recipe: impl Fn(gairl_core::env::EnvId, Option<&T>) -> T,
     env_of: fn(&T) -> gairl_core::env::EnvId,
 ) -> Result<T>
 where
@@ -100,7 +102,7 @@ where
     let Some((bytes, path)) = file else {
         let env = env_flag.and_then(gairl_core::env::EnvId::parse);
         // An unknown environment is named by `validate` once the flag is applied.
-        return Ok(env.map_or_else(T::default, for_env));
+        return Ok(env.map_or_else(T::default, |e| recipe(e, None)));
     };
     // Parsing into the type first keeps its error messages (line, unknown key) for bad files.
     let parsed: T = config_from_bytes(bytes, path)?;
@@ -108,7 +110,7 @@ where
         return Ok(parsed);
     };
     let user: toml::Table = config_from_bytes(bytes, path)?;
-    let mut merged = toml::Table::try_from(for_env(env))?;
+    let mut merged = toml::Table::try_from(recipe(env, Some(&parsed)))?;
     overlay(&mut merged, user);
     Ok(merged.try_into()?)
 }
@@ -230,7 +232,7 @@ fn check_run_inputs(demos: &Path, out: &Path, models: &[&str]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::adversarial::TrainConfig;
+    use crate::adversarial::{Algo, TrainConfig};
     use crate::bc::BcConfig;
     use crate::rl::expert::ExpertConfig;
     use clap::Args;
@@ -347,6 +349,23 @@ mod tests {
             "a continuous task's own"
         );
         ends("iterations", iterations);
+        // A setting whose default depends on the method shows it per method where it does.
+        let mut window = d.window.to_string();
+        for id in EnvId::ALL {
+            let ns = Algo::ALL.map(|a| TrainConfig::recipe(id, a).window);
+            let labelled: Vec<(String, usize)> = match ns.iter().all(|&n| n == ns[0]) {
+                true => vec![(id.name().to_string(), ns[0])],
+                false => (Algo::ALL.iter().zip(ns))
+                    .map(|(a, n)| (format!("{} ({})", id.name(), a.name()), n))
+                    .collect(),
+            };
+            for (label, n) in labelled.into_iter().filter(|&(_, n)| n != d.window) {
+                window += &format!("; {label}: {n}");
+            }
+        }
+        assert!(window.contains('('), "a method's own: {window}");
+        ends("window", window);
+        ends("algo", Algo::Gairl.name().into());
         ends("seed", d.seed.to_string());
         ends("importance", format!("{:?}", d.loss.importance_weight));
         ends("entropy_coef", format!("{:?}", d.policy.trpo.entropy_coef));
@@ -362,6 +381,52 @@ mod tests {
             }
         }
         ends("reward_form", want);
+    }
+
+    /// `gairl train` resolves the method's own recipe: from `--algo`, else the file's
+    /// `algo`, and a file's own value still wins over the recipe's.
+    #[test]
+    fn train_takes_the_methods_recipe() {
+        use clap::FromArgMatches;
+        let dir = std::env::temp_dir().join(format!("gairl-recipe-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let config = |args: &[&str]| {
+            let cmd = TrainArgs::augment_args(clap::Command::new("train"));
+            let base = [
+                "train",
+                "--demos",
+                "d.json",
+                "--out",
+                "o",
+                "--env",
+                "pendulum-v1",
+            ];
+            let m = cmd.get_matches_from(base.iter().chain(args));
+            TrainArgs::from_arg_matches(&m).unwrap().config().unwrap()
+        };
+        let file = |name: &str, text: &str| {
+            let p = dir.join(name);
+            std::fs::write(&p, text).unwrap();
+            p.display().to_string()
+        };
+        let recipe = |a| TrainConfig::recipe(EnvId::PendulumV1, a);
+        for a in Algo::ALL {
+            assert_eq!(config(&["--algo", a.name()]), recipe(a), "{}", a.name());
+            let f = file(a.name(), &format!("algo = {:?}\n", a.name()));
+            assert_eq!(
+                config(&["--config", &f]),
+                recipe(a),
+                "{} in a file",
+                a.name()
+            );
+        }
+        assert_ne!(recipe(Algo::Mixgan).window, recipe(Algo::Optiongan).window);
+        let own = file("own.toml", "algo = \"mixgan\"\nwindow = 4\n");
+        assert_eq!(config(&["--config", &own]).window, 4);
+        let flag = file("flag.toml", "window = 3\n");
+        let c = config(&["--config", &flag, "--algo", "mixgan"]);
+        assert_eq!((c.algo, c.window), (Algo::Mixgan, 3));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// `gairl expert --help` shows the default recipe and each environment's where it differs.

@@ -3,8 +3,8 @@
 use super::flags::{self, Overlay, flag_fields};
 use super::run_flags::RunFlags;
 use super::{check_run_inputs, read_config_bytes, recipe_config, validated};
-use crate::adversarial::TrainConfig;
 use crate::adversarial::schedule::Schedule;
+use crate::adversarial::{Algo, TrainConfig};
 use crate::data::demos::Demos;
 use anyhow::{Result, bail};
 use clap::Args;
@@ -110,7 +110,10 @@ impl TrainArgs {
         let file = recipe_config(
             bytes.as_deref().zip(path),
             env_flag,
-            TrainConfig::for_env,
+            // The method (the flag's, else the file's) picks its recipe: some differ.
+            |e, file: Option<&TrainConfig>| {
+                TrainConfig::recipe(e, self.algo.or(file.map(|f| f.algo)).unwrap_or(Algo::Gairl))
+            },
             |c| c.env.id(),
         )?;
         let mut c = file.clone();
@@ -120,15 +123,21 @@ impl TrainArgs {
     }
 
     /// Each flag's default as `--help` shows it: the default's, and each environment's
-    /// where its defaults ([`TrainConfig::for_env`]) differ; the reward form's, which the
-    /// config leaves to the environment, for each environment where it differs.
+    /// where its defaults ([`TrainConfig::recipe`]) differ, per method where the methods'
+    /// differ; the reward form's, which the config leaves to the environment, for each
+    /// environment where it differs.
     pub(crate) fn defaults() -> Vec<(&'static str, String)> {
         let d = TrainConfig::default();
-        let recipes: Vec<(&str, TrainConfig)> = EnvId::ALL
+        let recipes: Vec<Vec<TrainConfig>> = EnvId::ALL
             .iter()
-            .map(|&e| (e.name(), TrainConfig::for_env(e)))
+            .map(|&e| Algo::ALL.map(|a| TrainConfig::recipe(e, a)).to_vec())
             .collect();
-        let mut shown = flags::defaults::<TrainArgs, _>(&recipes, "env");
+        let groups: Vec<(&str, Vec<(&str, &TrainConfig)>)> = EnvId::ALL
+            .iter()
+            .zip(&recipes)
+            .map(|(e, cs)| (e.name(), cs.iter().map(|c| (c.algo.name(), c)).collect()))
+            .collect();
+        let mut shown = flags::grouped_defaults::<TrainArgs, _>(&groups, &["env", "algo"]);
         let forms: Vec<(&str, Option<String>)> = EnvId::ALL
             .iter()
             .map(|&e| (e.name(), flags::shown(&d.effective_form(e))))

@@ -74,7 +74,7 @@ impl TrainOnRewardArgs {
         let file = recipe_config(
             bytes.as_deref().zip(path),
             env_flag,
-            RewardTrainConfig::for_env,
+            |e, _| RewardTrainConfig::for_env(e),
             |c| c.env.id(),
         )?;
         let mut c = file.clone();

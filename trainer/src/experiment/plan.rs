@@ -332,7 +332,7 @@ impl Scale {
     }
 
     /// The adversarial runs' settings on `env` with the task's scale: the task's defaults
-    /// ([`TrainConfig::for_env`]), the paper's importance weight 0.25 on its discrete tasks.
+    /// ([`TrainConfig::recipe`]), the paper's importance weight 0.25 on its discrete tasks.
     pub fn irl(&self, env: EnvId, algo: Algo, seed: u64) -> TrainConfig {
         let t = self.task(env);
         let mut c = TrainConfig {
@@ -342,7 +342,7 @@ impl Scale {
             batch_steps: t.batch_steps,
             n_demos: t.n_demos,
             eval_episodes: t.eval_episodes,
-            ..TrainConfig::for_env(env)
+            ..TrainConfig::recipe(env, algo)
         };
         if !env.is_continuous() {
             c.loss.importance_weight = 0.25;
@@ -409,7 +409,7 @@ impl TaskScale {
 pub const TABLE1_TASKS: [EnvId; 2] = [EnvId::CartPoleV0, EnvId::MountainCarV0];
 
 /// The three adversarial methods.
-pub const ALGOS: [Algo; 3] = [Algo::Gairl, Algo::Mixgan, Algo::Optiongan];
+pub const ALGOS: [Algo; 3] = Algo::ALL;
 
 /// Windows of the frames experiment.
 pub const WINDOWS: [usize; 4] = [1, 2, 4, 8];
