@@ -401,8 +401,9 @@ def train(
     (``.ret``, ``.rews`` or ``returns``). Returns the model (``out/model.gairl``: policy
     and reward) and the per-iteration log (dicts, or a structured array if ``structured``).
     On a continuous task (``"Pendulum-v1"``, ``"MountainCarContinuous-v0"``) the policy is a
-    :class:`GaussianPolicy` (format version 4) trained with the task's defaults, those of
-    ``gairl train --env``; ``config`` is laid over them.
+    :class:`GaussianPolicy` (format version 4) trained with the task's defaults for the
+    method, those of ``gairl train --env --algo`` (on Pendulum-v1 windows of 2 states for
+    ``"gairl"`` and ``"mixgan"``, 4 for ``"optiongan"``); ``config`` is laid over them.
     """
     out = Path(out)
     path, episodes = _demos(demos)

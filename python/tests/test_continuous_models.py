@@ -171,8 +171,8 @@ def test_expert_improves_on_pendulum(tmp_path):
 
 
 def test_adversarial_methods_train_gaussian_policies(tmp_path):
-    """GAIRL, MixGan and OptionGan on Pendulum-v1 from Python: the task's defaults (its
-    expert recipe's policy side), a version-4 model with the Gaussian policy and the
+    """GAIRL, MixGan and OptionGan on Pendulum-v1 from Python: the task's defaults for the
+    method (its expert recipe's policy side, the method's window), a version-4 model with the Gaussian policy and the
     reward, both evaluations in the summary, and the same bytes when run again."""
     demos = gairl.train.demos(PENDULUM, "Pendulum-v1", 2, seed=0)
     config = {"iterations": 2, "batch_steps": 400, "n_demos": 2, "eval_episodes": 2}
@@ -185,6 +185,8 @@ def test_adversarial_methods_train_gaussian_policies(tmp_path):
         assert "eval_mean_action" in summary, algo
         # The task's defaults: the expert recipe's discount, not the discrete tasks' 0.99.
         assert "gamma = 0.9\n" in (tmp_path / algo / "config.toml").read_text(), algo
+        # And the method's own window, as `gairl train --env pendulum-v1 --algo A` has it.
+        assert model.reward.window == {"gairl": 2, "mixgan": 2, "optiongan": 4}[algo], algo
     gairl.train.train("gairl", "Pendulum-v1", demos, tmp_path / "again", seed=1, config=config)
     assert (tmp_path / "again" / "model.gairl").read_bytes() == (tmp_path / "gairl" / "model.gairl").read_bytes()
 
