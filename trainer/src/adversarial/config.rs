@@ -152,9 +152,10 @@ impl TrainConfig {
     /// - Pendulum-v1: batches of 2000 steps (10 episodes of 200), zoo TRPO's discount 0.9
     ///   and GAE 0.95, and 100 iterations (the expert's 50 twice over: the reward moves
     ///   under the policy); the MLP baseline comes from `auto` ([`BaselineKind::for_adversarial`](crate::rl::pg::BaselineKind::for_adversarial)).
-    ///   Windows of 2 states for GAIRL and MixGan, 4 for OptionGan: with 2, GAIRL and
-    ///   MixGan came within 10% of their experts on 4 of 5 fresh seeds each (1 and 3 with
-    ///   4), OptionGan on 3 of 5 with either (`results/issue13/pendulum-recipes/`).
+    ///   Windows of 2 states for GAIRL and MixGan, 4 for OptionGan: on fresh seeds GAIRL
+    ///   and MixGan came within 10% of their experts on 4 of 5 each with 2 (1 and 3 with
+    ///   4), OptionGan on 3 of 5 with either, and on 5 of 5 reported seeds with 4 (2 with
+    ///   2); `results/issue13/pendulum-recipes/`.
     /// - MountainCarContinuous-v0: 100 iterations of 10000 steps (10 episodes of 999) and
     ///   an initial log-std of 0 (sigma 1, as wide as the force range, so that early
     ///   episodes swing); the expert's energy shaping is a true-reward device it cannot

@@ -101,9 +101,12 @@ pub(crate) fn grouped_defaults<A: Overlay<C>, C>(
         let mut values: Vec<(String, Option<String>)> = Vec::new();
         let of = |s: &Shown| s[i].1.clone();
         for (env, cs) in &shown {
-            let same = cs.iter().all(|(_, s)| of(s) == of(&cs[0].1));
+            let Some((_, one)) = cs.first() else {
+                continue;
+            };
+            let same = cs.iter().all(|(_, s)| of(s) == of(one));
             if same || picks.contains(flag) {
-                values.push((env.to_string(), of(&cs[0].1)));
+                values.push((env.to_string(), of(one)));
             } else {
                 values.extend(cs.iter().map(|(k, s)| (format!("{env} ({k})"), of(s))));
             }
