@@ -109,9 +109,9 @@ fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
     for task in transfer::TASKS {
         assert!(variants.iter().any(|(t, _)| *t == task), "{task:?}");
     }
-    // 4 source runs per task and seed, then 4 trained runs per variant and seed.
+    // 4 source runs per task and seed, then 5 trained runs per variant and seed.
     assert_eq!(r[0].total, 2 * 4 * 2);
-    assert_eq!(r[0].ran, 2 * 4 * 2 + variants.len() * 2 * 4);
+    assert_eq!(r[0].ran, 2 * 4 * 2 + variants.len() * 2 * 5);
     let dir = out.join("transfer");
     let md = std::fs::read_to_string(dir.join("transfer.md")).unwrap();
     assert!(!md.contains("NaN"), "{md}");
@@ -132,7 +132,8 @@ fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
         }
     }
     for method in [
-        "(a) TRPO",
+        "(a) TRPO, true reward, the policies' budget",
+        "(a') TRPO, true reward, the expert recipe",
         "(b) GAIRL reward",
         "(b) OptionGan reward",
         "(c) MixGan policy",
@@ -141,23 +142,31 @@ fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
         assert!(md.contains(method), "{method}: {md}");
     }
     let csv = std::fs::read_to_string(dir.join("transfer.csv")).unwrap();
-    // Each original task: 4 methods; each variant: 1 + 3 + 3 + 1; 2 seeds each.
-    assert_eq!(csv.lines().count(), 1 + (2 * 4 + variants.len() * 8) * 2);
+    // Each original task: 4 methods; each variant: 2 + 3 + 3 + 1; 2 seeds each.
+    assert_eq!(csv.lines().count(), 1 + (2 * 4 + variants.len() * 9) * 2);
     assert!(!csv.contains("NaN"));
     for (task, v) in &variants {
         let rows = format!("\n{}.{v},", task.name());
-        assert_eq!(csv.matches(&rows).count(), 8 * 2, "{rows}: {csv}");
+        assert_eq!(csv.matches(&rows).count(), 9 * 2, "{rows}: {csv}");
+        let recipe = format!(
+            "\n{}.{v},(a') TRPO, true reward, the expert recipe,",
+            task.name()
+        );
+        assert_eq!(csv.matches(&recipe).count(), 2, "{recipe}: {csv}");
     }
     let svg = std::fs::read_to_string(dir.join("transfer-curves.svg")).unwrap();
     assert!(svg.starts_with("<svg"));
     for (task, v) in &variants {
         assert!(svg.contains(&format!("{}.{v}", task.name())), "{v}");
     }
-    // The trained policies are for their variant: (b)'s model, (a)'s policy file.
+    // The trained policies are for their variant: (b)'s model, (a)'s and (a')'s policy
+    // files.
     for file in [
         "cartpole-v0.heavy-cart/mixgan-reward-s1/model.gairl",
         "mountaincar-v0.weak-engine/gairl-reward-s2/model.gairl",
         "mountaincar-v0.weak-engine/trpo-s1/policy.gairl",
+        "mountaincar-v0.weak-engine/expert-recipe-s2/policy.gairl",
+        "cartpole-v0.long-pole/expert-recipe-s1/policy.gairl",
     ] {
         let spec = model::load(&dir.join(file)).unwrap();
         let env = file.split('/').next().unwrap();
@@ -181,6 +190,46 @@ fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
     let cp =
         std::fs::read_to_string(dir.join("cartpole-v0.long-pole/trpo-s1/config.toml")).unwrap();
     assert!(!cp.contains("shaping"), "{cp}");
+    // (a') is each task's expert recipe at this scale (as the experts are scaled), with the
+    // run's seed, the source runs' evaluation episodes and the recipe's shaping made explicit.
+    for (task, v) in &variants {
+        let run = format!("{}.{v}/expert-recipe-s2", task.name());
+        let c = std::fs::read_to_string(dir.join(&run).join("config.toml")).unwrap();
+        let recipe = &opts.scale.task(*task).expert;
+        let t = opts.scale.task(*task);
+        for line in [
+            "seed = 2".to_string(),
+            format!("iterations = {}", recipe.iterations),
+            format!("batch_steps = {}", recipe.batch_steps),
+            format!("eval_episodes = {}", t.eval_episodes),
+            format!("entropy_coef = {:?}", recipe.policy.trpo.entropy_coef),
+            "keep = \"best-batch\"".to_string(),
+        ] {
+            assert!(c.contains(&format!("\n{line}\n")), "{run}: {line}: {c}");
+        }
+        let shaped = *task == EnvId::MountainCarV0;
+        assert_eq!(
+            c.contains("[shaping]") && c.contains("energy"),
+            shaped,
+            "{c}"
+        );
+    }
+    // The report states each run kind's budget in environment steps.
+    let a = mc.iterations * mc.batch_steps as u64;
+    let e = &mc.expert;
+    let a2 = e.iterations * e.batch_steps as u64;
+    for budget in [
+        format!(
+            "(a) and (b) {} iterations of {} steps = {a} steps",
+            mc.iterations, mc.batch_steps
+        ),
+        format!(
+            "(a') {} iterations of {} steps = {a2} steps",
+            e.iterations, e.batch_steps
+        ),
+    ] {
+        assert!(md.contains(&budget), "{budget}: {md}");
+    }
     // Invoked again: nothing trains, the same table.
     let again = experiment::run(Name::Transfer, &opts).unwrap();
     assert_eq!(again[0].ran, 0);
@@ -191,8 +240,8 @@ fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
     std::fs::remove_dir_all(&out).unwrap();
 }
 
-/// The plan is Table 1's runs of both tasks, then every variant's (a) and (b) runs; `--plan`
-/// lists both (default scale: 5 seeds).
+/// The plan is Table 1's runs of both tasks, then every variant's (a), (a') and (b) runs;
+/// `--plan` lists both (default scale: 5 seeds).
 #[test]
 fn the_transfer_plan_lists_both_tasks_source_and_variant_runs() {
     let scale = Scale::default_scale(5, 1);
@@ -211,7 +260,13 @@ fn the_transfer_plan_lists_both_tasks_source_and_variant_runs() {
         );
     }
     let runs = transfer::variant_runs(&scale).unwrap();
-    assert_eq!(runs.len(), transfer::task_variants().len() * 5 * 4);
+    assert_eq!(runs.len(), transfer::task_variants().len() * 5 * 5);
+    for (task, v) in transfer::task_variants() {
+        for seed in 1..=5 {
+            let run = format!("{}.{v}/expert-recipe-s{seed}", task.name());
+            assert!(runs.contains(&(run.clone(), seed)), "{run}");
+        }
+    }
     let out = tmp("plan");
     let listed = std::process::Command::new(env!("CARGO_BIN_EXE_gairl"))
         .args(["experiment", "transfer", "--plan", "--out"])
@@ -234,6 +289,8 @@ fn the_transfer_plan_lists_both_tasks_source_and_variant_runs() {
     for run in [
         "mountaincar-gairl-s5",
         "mountaincar-v0.weak-engine/trpo-s1",
+        "mountaincar-v0.weak-engine/expert-recipe-s3",
+        "cartpole-v0.heavy-cart/expert-recipe-s5",
         "mountaincar-v0.weak-engine/optiongan-reward-s5",
     ] {
         assert!(text.contains(&format!("  {run} ")), "{run}: {text}");

@@ -8,7 +8,9 @@
 //! demonstrations, with Table 1's settings; reused from `DIR/table1/` when finished
 //! there). Then, in each variant of a task ([`gairl_core::env::variant`]) and for each
 //! seed, the true return of
-//! - (a) `trpo`: TRPO on the variant's true reward (the ceiling),
+//! - (a) `trpo`: TRPO on the variant's true reward with the policies' budget,
+//! - (a') `expert-recipe`: TRPO on the variant's true reward with the task's expert recipe
+//!   (the ceiling),
 //! - (b) `<algo>-reward`: a fresh TRPO policy on each source run's reward, frozen
 //!   ([`crate::adversarial::frozen`]),
 //! - (c) `<algo>-policy`: each source run's policy, unchanged in the variant,
@@ -17,13 +19,18 @@
 //! (a) and (b) in a variant train with its task's GAIRL source run's policy settings,
 //! budget and seed (the policy side of Table 1: on CartPole 30 iterations of 4000 steps,
 //! on MountainCar 100 of 10000 at the default scale), (a) keeping its last iterate as (b)
-//! must. Every evaluation uses the source runs' episode count and the run's seed; (c) and
-//! (d) are computed when the report is written (deterministic, a few seconds).
+//! must. So (a) against (b) compares rewards at one budget; but on MountainCar that budget
+//! and those settings do not solve even the original task from the true reward. (a') is
+//! the ceiling: the task's expert recipe at the experiment's scale (its iterations, batch,
+//! policy, entropy bonus and keep rule; on MountainCar 200 iterations of 10000 steps,
+//! entropy 0.01, the best batch's iterate), with the run's seed, in the variant. Every
+//! evaluation uses the source runs' episode count and the run's seed; (c) and (d) are
+//! computed when the report is written (deterministic, a few seconds).
 //!
-//! The ceiling trains as its task's expert does: on MountainCar with the expert recipe's
-//! potential-based energy shaping ([`Shaping::Energy`]; evaluation and the logged returns
-//! are the true reward's), since -1 per step gives no signal before the flag; on CartPole
-//! with none. Nothing else differs between the tasks.
+//! (a) and (a') train as their task's expert does: on MountainCar with the expert
+//! recipe's potential-based energy shaping ([`Shaping::Energy`]; evaluation and the logged
+//! returns are the true reward's), since -1 per step gives no signal before the flag; on
+//! CartPole with none. Nothing else differs between the tasks.
 
 use super::plan::{ALGOS, Scale, TABLE1_TASKS, table1_group};
 use super::report::Written;
@@ -36,6 +43,7 @@ use crate::data::eval::{self, EvalResult};
 use crate::env_source::EnvSource;
 use crate::formats::{fsio, plot};
 use crate::rl::expert::{self, ExpertConfig, ExpertLogRow, ExpertSummary, Keep, Shaping};
+use crate::rl::pg::BaselineKind;
 use crate::variants;
 use anyhow::{Context, Result, bail};
 use gairl_core::env::{EnvId, variant};
@@ -65,25 +73,45 @@ pub fn task_variants() -> Vec<(EnvId, &'static str)> {
         .collect()
 }
 
-/// One trained run in a variant: the ceiling or a frozen reward's policy.
+/// One trained run in a variant: TRPO on the true reward (with the policies' budget or
+/// the expert recipe) or on a frozen reward.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Trained {
-    Ceiling,
+    /// (a): the policies' settings and budget.
+    TruePolicyBudget,
+    /// (a'): the task's expert recipe.
+    ExpertRecipe,
+    /// (b): a source run's frozen reward.
     Reward(Algo),
 }
 
 impl Trained {
     fn all() -> Vec<Trained> {
-        let mut v = vec![Trained::Ceiling];
+        let mut v = vec![Trained::TruePolicyBudget, Trained::ExpertRecipe];
         v.extend(ALGOS.iter().map(|&a| Trained::Reward(a)));
         v
     }
 
     fn dir_name(self, seed: u64) -> String {
         match self {
-            Trained::Ceiling => format!("trpo-s{seed}"),
+            Trained::TruePolicyBudget => format!("trpo-s{seed}"),
+            Trained::ExpertRecipe => format!("expert-recipe-s{seed}"),
             Trained::Reward(a) => format!("{}-reward-s{seed}", a.name()),
         }
+    }
+
+    /// Its row label in the report.
+    fn label(self) -> String {
+        match self {
+            Trained::TruePolicyBudget => "(a) TRPO, true reward, the policies' budget".into(),
+            Trained::ExpertRecipe => "(a') TRPO, true reward, the expert recipe".into(),
+            Trained::Reward(a) => format!("(b) {} reward", display_name(a.name())),
+        }
+    }
+
+    /// Whether it trains on the true reward (a dashed curve).
+    fn on_true_reward(self) -> bool {
+        !matches!(self, Trained::Reward(_))
     }
 }
 
@@ -129,9 +157,41 @@ fn settings(
     })
 }
 
-/// The runs of (a) and (b) that follow the source runs, in training order: per task,
-/// variant, seed and run, its folder `<variant env>/<run>-s<seed>` in the experiment's
-/// folder and its seed (what `--plan` lists after the source runs).
+/// The settings of (a) in the variant `env` whose (b) settings are `c`: the same policy
+/// settings, budget and seed, the last iterate kept, the task expert's shaping.
+fn policy_budget_settings(env: EnvSource, c: &RewardTrainConfig) -> ExpertConfig {
+    ExpertConfig {
+        env: c.env.clone(),
+        seed: c.seed,
+        iterations: c.iterations,
+        batch_steps: c.batch_steps,
+        policy: c.policy_for(env),
+        shaping: ceiling_shaping(c.env.id()),
+        eval_episodes: c.eval_episodes,
+        keep: Keep::Last,
+        target: None,
+        obs_norm: false,
+    }
+}
+
+/// The settings of (a') in a variant of `task`, whose (a) and (b) settings are `c`: the
+/// task's expert recipe at `scale` (scaled as the experts are) with the variant's run
+/// seed and evaluation episodes, and the recipe's shaping on its base task made explicit
+/// (a variant source alone would get none).
+fn recipe_settings(scale: &Scale, task: EnvId, c: &RewardTrainConfig) -> ExpertConfig {
+    let recipe = &scale.task(task).expert;
+    ExpertConfig {
+        env: c.env.clone(),
+        seed: c.seed,
+        eval_episodes: c.eval_episodes,
+        shaping: task_shaping(recipe, task),
+        ..recipe.clone()
+    }
+}
+
+/// The runs of (a), (a') and (b) that follow the source runs, in training order: per
+/// task, variant, seed and run, its folder `<variant env>/<run>-s<seed>` in the
+/// experiment's folder and its seed (what `--plan` lists after the source runs).
 pub fn variant_runs(scale: &Scale) -> Result<Vec<(String, u64)>> {
     let mut runs = Vec::new();
     for (task, name) in task_variants() {
@@ -145,9 +205,9 @@ pub fn variant_runs(scale: &Scale) -> Result<Vec<(String, u64)>> {
     Ok(runs)
 }
 
-/// Trains every missing run of (a) and (b) into `exp_dir/<variant env>/`, several at a
-/// time on the current pool (each is seeded by its own settings and writes only its own
-/// folder, so neither the pool nor the order changes a bit): a folder with a
+/// Trains every missing run of (a), (a') and (b) into `exp_dir/<variant env>/`, several
+/// at a time on the current pool (each is seeded by its own settings and writes only its
+/// own folder, so neither the pool nor the order changes a bit): a folder with a
 /// `summary.json` is done; an unfinished one is started again (variant runs start fresh,
 /// as user-environment runs do). Returns the runs trained.
 pub fn run_variants(exp_dir: &Path, scale: &Scale, results: &[RunResult]) -> Result<usize> {
@@ -171,7 +231,7 @@ pub fn run_variants(exp_dir: &Path, scale: &Scale, results: &[RunResult]) -> Res
             if crate::run::interrupted() {
                 return None;
             }
-            let r = train_fresh(dir, *env, c, *t, results);
+            let r = train_fresh(dir, *env, c, *t, scale, results);
             pb.inc(1);
             match r {
                 Ok(ev) => {
@@ -204,13 +264,14 @@ fn train_fresh(
     env: EnvSource,
     c: &RewardTrainConfig,
     t: Trained,
+    scale: &Scale,
     results: &[RunResult],
 ) -> Result<EvalResult> {
     if dir.exists() {
         std::fs::remove_dir_all(dir)
             .with_context(|| format!("{}: cannot remove", dir.display()))?;
     }
-    train_one(dir, env, c, t, results)
+    train_one(dir, env, c, t, scale, results)
 }
 
 /// The ceiling's training-time shaping: its base task's expert recipe's (MountainCar's
@@ -220,7 +281,12 @@ fn train_fresh(
 /// variants keep gravity, so the potential is the same quantity there; a variant source
 /// alone would get none (it is a user environment to the expert).
 fn ceiling_shaping(task: EnvId) -> Option<Shaping> {
-    match ExpertConfig::for_env(task).effective_shaping(task.into()) {
+    task_shaping(&ExpertConfig::for_env(task), task)
+}
+
+/// The shaping `recipe` trains with on `task` (`None` when it has none).
+fn task_shaping(recipe: &ExpertConfig, task: EnvId) -> Option<Shaping> {
+    match recipe.effective_shaping(task.into()) {
         Shaping::None => None,
         s => Some(s),
     }
@@ -231,23 +297,16 @@ fn train_one(
     env: EnvSource,
     c: &RewardTrainConfig,
     t: Trained,
+    scale: &Scale,
     results: &[RunResult],
 ) -> Result<EvalResult> {
     match t {
-        Trained::Ceiling => {
-            let task = c.env.id();
-            let e = ExpertConfig {
-                env: c.env.clone(),
-                seed: c.seed,
-                iterations: c.iterations,
-                batch_steps: c.batch_steps,
-                policy: c.policy_for(env),
-                shaping: ceiling_shaping(task),
-                eval_episodes: c.eval_episodes,
-                keep: Keep::Last,
-                target: None,
-                obs_norm: false,
-            };
+        Trained::TruePolicyBudget => {
+            let e = policy_budget_settings(env, c);
+            Ok(expert::run_in(dir, env, &e, false, None)?.eval)
+        }
+        Trained::ExpertRecipe => {
+            let e = recipe_settings(scale, c.env.id(), c);
             Ok(expert::run_in(dir, env, &e, false, None)?.eval)
         }
         Trained::Reward(algo) => {
@@ -264,6 +323,8 @@ struct Cell {
     evals: Vec<(u64, EvalResult)>,
     /// Per-seed `(iteration, batch mean true return)` logs (trained methods only).
     logs: Vec<Vec<(u64, f64)>>,
+    /// Whether it trained on the true reward (its curve is dashed).
+    on_true_reward: bool,
 }
 
 impl Cell {
@@ -279,8 +340,8 @@ impl Cell {
     }
 }
 
-/// The cells of one variant `env` of `task`: (a), (b) per algorithm, (c) per algorithm,
-/// (d).
+/// The cells of one variant `env` of `task`: (a), (a'), (b) per algorithm, (c) per
+/// algorithm, (d).
 fn variant_cells(
     exp_dir: &Path,
     task: EnvId,
@@ -290,14 +351,11 @@ fn variant_cells(
 ) -> Result<Vec<Cell>> {
     let mut cells = Vec::new();
     for t in Trained::all() {
-        let method = match t {
-            Trained::Ceiling => "(a) TRPO, true reward".to_string(),
-            Trained::Reward(a) => format!("(b) {} reward", display_name(a.name())),
-        };
         let mut cell = Cell {
-            method,
+            method: t.label(),
             evals: Vec::new(),
             logs: Vec::new(),
+            on_true_reward: t.on_true_reward(),
         };
         for &seed in &scale.seeds {
             let dir = exp_dir.join(env.name()).join(t.dir_name(seed));
@@ -312,6 +370,7 @@ fn variant_cells(
             method: label,
             evals: Vec::new(),
             logs: Vec::new(),
+            on_true_reward: false,
         };
         for &seed in &scale.seeds {
             let src = source(results, task, method, seed)?;
@@ -346,7 +405,7 @@ fn read_trained(dir: &Path, t: Trained) -> Result<(EvalResult, Vec<(u64, f64)>)>
         .with_context(|| format!("{}: not finished (no log.jsonl)", dir.display()))?;
     let lines = text.lines().filter(|l| !l.trim().is_empty());
     Ok(match t {
-        Trained::Ceiling => {
+        Trained::TruePolicyBudget | Trained::ExpertRecipe => {
             let s: ExpertSummary = fsio::read_json(&dir.join("summary.json"))?;
             let log = lines
                 .map(|l| {
@@ -384,6 +443,7 @@ fn original_cells(task: EnvId, scale: &Scale, results: &[RunResult]) -> Result<V
             method: label,
             evals: Vec::new(),
             logs: Vec::new(),
+            on_true_reward: false,
         };
         for &seed in &scale.seeds {
             cell.evals
@@ -407,7 +467,7 @@ pub fn write(
     let tasks: Vec<&str> = TASKS.iter().map(|t| t.name()).collect();
     let _ = writeln!(
         md,
-        "# Transfer to changed dynamics (issue 18)\n\nRewards and policies learned on each of Table 1's tasks ({}; Table 1's settings, seeds {:?}), then run in each variant of that task. Per cell: mean ± std across seeds of the per-seed mean true return (per-seed means in brackets); sampled actions except BC (greedy).\n",
+        "# Transfer to changed dynamics (issue 18)\n\nRewards and policies learned on each of Table 1's tasks ({}; Table 1's settings, seeds {:?}), then run in each variant of that task. Per cell: mean ± std across seeds of the per-seed mean true return (per-seed means in brackets); sampled actions except BC (greedy). (a) and (b) train with the policies' settings and budget (each task's GAIRL source runs'), (a') with the task's expert recipe; each task's budgets are under its heading.\n",
         tasks.join(", "),
         scale.seeds
     );
@@ -425,6 +485,11 @@ pub fn write(
             sections.push((env.name(), "", cells));
         }
         let _ = writeln!(md, "## {}\n", task.name());
+        if let (Some(&seed), Some(name)) = (scale.seeds.first(), variant_names(task).first()) {
+            let c = settings(results, task, name, seed)?;
+            let a = policy_budget_settings(variants::source(task, name)?, &c);
+            let _ = writeln!(md, "{}\n", budgets(&a, &recipe_settings(scale, task, &c)));
+        }
         for (env, note, cells) in &sections {
             write_section(&mut md, &mut csv, env, note, cells);
         }
@@ -433,12 +498,45 @@ pub fn write(
     out.text("transfer.csv", &csv)?;
     let fig = plot::Figure {
         title:
-            "Transfer: TRPO in each variant on the true reward and on each frozen learned reward"
+            "Transfer: TRPO in each variant on the true reward (dashed: the policies' budget, the expert recipe) and on each frozen learned reward"
                 .into(),
         panels,
         columns: 2,
     };
     out.figure("transfer-curves.svg", &fig)
+}
+
+/// The budgets line of a task: (a)'s settings `a` (whose budget (b) shares) and (a')'s
+/// `recipe`.
+fn budgets(a: &ExpertConfig, recipe: &ExpertConfig) -> String {
+    let run = |e: &ExpertConfig| {
+        let keep = match e.keep {
+            Keep::Last => "the last iterate kept",
+            Keep::BestBatch => "the best batch's iterate kept",
+        };
+        format!(
+            "{} iterations of {} steps = {} steps, {} baseline, entropy bonus {}, {keep}",
+            e.iterations,
+            e.batch_steps,
+            e.iterations.saturating_mul(e.batch_steps as u64),
+            baseline_name(e.policy.baseline),
+            e.policy.trpo.entropy_coef,
+        )
+    };
+    format!(
+        "Budgets in environment steps per run (a batch is whole episodes until at least its size): (a) and (b) {}; (a') {}; (c) and (d) train nothing in the variant.",
+        run(a),
+        run(recipe)
+    )
+}
+
+/// A baseline's name in the report: `auto` left unresolved is the linear baseline (only
+/// the MLP setting fits a value network; adversarial runs resolve `auto` before).
+fn baseline_name(b: BaselineKind) -> &'static str {
+    match b {
+        BaselineKind::Mlp => "MLP",
+        BaselineKind::Linear | BaselineKind::Auto => "linear",
+    }
 }
 
 /// One environment's table in `md` (headed by its name and `note`) and its rows in `csv`.
@@ -460,21 +558,20 @@ fn write_section(md: &mut String, csv: &mut String, env: &str, note: &str, cells
     md.push('\n');
 }
 
-/// One variant's learning curves: (a) and (b), mean over seeds, band lowest to highest;
-/// the unchanged policies' mean returns as lines.
+/// One variant's learning curves: (a), (a') and (b), mean over seeds, band lowest to
+/// highest; the unchanged policies' mean returns as lines.
 fn curve_panel(env: &str, cells: &[Cell]) -> plot::Panel {
     let series = cells
         .iter()
         .filter(|c| !c.logs.is_empty())
-        .enumerate()
-        .map(|(k, c)| {
+        .map(|c| {
             let curve = curve_of(&c.logs);
             plot::Series {
                 name: c.method.clone(),
                 x: curve.x,
                 y: curve.mean,
                 band: Some((curve.min, curve.max)),
-                dashed: k == 0,
+                dashed: c.on_true_reward,
             }
         })
         .collect();
