@@ -145,11 +145,16 @@ fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
     // Each original task: 4 methods; each variant: 2 + 3 + 3 + 1; 2 seeds each.
     assert_eq!(csv.lines().count(), 1 + (2 * 4 + variants.len() * 9) * 2);
     assert!(!csv.contains("NaN"));
+    // Every row has the header's 6 fields (labels with commas are quoted).
+    for line in csv.lines() {
+        let unquoted: String = line.split('"').step_by(2).collect();
+        assert_eq!(unquoted.matches(',').count(), 5, "{line}");
+    }
     for (task, v) in &variants {
         let rows = format!("\n{}.{v},", task.name());
         assert_eq!(csv.matches(&rows).count(), 9 * 2, "{rows}: {csv}");
         let recipe = format!(
-            "\n{}.{v},(a') TRPO, true reward, the expert recipe,",
+            "\n{}.{v},\"(a') TRPO, true reward, the expert recipe\",",
             task.name()
         );
         assert_eq!(csv.matches(&recipe).count(), 2, "{recipe}: {csv}");

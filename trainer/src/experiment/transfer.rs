@@ -548,7 +548,7 @@ fn write_section(md: &mut String, csv: &mut String, env: &str, note: &str, cells
             let _ = writeln!(
                 csv,
                 "{env},{},{seed},{},{},{}",
-                c.method,
+                csv_field(&c.method),
                 e.mean,
                 e.std,
                 e.returns.len()
@@ -556,6 +556,16 @@ fn write_section(md: &mut String, csv: &mut String, env: &str, note: &str, cells
         }
     }
     md.push('\n');
+}
+
+/// `text` as one CSV field: quoted (quotes doubled) when it holds a comma or a quote, as
+/// the row labels do.
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
 }
 
 /// One variant's learning curves: (a), (a') and (b), mean over seeds, band lowest to
