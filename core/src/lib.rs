@@ -39,6 +39,7 @@
 //! * [`params`]: where weights come from: `&[f32]` in RAM or little-endian bytes in flash.
 //! * [`layers`]: dense and 1-D convolution layers, with the weight layout they read.
 //! * [`policy`]: the categorical MLP policy.
+//! * [`policy_options`]: Ω policy heads chosen by a reward gate (OptionGan policy options).
 //! * [`gaussian`]: the diagonal Gaussian head for continuous actions, on the same MLP.
 //! * [`discriminator`]: the windowed conv discriminator and its multi-output gate.
 //! * [`reward`]: reward forms and the option gate (single, mixture, top-1).
@@ -59,6 +60,7 @@ pub mod layers;
 pub mod math;
 pub mod params;
 pub mod policy;
+pub mod policy_options;
 pub mod reward;
 pub mod window;
 
