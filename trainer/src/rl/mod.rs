@@ -12,5 +12,6 @@ pub mod obs_norm;
 pub mod pg;
 pub mod trpo;
 pub mod trpo_gaussian;
+pub mod trpo_options;
 pub mod value;
 pub mod written;

@@ -146,7 +146,7 @@ fn add_entropy_grad(p: &[f32], h: f64, beta: f64, dl: &mut [f64]) {
 
 /// The samples `idx` of `batch` in chunks of [`par::CHUNK`] (the chunks
 /// [`par::chunked_sum`] hands out over `0..idx.len()`), each prepared by `bg`.
-fn prepare_chunks(
+pub(crate) fn prepare_chunks(
     bg: &BatchGrad,
     batch: &PolicyBatch,
     d: usize,
@@ -248,10 +248,24 @@ fn surrogate_gradient(
     [a_n, np]: [usize; 2],
     cfg: &TrpoConfig,
 ) -> (Vec<f64>, f64) {
-    let (n, beta) = (batch.len(), cfg.entropy_coef);
-    let inv_n = 1.0 / n as f64;
+    let inv_n = 1.0 / batch.len() as f64;
+    let g = surrogate_sums(bg, chunks, batch, [a_n, np], cfg.entropy_coef);
+    let entropy = g[np] * inv_n;
+    (g[..np].iter().map(|v| v * inv_n).collect(), entropy)
+}
+
+/// The sums behind [`surrogate_gradient`]: `sum_i J_i^T (A_i (onehot(a_i) - p_i) + beta
+/// dH_i/dz)` over the batch in chunk order, then the entropies' sum in the extra last slot.
+pub(crate) fn surrogate_sums(
+    bg: &BatchGrad,
+    chunks: &[PolicyChunk],
+    batch: &PolicyBatch,
+    [a_n, np]: [usize; 2],
+    beta: f64,
+) -> Vec<f64> {
+    let n = batch.len();
     // The extra last slot sums the policy's entropy.
-    let g = par::chunked_sum(n, np + 1, |range| {
+    par::chunked_sum(n, np + 1, |range| {
         let chunk = &chunks[range.start / par::CHUNK];
         debug_assert_eq!(chunk.len(), range.len());
         let mut grad = vec![0.0; np + 1];
@@ -279,9 +293,24 @@ fn surrogate_gradient(
         bg.backward(chunk, &dl, &mut grad[..np]);
         grad[np] = h_sum;
         grad
-    });
-    let entropy = g[np] * inv_n;
-    (g[..np].iter().map(|v| v * inv_n).collect(), entropy)
+    })
+}
+
+/// `sum_s J_s^T F(p_s) J_s v` over the `n` samples of `chunks`, in chunk order.
+pub(crate) fn fvp_sum(
+    bg: &BatchGrad,
+    chunks: &[PolicyChunk],
+    n: usize,
+    np: usize,
+    v: &[f64],
+) -> Vec<f64> {
+    par::chunked_sum(n, np, |range| {
+        let chunk = &chunks[range.start / par::CHUNK];
+        debug_assert_eq!(chunk.len(), range.len());
+        let mut grad = vec![0.0; np];
+        bg.fvp(chunk, v, &mut grad);
+        grad
+    })
 }
 
 /// Damped Fisher-vector products on every `fvp_subsample`-th sample, counted and timed.
@@ -329,13 +358,7 @@ impl<'a> Fisher<'a> {
         let sub = self.own.as_deref().unwrap_or(self.all);
         let np = self.np;
         let inv_sub = 1.0 / self.sub_n as f64;
-        let sum = par::chunked_sum(self.sub_n, np, |range| {
-            let chunk = &sub[range.start / par::CHUNK];
-            debug_assert_eq!(chunk.len(), range.len());
-            let mut grad = vec![0.0; np];
-            self.bg.fvp(chunk, v, &mut grad);
-            grad
-        });
+        let sum = fvp_sum(self.bg, sub, self.sub_n, np, v);
         let out = sum
             .iter()
             .zip(v)
@@ -362,64 +385,86 @@ impl LineSearch<'_> {
     /// evaluates at the old parameters: their forward pass is the chunks' own (the same
     /// bits a new forward pass would give), so it is not recomputed.
     fn evaluate(&self, cand: Option<&[f32]>) -> (f64, f64) {
-        let (batch, a_n, beta) = (self.batch, self.shape.n_actions, self.beta);
-        let n = batch.len();
-        let inv_n = 1.0 / n as f64;
-        let sums = par::chunked_sum(n, 2, |range| {
-            let chunk = &self.chunks[range.start / par::CHUNK];
-            debug_assert_eq!(chunk.len(), range.len());
-            let new = cand.map(|p| forward_batch(self.shape, p, chunk.obs()));
-            let new_probs = new.as_ref().map_or(&chunk.forward().probs, |f| &f.probs);
-            let mut acc = vec![0.0; 2];
-            for ((i, p_new), p_old) in range
-                .zip(new_probs.chunks_exact(a_n))
-                .zip(chunk.forward().probs.chunks_exact(a_n))
-            {
-                let a = batch.actions[i] as usize;
-                acc[0] += (p_new[a] as f64 / p_old[a] as f64) * batch.advantages[i];
-                if beta != 0.0 {
-                    acc[0] += beta * entropy(p_new);
-                }
-                let mut kl = 0.0;
-                for (&po, &pn) in p_old.iter().zip(p_new) {
-                    if po > 0.0 {
-                        kl +=
-                            po as f64 * (libm::log(po as f64) - libm::log((pn as f64).max(1e-300)));
-                    }
-                }
-                acc[1] += kl;
-            }
-            acc
-        });
+        let inv_n = 1.0 / self.batch.len() as f64;
+        let sums = surrogate_kl_sums(self.shape, self.batch, self.chunks, cand, self.beta);
         (sums[0] * inv_n, sums[1] * inv_n)
     }
 
-    /// Takes the first step `ratio * full_step` (ratio shrinking by `backtrack_ratio`) that
-    /// improves the surrogate within the KL bound; `None` (and the old `params`) if none.
-    /// The stats' entropy is left to the caller.
+    /// [`line_search`] with [`LineSearch::evaluate`].
     fn run(&self, params: &mut [f32], full_step: &[f64], cfg: &TrpoConfig) -> Option<TrpoStats> {
-        let old: Vec<f32> = params.to_vec();
-        let (surr_old, _) = self.evaluate(None);
-        let mut ratio = 1.0;
-        for k in 0..cfg.max_backtracks {
-            for ((p, &o), &s) in params.iter_mut().zip(&old).zip(full_step) {
-                *p = (o as f64 + ratio * s) as f32;
-            }
-            let (surr, kl) = self.evaluate(Some(params));
-            if surr.is_finite() && kl.is_finite() && surr > surr_old && kl <= cfg.max_kl {
-                return Some(TrpoStats {
-                    kl,
-                    surrogate_gain: surr - surr_old,
-                    backtracks: k,
-                    accepted: true,
-                    entropy: 0.0,
-                });
-            }
-            ratio *= cfg.backtrack_ratio;
-        }
-        params.copy_from_slice(&old);
-        None
+        line_search(params, full_step, cfg, &|cand| self.evaluate(cand))
     }
+}
+
+/// The sums behind [`LineSearch::evaluate`]: `[sum_i ratio_i A_i (+ beta H_i), sum_i
+/// KL_i]` over `batch` in chunk order, at candidate parameters `cand` (`None`: the old
+/// ones, the chunks' own forward pass).
+pub(crate) fn surrogate_kl_sums(
+    shape: &PolicyShape,
+    batch: &PolicyBatch,
+    chunks: &[PolicyChunk],
+    cand: Option<&[f32]>,
+    beta: f64,
+) -> Vec<f64> {
+    let a_n = shape.n_actions;
+    par::chunked_sum(batch.len(), 2, |range| {
+        let chunk = &chunks[range.start / par::CHUNK];
+        debug_assert_eq!(chunk.len(), range.len());
+        let new = cand.map(|p| forward_batch(shape, p, chunk.obs()));
+        let new_probs = new.as_ref().map_or(&chunk.forward().probs, |f| &f.probs);
+        let mut acc = vec![0.0; 2];
+        for ((i, p_new), p_old) in range
+            .zip(new_probs.chunks_exact(a_n))
+            .zip(chunk.forward().probs.chunks_exact(a_n))
+        {
+            let a = batch.actions[i] as usize;
+            acc[0] += (p_new[a] as f64 / p_old[a] as f64) * batch.advantages[i];
+            if beta != 0.0 {
+                acc[0] += beta * entropy(p_new);
+            }
+            let mut kl = 0.0;
+            for (&po, &pn) in p_old.iter().zip(p_new) {
+                if po > 0.0 {
+                    kl += po as f64 * (libm::log(po as f64) - libm::log((pn as f64).max(1e-300)));
+                }
+            }
+            acc[1] += kl;
+        }
+        acc
+    })
+}
+
+/// Takes the first step `ratio * full_step` (ratio shrinking by `backtrack_ratio`) that
+/// improves the mean surrogate within the KL bound, `evaluate(cand)` giving both (`None`:
+/// at the old parameters); `None` (and the old `params`) if no step does. The stats'
+/// entropy is left to the caller.
+pub(crate) fn line_search(
+    params: &mut [f32],
+    full_step: &[f64],
+    cfg: &TrpoConfig,
+    evaluate: &dyn Fn(Option<&[f32]>) -> (f64, f64),
+) -> Option<TrpoStats> {
+    let old: Vec<f32> = params.to_vec();
+    let (surr_old, _) = evaluate(None);
+    let mut ratio = 1.0;
+    for k in 0..cfg.max_backtracks {
+        for ((p, &o), &s) in params.iter_mut().zip(&old).zip(full_step) {
+            *p = (o as f64 + ratio * s) as f32;
+        }
+        let (surr, kl) = evaluate(Some(params));
+        if surr.is_finite() && kl.is_finite() && surr > surr_old && kl <= cfg.max_kl {
+            return Some(TrpoStats {
+                kl,
+                surrogate_gain: surr - surr_old,
+                backtracks: k,
+                accepted: true,
+                entropy: 0.0,
+            });
+        }
+        ratio *= cfg.backtrack_ratio;
+    }
+    params.copy_from_slice(&old);
+    None
 }
 
 /// Solves `A x = b` by `iters` conjugate-gradient iterations from `x = 0` (rllab's CG,
