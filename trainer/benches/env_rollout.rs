@@ -152,6 +152,7 @@ mod before {
             actions: Vec::with_capacity(cap),
             rewards: Vec::with_capacity(cap),
             probs: Vec::new(),
+            heads: Vec::new(),
             continuous: Vec::new(),
             terminated: false,
         };

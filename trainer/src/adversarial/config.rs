@@ -11,6 +11,7 @@ use anyhow::{Context, Result, bail};
 use gairl_core::discriminator::DiscShape;
 use gairl_core::env::EnvId;
 use gairl_core::math::Activation;
+use gairl_core::policy_options::Layout;
 use gairl_core::reward::{Combine, RewardForm, RewardShape};
 use serde::{Deserialize, Serialize};
 
@@ -103,6 +104,31 @@ pub struct TrainConfig {
     /// written policy is still a plain MLP (the normalisation folded into its first layer).
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub obs_norm: bool,
+    /// Policy options (OptionGan only): one policy head per reward option, the reward's
+    /// gate picking the head, `separate` networks or a `shared` trunk (none: one policy;
+    /// `docs/policy-options.md`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub policy_options: Option<PolicyOptions>,
+}
+
+/// How the heads of an options policy share parameters (the core's [`Layout`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum PolicyOptions {
+    /// Ω whole policy networks.
+    Separate,
+    /// One trunk (both hidden layers), Ω output layers.
+    Shared,
+}
+
+impl PolicyOptions {
+    /// The core's layout.
+    pub fn layout(self) -> Layout {
+        match self {
+            PolicyOptions::Separate => Layout::Separate,
+            PolicyOptions::Shared => Layout::Shared,
+        }
+    }
 }
 
 impl Default for TrainConfig {
@@ -131,6 +157,7 @@ impl Default for TrainConfig {
             eval_episodes: 20,
             target: None,
             obs_norm: false,
+            policy_options: None,
         }
     }
 }
@@ -168,6 +195,32 @@ impl TrainConfig {
             EnvId::CartPoleV0 | EnvId::CartPoleV1 | EnvId::MountainCarV0 | EnvId::AcrobotV1 => {}
         }
         c
+    }
+
+    /// The heads and layout of the options policy, if `policy_options` is set.
+    pub fn options_policy(&self) -> Option<(usize, Layout)> {
+        self.policy_options.map(|l| (self.options, l.layout()))
+    }
+
+    /// Policy options need OptionGan's top-1 gate, discrete actions and raw observations.
+    fn check_policy_options(&self, env: EnvSource) -> Result<()> {
+        let Some(layout) = self.policy_options else {
+            return Ok(());
+        };
+        let name = format!("{layout:?}").to_lowercase();
+        if self.algo != Algo::Optiongan {
+            bail!(
+                "policy_options = \"{name}\" needs algo = \"optiongan\" (its heads are picked by OptionGan's top-1 gate), got {}",
+                self.algo.name()
+            );
+        }
+        if env.is_continuous() {
+            bail!("policy_options are categorical heads; {env} has continuous actions");
+        }
+        if self.obs_norm {
+            bail!("policy_options and obs_norm cannot be combined yet");
+        }
+        Ok(())
     }
 
     /// Parses the environment and checks every setting.
@@ -217,6 +270,7 @@ impl TrainConfig {
             bail!("disc_adam.lr must be positive, got {}", self.disc_adam.lr);
         }
         self.schedule.validate().map_err(anyhow::Error::msg)?;
+        self.check_policy_options(env)?;
         self.policy.validate().map_err(anyhow::Error::msg)?;
         crate::run::target::validate(self.target).map_err(anyhow::Error::msg)?;
         self.reward_shape(env)

@@ -25,7 +25,7 @@ mod reward;
 pub mod schedule;
 mod train;
 
-pub use config::{Algo, TrainConfig};
+pub use config::{Algo, PolicyOptions, TrainConfig};
 pub use logs::TrainLogRow;
 pub(crate) use logs::write_logs;
 pub use reward::{DiscData, EpochStats, RewardLearner};

@@ -6,7 +6,7 @@ use super::{RewardLearner, TrainConfig, TrainLogRow, path_windows, score_paths, 
 use crate::adversarial::schedule::RewardDist;
 use crate::data::demos::Demos;
 use crate::data::eval::{self, EvalResult};
-use crate::data::rollout::{self, BatchSize, Path};
+use crate::data::rollout::{self, Actor, BatchSize, Path};
 use crate::env_source::EnvSource;
 use crate::formats::fsio;
 use crate::formats::model;
@@ -54,6 +54,10 @@ impl TrainState {
         };
         self.policy.check(env, &policy)?;
         self.policy.check_obs_norm(config.obs_norm)?;
+        let heads = self.policy.options.map(|o| (o.heads, o.layout));
+        if heads != config.options_policy() {
+            return Err("the policy's options differ from the configuration".into());
+        }
         let r = &self.reward;
         if r.shape != config.reward_shape(env) {
             return Err("reward model shape differs from the configuration".into());
@@ -211,6 +215,46 @@ impl<'a> Adversarial<'a> {
         let (config, out, env) = (self.config, self.out, self.env);
         // Iterations run: the configured count, unless the target stopped the run early.
         let iterations = state.log.len() as u64;
+        let (eval, eval_mean_action, eval_s) = match options_actor(state, false) {
+            // The model file has no options policy yet (docs/policy-options.md): such a
+            // run is evaluated here, with the episodes' streams a plain run would use, and
+            // its policy stays in the checkpoint.
+            Some(actor) => {
+                let t0 = std::time::Instant::now();
+                let episodes = (config.eval_episodes, config.seed, false);
+                let n = env.n_actions();
+                let eval = eval::evaluate_actor(env, actor, n, episodes)?;
+                (eval, None, t0.elapsed().as_secs_f64())
+            }
+            None => self.save_and_evaluate(state, iterations)?,
+        };
+        let (time, target) = target::summary_parts(
+            &state.log,
+            |r| (&r.time, r.return_mean),
+            (logs_s, eval_s),
+            config.target,
+        );
+        let summary = TrainSummary {
+            eval,
+            eval_mean_action,
+            train_time_s,
+            demo_indices: self.demo_indices.clone(),
+            iterations,
+            time,
+            target,
+        };
+        fsio::write_json(&out.join("summary.json"), &summary)?;
+        Ok(summary)
+    }
+
+    /// Writes `model.gairl` (policy and reward) and evaluates the file's policy: the
+    /// evaluation, its mean-action one for a Gaussian policy, and its seconds.
+    fn save_and_evaluate(
+        &self,
+        state: &TrainState,
+        iterations: u64,
+    ) -> Result<(EvalResult, Option<EvalResult>, f64)> {
+        let (config, out, env) = (self.config, self.out, self.env);
         // A plain MLP: any observation normalisation folded into its first layer. The file's
         // policy on raw observations is evaluated, as the runtime runs it. A Gaussian policy
         // is written with its head (format version 4) next to the reward.
@@ -227,24 +271,20 @@ impl<'a> Adversarial<'a> {
         let episodes = (config.eval_episodes, config.seed);
         let (eval, eval_mean_action) =
             written::evaluate(env, &state.policy, &weights, episodes, &file)?;
-        let (time, target) = target::summary_parts(
-            &state.log,
-            |r| (&r.time, r.return_mean),
-            (logs_s, t0.elapsed().as_secs_f64()),
-            config.target,
-        );
-        let summary = TrainSummary {
-            eval,
-            eval_mean_action,
-            train_time_s,
-            demo_indices: self.demo_indices.clone(),
-            iterations,
-            time,
-            target,
-        };
-        fsio::write_json(&out.join("summary.json"), &summary)?;
-        Ok(summary)
+        Ok((eval, eval_mean_action, t0.elapsed().as_secs_f64()))
     }
+}
+
+/// The actor of an options policy, its heads picked by the run's reward gate as it is
+/// now (`None` for a plain policy).
+fn options_actor(state: &TrainState, greedy: bool) -> Option<Actor<'_>> {
+    let shape = state.policy.options.as_ref()?;
+    Some(Actor::Options {
+        shape,
+        params: &state.policy.params,
+        reward: (&state.reward.shape, &state.reward.params),
+        greedy,
+    })
 }
 
 /// Refuses demonstrations whose actions are of another kind or size than `env`'s: the
@@ -308,9 +348,11 @@ impl driver::Method for Adversarial<'_> {
             ..config.policy
         };
         let shape = config.reward_shape(env);
+        let mut rng = self.streams.get(Purpose::Init, 0, 0);
         TrainState {
-            policy: PolicyLearner::new(env, policy, &mut self.streams.get(Purpose::Init, 0, 0))
-                .with_obs_norm(config.obs_norm),
+            policy: PolicyLearner::new(env, policy, &mut rng)
+                .with_obs_norm(config.obs_norm)
+                .with_options(config.options_policy(), &mut rng),
             reward: RewardLearner::new(shape, config.disc_adam, &self.streams),
             demo_indices: self.demo_indices.clone(),
             demos_fingerprint: Some(self.fingerprint.clone()),
@@ -344,7 +386,8 @@ impl driver::Method for Adversarial<'_> {
         let mut laps = Laps::start();
         // Frozen for the batch: the statistics change in the policy update.
         let input = state.policy.input_map();
-        let actor = state.policy.actor(input.as_ref(), false);
+        let actor = options_actor(state, false)
+            .unwrap_or_else(|| state.policy.actor(input.as_ref(), false));
         let batch = BatchSize::MinSteps(config.batch_steps);
         let paths = rollout::collect_in(env, actor, &self.streams, Purpose::Rollout, it, batch)
             .map_err(|e| anyhow::anyhow!("iteration {it}: {e}"))?;

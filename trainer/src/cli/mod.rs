@@ -271,6 +271,7 @@ mod tests {
     const NO_DEFAULT: &[(&str, &str)] = &[
         ("expert", "config"),
         ("train", "config"),
+        ("train", "policy_options"),
         ("bc", "config"),
         ("bc", "env"),
         ("bc", "n_demos"),

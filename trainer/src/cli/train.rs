@@ -45,6 +45,10 @@ pub struct TrainArgs {
     /// Reward form.
     #[arg(long, value_enum)]
     pub reward_form: Option<RewardFormArg>,
+    /// Policy options (OptionGan): one policy head per reward option, picked by the gate;
+    /// separate networks or a shared trunk (absent: one policy).
+    #[arg(long, value_enum)]
+    pub policy_options: Option<crate::adversarial::PolicyOptions>,
 }
 
 flag_fields!(TrainArgs => TrainConfig {
@@ -56,6 +60,7 @@ flag_fields!(TrainArgs => TrainConfig {
     mi_weight => loss.mi_weight,
     schedule => schedule with ScheduleArg::schedule,
     reward_form => reward_form with |f| Some(RewardForm::from(f)),
+    policy_options => policy_options with Some,
 } + run: RunFlags);
 
 /// `--schedule`: a schedule by name, with its default settings.

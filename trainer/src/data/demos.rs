@@ -269,6 +269,7 @@ impl Demos {
                 continuous: e.continuous.concat(),
                 rewards: vec![0.0; e.len()],
                 probs: vec![],
+                heads: Vec::new(),
                 terminated: e.terminated,
             })
             .collect()

@@ -115,7 +115,7 @@ pub fn evaluate_gaussian(
 }
 
 /// The episodes of [`evaluate`] with any actor (`n_actions` sizes the probability check).
-fn evaluate_actor(
+pub(crate) fn evaluate_actor(
     env: impl Into<EnvSource>,
     actor: Actor<'_>,
     n_actions: usize,

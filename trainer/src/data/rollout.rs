@@ -19,6 +19,9 @@ use crate::rng::{Purpose, Rng32, Streams};
 use gairl_core::env::{Action, Env, EnvId, Environment, Space};
 use gairl_core::gaussian::{GaussianShape, clip_action};
 use gairl_core::policy::{self, PolicyShape};
+use gairl_core::policy_options::OptionsShape;
+use gairl_core::reward::RewardShape;
+use gairl_core::window::path_window;
 
 /// One episode. `obs` holds `T + 1` observations `s_0 .. s_T` (the last one after the final
 /// step); step `t` took action `a_t` in `s_t` and got the true reward `r_t`.
@@ -36,6 +39,9 @@ pub struct Path {
     /// The policy's action probabilities at each `s_t`, row-major `[T][n_actions]` (empty for
     /// a uniform actor).
     pub probs: Vec<f32>,
+    /// The policy head each step's action came from, `T` of them (an options policy's
+    /// `k*`, [`Actor::Options`]; empty for every other actor).
+    pub heads: Vec<u32>,
     /// The episode ended in a terminal state (rather than by the time limit).
     pub terminated: bool,
 }
@@ -126,6 +132,18 @@ pub enum Actor<'a> {
         /// Most likely action instead of a sample.
         greedy: bool,
     },
+    /// An options policy: the reward's gate picks the head from the window ending at
+    /// the current state ([`OptionsShape::forward`]), which the path records in `heads`.
+    Options {
+        /// The heads' shape and layout.
+        shape: &'a OptionsShape,
+        /// The options policy's parameters.
+        params: &'a [f32],
+        /// The OptionGan reward whose gate selects, and its parameters.
+        reward: (&'a RewardShape, &'a [f32]),
+        /// Most likely action instead of a sample.
+        greedy: bool,
+    },
     /// Uniformly random actions (noise paths for the discriminator).
     Uniform,
 }
@@ -138,6 +156,7 @@ impl Actor<'_> {
                 shape.scratch_len()
             }
             Actor::Gaussian { shape, .. } => shape.scratch_len(),
+            Actor::Options { shape, reward, .. } => shape.scratch_len(reward.0),
             Actor::Uniform => 0,
         }
     }
@@ -156,7 +175,7 @@ impl Actor<'_> {
                 input,
                 greedy,
             } => Some((shape, params, Some(input), greedy)),
-            Actor::Gaussian { .. } | Actor::Uniform => None,
+            Actor::Gaussian { .. } | Actor::Options { .. } | Actor::Uniform => None,
         }
     }
 }
@@ -184,6 +203,42 @@ fn categorical_action(
     };
     let probs = shape.forward(params, x, scratch)?;
     path_probs.extend_from_slice(probs);
+    let u = rng.uniform_f32();
+    Ok(if greedy {
+        policy::greedy(probs)
+    } else {
+        policy::sample(probs, u)
+    })
+}
+
+/// An options actor's action at step `t` of a path whose states so far are `states`
+/// (`s_0 .. s_t`): the head from the gate on the window ending at `s_t` (into `window`),
+/// its probabilities appended to `path.probs` and the head to `path.heads`; one uniform
+/// draw per step, as a categorical actor takes.
+fn options_action(
+    actor: Actor<'_>,
+    states: &[f32],
+    (scratch, window): (&mut [f32], &mut Vec<f32>),
+    rng: &mut Rng32,
+    path: &mut Path,
+) -> Result<usize, gairl_core::Error> {
+    let Actor::Options {
+        shape,
+        params,
+        reward,
+        greedy,
+    } = actor
+    else {
+        return Err(gairl_core::Error::BadShape("not an options actor"));
+    };
+    let d = shape.head.obs_dim;
+    let t = path.rewards.len();
+    window.resize(reward.0.disc.input_len(), 0.0);
+    path_window(states, d, reward.0.disc.window, t, window)?;
+    let obs = states.get(t * d..(t + 1) * d).unwrap_or(&[]);
+    let (k, probs) = shape.forward(params, reward, (window, obs), scratch)?;
+    path.probs.extend_from_slice(probs);
+    path.heads.push(k as u32);
     let u = rng.uniform_f32();
     Ok(if greedy {
         policy::greedy(probs)
@@ -240,6 +295,7 @@ pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng
         continuous: Vec::new(),
         rewards: Vec::with_capacity(cap),
         probs: Vec::new(),
+        heads: Vec::new(),
         terminated: false,
     };
     let mut scratch = vec![0.0; actor.scratch_len()];
@@ -257,6 +313,12 @@ pub fn run_episode_on(env: &mut dyn Environment, actor: Actor<'_>, rng: &mut Rng
             },
             (None, Actor::Uniform) if n_actions == 0 => break,
             (None, Actor::Uniform) => rng.below(n_actions as u64) as usize,
+            (None, Actor::Options { .. }) => {
+                match options_action(actor, &obs, (&mut scratch[..], &mut normed), rng, &mut path) {
+                    Ok(a) => a,
+                    Err(_) => break,
+                }
+            }
             (None, _) => break,
         };
         let Ok(step) = env.step(Action::Discrete(action), current) else {
@@ -442,6 +504,7 @@ pub fn run_episode_checked(
         continuous: Vec::new(),
         rewards: Vec::new(),
         probs: Vec::new(),
+        heads: Vec::new(),
         terminated: false,
     };
     check_observation(&current, 0)?;
@@ -719,6 +782,7 @@ mod tests {
             continuous: vec![],
             rewards: vec![1.0, 1.0],
             probs,
+            heads: vec![],
             terminated: true,
         };
         let good = path(vec![0.5, 0.5, 0.25, 0.75]);

@@ -167,6 +167,7 @@ mod tests {
                 continuous: vec![],
                 rewards: vec![0.0; len],
                 probs: vec![],
+                heads: Vec::new(),
                 terminated: true,
             });
             rets.push(ret);

@@ -203,6 +203,7 @@ mod tests {
             continuous: Vec::new(),
             rewards: vec![-1.0; t],
             probs: Vec::new(),
+            heads: Vec::new(),
             terminated: false,
         }
     }

@@ -9,6 +9,7 @@ use crate::rl::baseline::{LinearBaseline, discounted_returns, gae, normalise};
 use crate::rl::obs_norm::{InputMap, ObsNorm};
 use crate::rl::trpo::{self, PolicyBatch, TrpoConfig, TrpoStats};
 use crate::rl::trpo_gaussian::{self, GaussianBatch};
+use crate::rl::trpo_options;
 use crate::rl::value::{MlpBaseline, ValueConfig};
 use crate::rng::{Rng32, Streams};
 use crate::timing::{IterTimes, Laps};
@@ -16,6 +17,7 @@ use gairl_core::env::EnvId;
 use gairl_core::gaussian::GaussianShape;
 use gairl_core::math::Activation;
 use gairl_core::policy::PolicyShape;
+use gairl_core::policy_options::{Layout, OptionsShape};
 use serde::{Deserialize, Serialize};
 
 /// Policy network and policy-optimisation settings.
@@ -190,6 +192,10 @@ pub struct PolicyLearner {
     /// ([`PolicyLearner::with_obs_norm`]); a checkpoint keeps them with the policy.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub obs_norm: Option<ObsNorm>,
+    /// Policy options ([`PolicyLearner::with_options`]): `params` are then the options
+    /// policy's, `shape` every head's network, and the rollouts record the acting heads.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub options: Option<OptionsShape>,
 }
 
 impl PolicyLearner {
@@ -216,7 +222,33 @@ impl PolicyLearner {
             value_net,
             gaussian,
             obs_norm: None,
+            options: None,
         }
+    }
+
+    /// This learner as an options policy of `heads` heads in `layout` (none: unchanged).
+    /// Head 0 keeps the parameters [`PolicyLearner::new`] drew; heads 1.. are drawn after
+    /// them from `rng`, each a whole network of which [`Layout::Shared`] keeps layer 3
+    /// (the trunk is head 0's). Only for categorical policies without observation
+    /// normalisation (the configs refuse the rest).
+    pub fn with_options(mut self, options: Option<(usize, Layout)>, rng: &mut Rng32) -> Self {
+        let Some((heads, layout)) = options else {
+            return self;
+        };
+        let shape = OptionsShape {
+            head: self.shape,
+            heads,
+            layout,
+        };
+        // Head 0's network is `[trunk | own part]`; every later head appends its own part
+        // (the whole network, or its layer 3): the options policy's layout.
+        let trunk = shape.trunk_len();
+        for _ in 1..heads {
+            let p = init::init_policy(&self.shape, rng);
+            self.params.extend_from_slice(&p[trunk..]);
+        }
+        self.options = Some(shape);
+        self
     }
 
     /// This learner with its policy seeing normalised observations (if `on`): rollouts
@@ -289,8 +321,11 @@ impl PolicyLearner {
 
     /// The parameter count of the policy (the Gaussian's with its `log_std`).
     pub fn param_count(&self) -> usize {
-        self.gaussian
-            .map_or(self.shape.param_count(), |g| g.param_count())
+        match (&self.options, &self.gaussian) {
+            (Some(o), _) => o.param_count(),
+            (None, Some(g)) => g.param_count(),
+            (None, None) => self.shape.param_count(),
+        }
     }
 
     /// Checks restored state against the settings `config` that a fresh learner for `env`
@@ -371,9 +406,13 @@ impl PolicyLearner {
             normalise(&mut batch.advantages);
         }
         let advantages_s = laps.lap();
-        let (stats, mut times) = match &self.gaussian {
-            None => trpo::update_timed(&self.shape, &mut self.params, &batch, &c.trpo),
-            Some(g) => {
+        let (stats, mut times) = match (&self.gaussian, &self.options) {
+            (None, Some(o)) => {
+                let heads: Vec<u32> = paths.iter().flat_map(|p| p.heads.clone()).collect();
+                trpo_options::update_timed(o, &mut self.params, &batch, &heads, &c.trpo)
+            }
+            (None, None) => trpo::update_timed(&self.shape, &mut self.params, &batch, &c.trpo),
+            (Some(g), _) => {
                 let batch = GaussianBatch {
                     obs: batch.obs,
                     actions: continuous,

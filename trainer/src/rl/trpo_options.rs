@@ -8,11 +8,10 @@
 //! the results are scattered back. A step's gradient lands only in its own head's block and,
 //! for [`Layout::Shared`](gairl_core::policy_options::Layout::Shared), the trunk, which adds
 //! the heads' parts in ascending head order. Every sum has that fixed order (heads, then
-//! [`par::CHUNK`] chunks), so the result is the same for any thread count. Conjugate
+//! [`crate::par::CHUNK`] chunks), so the result is the same for any thread count. Conjugate
 //! gradient, the step size and the line search are TRPO's.
 
 use crate::grad::policy::{BatchGrad, PolicyChunk, dot};
-use crate::par;
 use crate::rl::trpo::{
     PolicyBatch, TrpoConfig, TrpoStats, conjugate_gradient, fvp_sum, line_search, prepare_chunks,
     surrogate_kl_sums, surrogate_sums,
@@ -228,6 +227,7 @@ pub fn update(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::par;
     use gairl_core::math::Activation;
     use gairl_core::policy::PolicyShape;
     use gairl_core::policy_options::Layout;

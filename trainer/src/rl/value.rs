@@ -386,6 +386,7 @@ mod tests {
             continuous: Vec::new(),
             rewards: vec![0.0; len],
             probs: Vec::new(),
+            heads: Vec::new(),
             terminated: false,
         }
     }
