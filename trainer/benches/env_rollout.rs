@@ -160,7 +160,10 @@ mod before {
             Actor::Policy { shape, .. } => vec![0.0; shape.scratch_len()],
             // The pre-trait code had no Gaussian head and no input normalisation; the bench
             // times plain discrete policies only.
-            Actor::Uniform | Actor::Gaussian { .. } | Actor::NormalisedPolicy { .. } => Vec::new(),
+            Actor::Uniform
+            | Actor::Gaussian { .. }
+            | Actor::NormalisedPolicy { .. }
+            | Actor::Options { .. } => Vec::new(),
         };
         loop {
             let action = match actor {
@@ -182,7 +185,9 @@ mod before {
                     }
                 }
                 Actor::Uniform => rng.below(n_actions as u64) as usize,
-                Actor::Gaussian { .. } | Actor::NormalisedPolicy { .. } => break,
+                Actor::Gaussian { .. } | Actor::NormalisedPolicy { .. } | Actor::Options { .. } => {
+                    break;
+                }
             };
             let Ok(step) = env.step(action, current) else {
                 break;

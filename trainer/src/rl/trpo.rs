@@ -434,6 +434,9 @@ pub(crate) fn surrogate_kl_sums(
     })
 }
 
+/// The mean surrogate and mean KL at candidate parameters (`None`: the old ones).
+pub(crate) type Evaluate<'a> = dyn Fn(Option<&[f32]>) -> (f64, f64) + 'a;
+
 /// Takes the first step `ratio * full_step` (ratio shrinking by `backtrack_ratio`) that
 /// improves the mean surrogate within the KL bound, `evaluate(cand)` giving both (`None`:
 /// at the old parameters); `None` (and the old `params`) if no step does. The stats'
@@ -442,7 +445,7 @@ pub(crate) fn line_search(
     params: &mut [f32],
     full_step: &[f64],
     cfg: &TrpoConfig,
-    evaluate: &dyn Fn(Option<&[f32]>) -> (f64, f64),
+    evaluate: &Evaluate<'_>,
 ) -> Option<TrpoStats> {
     let old: Vec<f32> = params.to_vec();
     let (surr_old, _) = evaluate(None);

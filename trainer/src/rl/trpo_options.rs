@@ -280,9 +280,9 @@ mod tests {
         (b, heads): (&PolicyBatch, &[u32]),
     ) -> (f64, f64) {
         let (mut surr, mut kl) = (0.0, 0.0);
-        for i in 0..b.len() {
+        for (i, &k) in heads.iter().enumerate() {
             let o = &b.obs[i * 3..(i + 1) * 3];
-            let k = heads[i] as usize;
+            let k = k as usize;
             let (po, pn) = (probs(s, old, o, k), probs(s, theta, o, k));
             let a = b.actions[i] as usize;
             surr += pn[a] as f64 / po[a] as f64 * b.advantages[i];
