@@ -171,8 +171,13 @@ pub fn train(a: TrainArgs) -> Result<()> {
     if let Some(t) = &s.target {
         println!("{}", super::target_line(t));
     }
+    // An options policy has no model file yet (docs/policy-options.md).
+    let model = match c.policy_options {
+        None => "model.gairl (policy + reward), ",
+        Some(_) => "checkpoint.json (options policy + reward; no model.gairl yet), ",
+    };
     println!(
-        "{} trained {} iterations in {:.1} s from {} demonstrations; wrote {}/model.gairl (policy + reward), log.csv, log.jsonl, curve.svg, summary.json",
+        "{} trained {} iterations in {:.1} s from {} demonstrations; wrote {}/{model}log.csv, log.jsonl, curve.svg, summary.json",
         c.algo.name(),
         c.iterations,
         s.train_time_s,
