@@ -45,6 +45,10 @@ pub struct TrainArgs {
     /// Reward form.
     #[arg(long, value_enum)]
     pub reward_form: Option<RewardFormArg>,
+    /// Policy options (OptionGan): one policy head per reward option, picked by the gate;
+    /// separate networks or a shared trunk (absent: one policy).
+    #[arg(long, value_enum)]
+    pub policy_options: Option<crate::adversarial::PolicyOptions>,
 }
 
 flag_fields!(TrainArgs => TrainConfig {
@@ -56,6 +60,7 @@ flag_fields!(TrainArgs => TrainConfig {
     mi_weight => loss.mi_weight,
     schedule => schedule with ScheduleArg::schedule,
     reward_form => reward_form with |f| Some(RewardForm::from(f)),
+    policy_options => policy_options with Some,
 } + run: RunFlags);
 
 /// `--schedule`: a schedule by name, with its default settings.
@@ -175,8 +180,13 @@ pub fn train(a: TrainArgs) -> Result<()> {
     if let Some(t) = &s.target {
         println!("{}", super::target_line(t));
     }
+    // An options policy has no model file yet (docs/policy-options.md).
+    let model = match c.policy_options {
+        None => "model.gairl (policy + reward), ",
+        Some(_) => "checkpoint.json (options policy + reward; no model.gairl yet), ",
+    };
     println!(
-        "{} trained {} iterations in {:.1} s from {} demonstrations; wrote {}/model.gairl (policy + reward), log.csv, log.jsonl, curve.svg, summary.json",
+        "{} trained {} iterations in {:.1} s from {} demonstrations; wrote {}/{model}log.csv, log.jsonl, curve.svg, summary.json",
         c.algo.name(),
         c.iterations,
         s.train_time_s,
