@@ -122,6 +122,20 @@ pub struct TrpoStats {
     pub entropy: f64,
 }
 
+impl TrpoStats {
+    /// An update that left the parameters as they were: no step accepted after
+    /// `max_backtracks`, with the batch policy's mean `entropy`.
+    pub fn rejected(cfg: &TrpoConfig, entropy: f64) -> TrpoStats {
+        TrpoStats {
+            kl: 0.0,
+            surrogate_gain: 0.0,
+            backtracks: cfg.max_backtracks,
+            accepted: false,
+            entropy,
+        }
+    }
+}
+
 /// Entropy `H(p) = -Σ p log p` of one distribution, in nats (zero probabilities add 0).
 pub fn entropy(p: &[f32]) -> f64 {
     let mut h = 0.0;
@@ -194,13 +208,7 @@ pub fn update_timed(
 ) -> (TrpoStats, IterTimes) {
     let mut times = IterTimes::default();
     let mut laps = Laps::start();
-    let mut rejected = TrpoStats {
-        kl: 0.0,
-        surrogate_gain: 0.0,
-        backtracks: cfg.max_backtracks,
-        accepted: false,
-        entropy: 0.0,
-    };
+    let mut rejected = TrpoStats::rejected(cfg, 0.0);
     let n = batch.len();
     if n == 0
         || batch.obs.len() != n * shape.obs_dim

@@ -16,7 +16,7 @@
 use crate::grad::gaussian::{GaussianGrad, diag_gaussian_kl};
 use crate::grad::policy::{PolicyChunk, dot, forward_batch};
 use crate::par;
-use crate::rl::trpo::{TrpoConfig, TrpoStats, conjugate_gradient};
+use crate::rl::trpo::{TrpoConfig, TrpoStats, conjugate_gradient, line_search};
 use crate::timing::{IterTimes, Laps};
 use core::cell::Cell;
 use gairl_core::gaussian::{GaussianShape, HALF_LN_2PI, log_density};
@@ -92,13 +92,7 @@ pub fn update_timed(
     let (d, a_n, np) = (shape.obs_dim, shape.action_dim, shape.param_count());
     let n = batch.len();
     let off = shape.log_std_offset();
-    let rejected = TrpoStats {
-        kl: 0.0,
-        surrogate_gain: 0.0,
-        backtracks: cfg.max_backtracks,
-        accepted: false,
-        entropy: gaussian_entropy(params.get(off..).unwrap_or(&[])),
-    };
+    let rejected = TrpoStats::rejected(cfg, gaussian_entropy(params.get(off..).unwrap_or(&[])));
     if n == 0 || batch.obs.len() != n * d || batch.actions.len() != n * a_n || params.len() != np {
         return (rejected, times);
     }
@@ -224,8 +218,7 @@ impl Search<'_> {
         (sums[0] * inv_n + bonus, sums[1] * inv_n)
     }
 
-    /// The first step `ratio * full_step` that improves the surrogate within the KL bound;
-    /// `None` (and the old `params`) if none.
+    /// TRPO's [`line_search`] with [`Search::evaluate`] against the old log-probabilities.
     fn run(&self, params: &mut [f32], full_step: &[f64], cfg: &TrpoConfig) -> Option<TrpoStats> {
         let old: Vec<f32> = params.to_vec();
         let old_logp: Vec<Vec<f64>> = self
@@ -233,25 +226,7 @@ impl Search<'_> {
             .iter()
             .map(|(chunk, actions)| self.gg.log_probs(chunk, actions))
             .collect();
-        let (surr_old, _) = self.evaluate(&old, &old_logp);
-        let mut ratio = 1.0;
-        for k in 0..cfg.max_backtracks {
-            for ((p, &o), &s) in params.iter_mut().zip(&old).zip(full_step) {
-                *p = (o as f64 + ratio * s) as f32;
-            }
-            let (surr, kl) = self.evaluate(params, &old_logp);
-            if surr.is_finite() && kl.is_finite() && surr > surr_old && kl <= cfg.max_kl {
-                return Some(TrpoStats {
-                    kl,
-                    surrogate_gain: surr - surr_old,
-                    backtracks: k,
-                    accepted: true,
-                    entropy: 0.0,
-                });
-            }
-            ratio *= cfg.backtrack_ratio;
-        }
-        params.copy_from_slice(&old);
-        None
+        let evaluate = |cand: Option<&[f32]>| self.evaluate(cand.unwrap_or(&old), &old_logp);
+        line_search(params, full_step, cfg, &evaluate)
     }
 }

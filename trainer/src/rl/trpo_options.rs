@@ -169,13 +169,7 @@ pub fn update_timed(
 ) -> (TrpoStats, IterTimes) {
     let mut times = IterTimes::default();
     let mut laps = Laps::start();
-    let mut rejected = TrpoStats {
-        kl: 0.0,
-        surrogate_gain: 0.0,
-        backtracks: cfg.max_backtracks,
-        accepted: false,
-        entropy: 0.0,
-    };
+    let mut rejected = TrpoStats::rejected(cfg, 0.0);
     let n = batch.len();
     if n == 0
         || shape.validate().is_err()
