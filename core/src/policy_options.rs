@@ -64,30 +64,24 @@ pub struct OptionsShape {
     pub layout: Layout,
 }
 
-/// A view of an options policy's parameters as one head's plain [`PolicyShape`]
-/// parameters: offsets from `trunk` on move by `shift` (layer 3 of head `k` for
-/// [`Layout::Shared`]; `trunk = 0` moves the whole network for [`Layout::Separate`]).
+/// A view of an options policy's parameters as head `k`'s plain [`PolicyShape`]
+/// parameters ([`OptionsShape::param_index`]).
 #[derive(Debug, Clone, Copy)]
 pub struct HeadParams<'a, P: ?Sized> {
     p: &'a P,
-    trunk: usize,
-    shift: usize,
-    len: usize,
+    shape: OptionsShape,
+    k: usize,
 }
 
 impl<P: Params + ?Sized> HeadParams<'_, P> {
     fn at(&self, i: usize) -> usize {
-        if i >= self.trunk {
-            i.saturating_add(self.shift)
-        } else {
-            i
-        }
+        self.shape.param_index(self.k, i)
     }
 }
 
 impl<P: Params + ?Sized> Params for HeadParams<'_, P> {
     fn len(&self) -> usize {
-        self.len
+        self.shape.head.param_count()
     }
     fn get(&self, i: usize) -> f32 {
         self.p.get(self.at(i))
@@ -144,14 +138,20 @@ impl OptionsShape {
         self.trunk_len() + k * self.own_len()
     }
 
+    /// Where head `k`'s plain-policy parameter `i` is in the options policy's: the trunk's
+    /// in place, the rest moved to head `k`'s own block (for [`Layout::Separate`] the
+    /// trunk is empty, so the whole network moves).
+    pub const fn param_index(&self, k: usize, i: usize) -> usize {
+        if i >= self.trunk_len() {
+            i.saturating_add(k.saturating_mul(self.own_len()))
+        } else {
+            i
+        }
+    }
+
     /// Head `k`'s parameters as a plain policy's (`head.param_count()` values).
     pub fn head_params<'a, P: Params + ?Sized>(&self, p: &'a P, k: usize) -> HeadParams<'a, P> {
-        HeadParams {
-            p,
-            trunk: self.trunk_len(),
-            shift: k.saturating_mul(self.own_len()),
-            len: self.head.param_count(),
-        }
+        HeadParams { p, shape: *self, k }
     }
 
     /// Scratch values one [`OptionsShape::forward`] with `reward`'s gate needs.

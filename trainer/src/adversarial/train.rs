@@ -215,7 +215,7 @@ impl<'a> Adversarial<'a> {
         let (config, out, env) = (self.config, self.out, self.env);
         // Iterations run: the configured count, unless the target stopped the run early.
         let iterations = state.log.len() as u64;
-        let (eval, eval_mean_action, eval_s) = match options_actor(state, false) {
+        let (eval, eval_mean_action, eval_s) = match options_actor(state) {
             // The model file has no options policy yet (docs/policy-options.md): such a
             // run is evaluated here, with the episodes' streams a plain run would use, and
             // its policy stays in the checkpoint.
@@ -275,15 +275,15 @@ impl<'a> Adversarial<'a> {
     }
 }
 
-/// The actor of an options policy, its heads picked by the run's reward gate as it is
-/// now (`None` for a plain policy).
-fn options_actor(state: &TrainState, greedy: bool) -> Option<Actor<'_>> {
+/// The sampling actor of an options policy, its heads picked by the run's reward gate as
+/// it is now (`None` for a plain policy).
+fn options_actor(state: &TrainState) -> Option<Actor<'_>> {
     let shape = state.policy.options.as_ref()?;
     Some(Actor::Options {
         shape,
         params: &state.policy.params,
         reward: (&state.reward.shape, &state.reward.params),
-        greedy,
+        greedy: false,
     })
 }
 
@@ -386,8 +386,8 @@ impl driver::Method for Adversarial<'_> {
         let mut laps = Laps::start();
         // Frozen for the batch: the statistics change in the policy update.
         let input = state.policy.input_map();
-        let actor = options_actor(state, false)
-            .unwrap_or_else(|| state.policy.actor(input.as_ref(), false));
+        let actor =
+            options_actor(state).unwrap_or_else(|| state.policy.actor(input.as_ref(), false));
         let batch = BatchSize::MinSteps(config.batch_steps);
         let paths = rollout::collect_in(env, actor, &self.streams, Purpose::Rollout, it, batch)
             .map_err(|e| anyhow::anyhow!("iteration {it}: {e}"))?;

@@ -408,7 +408,7 @@ impl PolicyLearner {
         let advantages_s = laps.lap();
         let (stats, mut times) = match (&self.gaussian, &self.options) {
             (None, Some(o)) => {
-                let heads: Vec<u32> = paths.iter().flat_map(|p| p.heads.clone()).collect();
+                let heads: Vec<u32> = paths.iter().flat_map(|p| p.heads.iter().copied()).collect();
                 trpo_options::update_timed(o, &mut self.params, &batch, &heads, &c.trpo)
             }
             (None, None) => trpo::update_timed(&self.shape, &mut self.params, &batch, &c.trpo),

@@ -4,7 +4,7 @@
 //! The policy is piecewise, `pi(a|s_i) = pi_{k_i}(a|s_i)`, so the surrogate, its gradient,
 //! the mean KL and the Fisher-vector product are sums over the steps of each head: the batch
 //! is split by head (sample order kept), [`crate::rl::trpo`]'s batched sums run on each head
-//! as a plain policy (its parameters gathered by [`OptionsShape::head_params`]'s map), and
+//! as a plain policy (its parameters gathered by [`OptionsShape::param_index`]), and
 //! the results are scattered back. A step's gradient lands only in its own head's block and,
 //! for [`Layout::Shared`](gairl_core::policy_options::Layout::Shared), the trunk, which adds
 //! the heads' parts in ascending head order. Every sum has that fixed order (heads, then
@@ -17,28 +17,21 @@ use crate::rl::trpo::{
     surrogate_kl_sums, surrogate_sums,
 };
 use crate::timing::{IterTimes, Laps};
+use core::cell::Cell;
 use gairl_core::policy_options::OptionsShape;
-
-/// Index in the options policy's parameters of head `k`'s plain-policy parameter `i`.
-pub fn head_index(shape: &OptionsShape, k: usize, i: usize) -> usize {
-    if i >= shape.trunk_len() {
-        i + k * shape.own_len()
-    } else {
-        i
-    }
-}
+use std::time::Instant;
 
 /// Head `k`'s parameters as a plain policy's, from the options policy's `theta`.
 pub fn gather<T: Copy>(shape: &OptionsShape, k: usize, theta: &[T]) -> Vec<T> {
     (0..shape.head.param_count())
-        .map(|i| theta[head_index(shape, k, i)])
+        .map(|i| theta[shape.param_index(k, i)])
         .collect()
 }
 
 /// Adds head `k`'s plain-policy vector `part` into the options policy's `out`.
 pub fn scatter_add(shape: &OptionsShape, k: usize, part: &[f64], out: &mut [f64]) {
     for (i, &v) in part.iter().enumerate() {
-        out[head_index(shape, k, i)] += v;
+        out[shape.param_index(k, i)] += v;
     }
 }
 
@@ -186,15 +179,17 @@ pub fn update_timed(
     let (g, entropy) = surrogate_gradient(shape, &groups, n, beta);
     rejected.entropy = entropy;
     times.policy_grad_s = laps.lap();
-    let count = core::cell::Cell::new(0u64);
+    let (count, fvp_s) = (Cell::new(0u64), Cell::new(0.0));
     let apply = |v: &[f64]| {
+        let t0 = Instant::now();
+        let f = fisher(shape, &groups, v, cfg.damping);
         count.set(count.get() + 1);
-        fisher(shape, &groups, v, cfg.damping)
+        fvp_s.set(fvp_s.get() + t0.elapsed().as_secs_f64());
+        f
     };
     let x = conjugate_gradient(&apply, &g, cfg.cg_iters);
     let xfx = dot(&x, &apply(&x));
-    (times.cg_s, times.fvps) = (laps.lap(), count.get());
-    times.fvp_s = times.cg_s;
+    (times.cg_s, times.fvps, times.fvp_s) = (laps.lap(), count.get(), fvp_s.get());
     if !(xfx.is_finite() && xfx > 0.0) || x.iter().any(|v| !v.is_finite()) {
         return (rejected, times);
     }
