@@ -30,6 +30,7 @@ const MAKERS: [fn() -> Box<dyn Environment>; variant::ALL.len()] = [
     make_at::<2>,
     make_at::<3>,
     make_at::<4>,
+    make_at::<5>,
 ];
 
 /// The variant `name` of `base` as an environment source, or an error that lists the
@@ -156,6 +157,8 @@ mod tests {
             "cartpole-v0 has no variant 'weak-engine' (it has: long-pole, heavy-cart)"
         );
         let e = source(EnvId::AcrobotV1, "x").unwrap_err().to_string();
+        assert!(e.ends_with("(it has: heavy-link2)"), "{e}");
+        let e = source(EnvId::PendulumV1, "x").unwrap_err().to_string();
         assert!(e.ends_with("(it has: none)"), "{e}");
         let weak = source(EnvId::MountainCarV0, "weak-engine").unwrap();
         assert!(!transferable(

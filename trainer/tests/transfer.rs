@@ -92,6 +92,39 @@ fn train_on_reward_trains_in_a_variant_and_records_it() {
 }
 
 #[test]
+fn an_acrobot_expert_trains_in_its_heavy_link_variant_and_transfers_back() {
+    let dir = tmp("acrobot");
+    let heavy = variants::source(EnvId::AcrobotV1, "heavy-link2").unwrap();
+    let expert = api::ExpertConfig {
+        env: EnvId::AcrobotV1.into(),
+        iterations: 2,
+        batch_steps: 600,
+        eval_episodes: 2,
+        ..api::ExpertConfig::default()
+    };
+    api::train_expert(&dir.join("heavy"), heavy, &expert).unwrap();
+    let policy = dir.join("heavy/policy.gairl");
+    let spec = model::load(&policy).unwrap();
+    assert_eq!(
+        spec.env,
+        ModelEnvSpec::User {
+            name: "acrobot-v1.heavy-link2".into(),
+            obs_dim: 6,
+            n_actions: 3
+        }
+    );
+    // Back on Acrobot-v1 itself only as the transfer test, and never on another task.
+    let acrobot = EnvSource::from(EnvId::AcrobotV1);
+    assert!(api::evaluate(&policy, acrobot, 1, 0, false).is_err());
+    let back = api::evaluate_transfer(&policy, acrobot, 2, 0, false).unwrap();
+    assert_eq!(back.returns.len(), 2);
+    assert!(api::evaluate(&policy, heavy, 1, 0, false).is_ok());
+    let cartpole = EnvSource::from(EnvId::CartPoleV0);
+    assert!(api::evaluate_transfer(&policy, cartpole, 1, 0, false).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn quick_transfer_experiment_writes_its_table_and_skips_when_done() {
     let out = tmp("exp");
     let opts = Options {

@@ -60,6 +60,21 @@ pub const REWARD_THRESHOLD: f64 = -100.0;
 /// Most periods [`wrap`] shifts; Gymnasium's loops would never end on an infinite angle.
 const MAX_WRAPS: u32 = 1 << 16;
 
+/// The physical constants of an Acrobot: [`Params::GYMNASIUM`] is `AcrobotEnv`'s, other
+/// values make a variant (see [`super::variant`]) with the same formulas.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// Mass of the second (lower) link.
+    pub link_mass_2: f64,
+}
+
+impl Params {
+    /// Gymnasium's constants, exactly the module's.
+    pub const GYMNASIUM: Params = Params {
+        link_mass_2: LINK_MASS_2,
+    };
+}
+
 /// The augmented state `[theta1, theta2, dtheta1, dtheta2, torque]` RK4 integrates.
 type Augmented = [f64; STATE_DIM + 1];
 
@@ -85,8 +100,13 @@ impl Acrobot {
 
     /// Advances one RK4 step with `torque` on the second joint. Returns `terminated`.
     pub fn step_torque(&mut self, torque: f64) -> bool {
+        self.step_torque_params(torque, &Params::GYMNASIUM)
+    }
+
+    /// [`Acrobot::step_torque`] with the given constants (Gymnasium's formulas).
+    pub fn step_torque_params(&mut self, torque: f64, p: &Params) -> bool {
         let [t1, t2, v1, v2] = self.state;
-        let ns = self.rk4([t1, t2, v1, v2, torque]);
+        let ns = self.rk4([t1, t2, v1, v2, torque], p);
         self.state = [
             wrap(ns[0], -PI, PI),
             wrap(ns[1], -PI, PI),
@@ -96,6 +116,27 @@ impl Acrobot {
         self.is_terminal()
     }
 
+    /// One step of `action` (a torque index) with the constants `p`: Gymnasium's reward,
+    /// 0 on the step that reaches the goal and -1 on every other.
+    pub fn step_action(&mut self, action: Action<'_>, p: &Params) -> Result<Step, EnvError> {
+        let Action::Discrete(index) = action else {
+            return Err(EnvError::ActionKind);
+        };
+        let torque = AVAIL_TORQUE
+            .get(index)
+            .copied()
+            .ok_or(EnvError::BadAction {
+                action: index,
+                n_actions: N_ACTIONS,
+            })?;
+        let terminated = self.step_torque_params(torque, p);
+        Ok(Step {
+            reward: if terminated { 0.0 } else { REWARD },
+            terminated,
+            truncated: false,
+        })
+    }
+
     /// Gymnasium's goal test: the tip is more than one link length above the pivot.
     pub fn is_terminal(&self) -> bool {
         let [t1, t2, _, _] = self.state;
@@ -103,12 +144,12 @@ impl Acrobot {
     }
 
     /// Gymnasium's `rk4` over `[0, dt]`: one step, elementwise in its order.
-    fn rk4(&self, y0: Augmented) -> Augmented {
+    fn rk4(&self, y0: Augmented, p: &Params) -> Augmented {
         let dt2 = DT / 2.0;
-        let k1 = self.dsdt(y0);
-        let k2 = self.dsdt(axpy(y0, dt2, k1));
-        let k3 = self.dsdt(axpy(y0, dt2, k2));
-        let k4 = self.dsdt(axpy(y0, DT, k3));
+        let k1 = self.dsdt(y0, p);
+        let k2 = self.dsdt(axpy(y0, dt2, k1), p);
+        let k3 = self.dsdt(axpy(y0, dt2, k2), p);
+        let k4 = self.dsdt(axpy(y0, DT, k3), p);
         let h = DT / 6.0;
         let mut y = y0;
         for (i, yi) in y.iter_mut().enumerate() {
@@ -119,8 +160,8 @@ impl Acrobot {
     }
 
     /// Gymnasium's `_dsdt`, book form, term by term in its order.
-    fn dsdt(&self, s: Augmented) -> Augmented {
-        let (m1, m2, l1) = (LINK_MASS_1, LINK_MASS_2, LINK_LENGTH_1);
+    fn dsdt(&self, s: Augmented, p: &Params) -> Augmented {
+        let (m1, m2, l1) = (LINK_MASS_1, p.link_mass_2, LINK_LENGTH_1);
         let (lc1, lc2, i1, i2, g) = (LINK_COM_POS_1, LINK_COM_POS_2, LINK_MOI, LINK_MOI, GRAVITY);
         let [theta1, theta2, dtheta1, dtheta2, a] = s;
         let (sin, cos, pow) = (self.trig.sin, self.trig.cos, self.trig.pow);
@@ -188,22 +229,7 @@ impl Task for Acrobot {
     }
 
     fn step(&mut self, action: Action<'_>) -> Result<Step, EnvError> {
-        let Action::Discrete(index) = action else {
-            return Err(EnvError::ActionKind);
-        };
-        let torque = AVAIL_TORQUE
-            .get(index)
-            .copied()
-            .ok_or(EnvError::BadAction {
-                action: index,
-                n_actions: N_ACTIONS,
-            })?;
-        let terminated = self.step_torque(torque);
-        Ok(Step {
-            reward: if terminated { 0.0 } else { REWARD },
-            terminated,
-            truncated: false,
-        })
+        self.step_action(action, &Params::GYMNASIUM)
     }
 
     fn observe(&self, obs_out: &mut [f32]) {

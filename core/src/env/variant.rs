@@ -19,8 +19,8 @@
 //! assert!(env.step(Action::Discrete(1), &mut obs).is_ok());
 //! ```
 
+use super::{Acrobot, CartPole, MountainCar, Push, acrobot, cartpole, mountaincar};
 use super::{Action, EnvError, EnvId, Space, Step, Task, TimeLimit, Trig};
-use super::{CartPole, MountainCar, Push, cartpole, mountaincar};
 
 /// The constants a variant changes, by task family.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,6 +29,8 @@ pub enum Physics {
     CartPole(cartpole::Params),
     /// MountainCar's constants.
     MountainCar(mountaincar::Params),
+    /// Acrobot's constants.
+    Acrobot(acrobot::Params),
 }
 
 /// A named parameter set of a registered task.
@@ -64,6 +66,12 @@ const WEAK_ENGINE: mountaincar::Params = mountaincar::Params {
     ..mountaincar::Params::GYMNASIUM
 };
 
+/// Acrobot with a second link twice as heavy (`link_mass_2` 2.0 instead of 1.0): the same
+/// torque has to swing more mass, and the swing's natural frequencies move.
+const HEAVY_LINK2: acrobot::Params = acrobot::Params {
+    link_mass_2: 2.0 * acrobot::LINK_MASS_2,
+};
+
 /// The CartPole variants of `base` (`cartpole-v0` or `cartpole-v1`).
 macro_rules! cartpole_variants {
     ($base:expr, $prefix:literal) => {
@@ -87,7 +95,7 @@ macro_rules! cartpole_variants {
 }
 
 /// Every variant, by base task in [`EnvId::ALL`] order.
-pub const ALL: [Variant; 5] = {
+pub const ALL: [Variant; 6] = {
     let [a, b] = cartpole_variants!(EnvId::CartPoleV0, "cartpole-v0");
     let [c, d] = cartpole_variants!(EnvId::CartPoleV1, "cartpole-v1");
     let e = Variant {
@@ -97,7 +105,14 @@ pub const ALL: [Variant; 5] = {
         description: "engine 20% weaker (force 0.0008, Gymnasium 0.001)",
         physics: Physics::MountainCar(WEAK_ENGINE),
     };
-    [a, b, c, d, e]
+    let f = Variant {
+        base: EnvId::AcrobotV1,
+        name: "heavy-link2",
+        env_name: "acrobot-v1.heavy-link2",
+        description: "second link twice as heavy (link_mass_2 2.0, Gymnasium 1.0)",
+        physics: Physics::Acrobot(HEAVY_LINK2),
+    };
+    [a, b, c, d, e, f]
 };
 
 /// The variant `name` of `base` (ASCII case ignored), if there is one.
@@ -118,6 +133,9 @@ pub fn make(v: &Variant) -> TimeLimit<VariantTask> {
     let dynamics = match v.physics {
         Physics::CartPole(p) => Dynamics::CartPole(CartPole::default(), p),
         Physics::MountainCar(p) => Dynamics::MountainCar(MountainCar::default(), p),
+        Physics::Acrobot(p) => {
+            Dynamics::Acrobot(Acrobot::new([0.0; acrobot::STATE_DIM], Trig::LIBM), p)
+        }
     };
     TimeLimit::new(VariantTask { dynamics }, v.base.max_episode_steps())
 }
@@ -127,6 +145,7 @@ pub fn make(v: &Variant) -> TimeLimit<VariantTask> {
 enum Dynamics {
     CartPole(CartPole, cartpole::Params),
     MountainCar(MountainCar, mountaincar::Params),
+    Acrobot(Acrobot, acrobot::Params),
 }
 
 /// A variant's raw dynamics (see [`make`] for the environment).
@@ -140,6 +159,7 @@ impl Task for VariantTask {
         match self.dynamics {
             Dynamics::CartPole(..) => cartpole::OBS_DIM,
             Dynamics::MountainCar(..) => mountaincar::OBS_DIM,
+            Dynamics::Acrobot(..) => acrobot::OBS_DIM,
         }
     }
 
@@ -147,6 +167,7 @@ impl Task for VariantTask {
         Space::Discrete(match self.dynamics {
             Dynamics::CartPole(..) => cartpole::N_ACTIONS,
             Dynamics::MountainCar(..) => mountaincar::N_ACTIONS,
+            Dynamics::Acrobot(..) => acrobot::N_ACTIONS,
         })
     }
 
@@ -155,6 +176,10 @@ impl Task for VariantTask {
             Dynamics::CartPole(_, p) => Dynamics::CartPole(CartPole::reset_with(sampler), p),
             Dynamics::MountainCar(_, p) => {
                 Dynamics::MountainCar(MountainCar::reset_with(sampler), p)
+            }
+            Dynamics::Acrobot(mut ac, p) => {
+                ac.reset_with(sampler);
+                Dynamics::Acrobot(ac, p)
             }
         };
     }
@@ -175,6 +200,8 @@ impl Task for VariantTask {
                 })?;
                 (mountaincar::REWARD, mc.step_params(push, Trig::LIBM, p))
             }
+            // Acrobot's reward depends on the step's outcome: its own step gives it.
+            Dynamics::Acrobot(ac, p) => return ac.step_action(action, p),
         };
         Ok(Step {
             reward,
@@ -184,6 +211,10 @@ impl Task for VariantTask {
     }
 
     fn observe(&self, obs_out: &mut [f32]) {
+        if let Dynamics::Acrobot(ac, _) = &self.dynamics {
+            // The angles' cosines and sines, as the registered task observes them.
+            return ac.observe(obs_out);
+        }
         for (o, &s) in obs_out.iter_mut().zip(self.state()) {
             // Round to nearest, as numpy's float64 -> float32 cast.
             *o = s as f32;
@@ -194,17 +225,19 @@ impl Task for VariantTask {
         match &self.dynamics {
             Dynamics::CartPole(cp, _) => &cp.state,
             Dynamics::MountainCar(mc, _) => &mc.state,
+            Dynamics::Acrobot(ac, _) => &ac.state,
         }
     }
 
     fn set_state(&mut self, state: &[f64]) -> Result<(), EnvError> {
         let bad_len = EnvError::StateLen {
-            expected: self.obs_dim(),
+            expected: self.state().len(),
             got: state.len(),
         };
         match &mut self.dynamics {
             Dynamics::CartPole(cp, _) => cp.state = state.try_into().map_err(|_| bad_len)?,
             Dynamics::MountainCar(mc, _) => mc.state = state.try_into().map_err(|_| bad_len)?,
+            Dynamics::Acrobot(ac, _) => ac.state = state.try_into().map_err(|_| bad_len)?,
         }
         Ok(())
     }
@@ -231,11 +264,12 @@ mod tests {
     fn lockstep(a: &mut dyn Environment, b: &mut dyn Environment, seed: u64) -> bool {
         a.reset_seeded(seed);
         b.reset_seeded(seed);
-        let (mut oa, mut ob) = ([0.0f32; 4], [0.0f32; 4]);
+        let (mut oa, mut ob) = ([0.0f32; 6], [0.0f32; 6]);
         let n = a.obs_dim();
         let k = a.action_space().n_actions().unwrap_or(1);
         for t in 0..1000usize {
-            let action = Action::Discrete(if a.state()[n - 1] > 0.0 { k - 1 } else { t % k });
+            let last = a.state().last().copied().unwrap_or(0.0);
+            let action = Action::Discrete(if last > 0.0 { k - 1 } else { t % k });
             let (sa, sb) = (a.step(action, &mut oa[..n]), b.step(action, &mut ob[..n]));
             if sa != sb || oa.map(f32::to_bits) != ob.map(f32::to_bits) {
                 return false;
@@ -257,6 +291,10 @@ mod tests {
             (
                 EnvId::MountainCarV0,
                 Physics::MountainCar(mountaincar::Params::GYMNASIUM),
+            ),
+            (
+                EnvId::AcrobotV1,
+                Physics::Acrobot(acrobot::Params::GYMNASIUM),
             ),
         ];
         for (id, physics) in cases {
@@ -297,5 +335,15 @@ mod tests {
         );
         assert!(env.reset_to_state(&[0.0; 4]).is_err());
         assert!(env.step(Action::Discrete(1), &mut obs).is_ok());
+
+        // Acrobot's state is four angles and velocities, its observation six values.
+        let mut acrobot = make(by_env_name("acrobot-v1.heavy-link2").unwrap());
+        assert!(acrobot.reset_to_state(&[0.0; 6]).is_err());
+        assert!(acrobot.reset_to_state(&[0.0; 4]).is_ok());
+        let mut obs = [0.0f32; 6];
+        assert!(acrobot.step(Action::Discrete(3), &mut obs).is_err());
+        assert!(acrobot.step(Action::Discrete(2), &mut obs).is_ok());
+        // cos and sin of theta1 (a raw state copy would put theta1, near 0, first).
+        assert!(obs[0] > 0.99 && (obs[0] * obs[0] + obs[1] * obs[1] - 1.0).abs() < 1e-5);
     }
 }

@@ -23,7 +23,7 @@ pub struct EvalArgs {
     /// Variant of the environment to act in (defaults to the model's own). Variants, named
     /// `<env>.<variant>` in model files: cartpole-v0 and cartpole-v1: long-pole (pole twice
     /// as long), heavy-cart (cart twice as heavy); mountaincar-v0: weak-engine (engine 20%
-    /// weaker).
+    /// weaker); acrobot-v1: heavy-link2 (second link twice as heavy).
     #[arg(long)]
     pub variant: Option<String>,
     /// Run a policy trained on another variant of the same task (or on the task itself)
