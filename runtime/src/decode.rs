@@ -1,4 +1,4 @@
-//! The f32 payload's decoder (versions 1, 3 and 4): postcard's rules, written out for exactly
+//! The f32 payload's decoder (versions 1, 3, 4 and 5): postcard's rules, written out for exactly
 //! the fields of `FORMAT.md`, in file order.
 //!
 //! serde's generic decoder linked one visitor per struct and sequence into every firmware
@@ -104,13 +104,14 @@ impl<'a> Reader<'a> {
         }
     }
 
-    /// The whole payload: the environment field (the descriptor of versions 3 and 4 if
+    /// The whole payload: the environment field (the descriptor of versions 3 to 5 if
     /// `descriptor`, else version 1's tag), then the body every version shares, its policy
-    /// with version 4's head if `head` (else categorical).
+    /// with a head of the first `head` variants (0: no head field, categorical; 2:
+    /// version 4's; 3: version 5's).
     pub(crate) fn payload(
         &mut self,
         descriptor: bool,
-        head: bool,
+        head: u32,
     ) -> Result<(EnvWire<'a>, Body<'a>), DecodeError> {
         let env = if descriptor {
             self.env_desc()?
@@ -131,7 +132,7 @@ impl<'a> Reader<'a> {
     }
 
     /// Everything after the environment field.
-    fn body(&mut self, head: bool) -> Result<Body<'a>, DecodeError> {
+    fn body(&mut self, head: u32) -> Result<Body<'a>, DecodeError> {
         Ok(Body {
             obs_dim: self.u32()?,
             n_actions: self.u32()?,
@@ -154,12 +155,12 @@ impl<'a> Reader<'a> {
         })
     }
 
-    fn policy(&mut self, head: bool) -> Result<PolicyWire<'a>, DecodeError> {
+    fn policy(&mut self, head: u32) -> Result<PolicyWire<'a>, DecodeError> {
         Ok(PolicyWire {
             hidden: [self.u32()?, self.u32()?],
             activation: self.byte()?,
-            head: if head {
-                self.head()?
+            head: if head > 0 {
+                self.head(head)?
             } else {
                 HeadWire::Categorical
             },
@@ -167,15 +168,21 @@ impl<'a> Reader<'a> {
         })
     }
 
-    /// Version 4's head: the variant index (a `u32` varint), then its fields. Another
-    /// index is [`DecodeError::Other`], as postcard reports it.
-    fn head(&mut self) -> Result<HeadWire<'a>, DecodeError> {
+    /// The head of versions 4 and 5: the variant index (a `u32` varint, below
+    /// `variants`), then its fields. Another index is [`DecodeError::Other`], as postcard
+    /// reports it.
+    fn head(&mut self, variants: u32) -> Result<HeadWire<'a>, DecodeError> {
         match self.u32()? {
+            i if i >= variants => Err(DecodeError::Other),
             0 => Ok(HeadWire::Categorical),
             1 => Ok(HeadWire::Gaussian {
                 action_dim: self.u32()?,
                 low: Bytes(self.bytes()?),
                 high: Bytes(self.bytes()?),
+            }),
+            2 => Ok(HeadWire::Options {
+                layout: self.byte()?,
+                heads: self.u32()?,
             }),
             _ => Err(DecodeError::Other),
         }
@@ -204,7 +211,7 @@ mod tests {
 
     fn ours(payload: &[u8], v3: bool) -> Decoded<'_> {
         let mut r = Reader::new(payload);
-        let (env, body) = r.payload(v3, false)?;
+        let (env, body) = r.payload(v3, 0)?;
         Ok((env, body, r.rest().len()))
     }
 

@@ -11,6 +11,7 @@ use core::fmt;
 use gairl_core::env::EnvId;
 use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
+use gairl_core::policy_options::OptionsShape;
 use gairl_core::reward::RewardShape;
 
 use crate::env_desc::{ModelEnv, check_env_name};
@@ -57,6 +58,16 @@ impl GaussianSpec {
             high: high.to_vec(),
         })
     }
+}
+
+/// An options policy to write (format version 5): Ω categorical heads, picked by the
+/// model's reward, which must be OptionGan's (a gate, `top1`, one option per head).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptionsSpec {
+    /// The heads' network (`obs_dim` and `n_actions` the environment's), count and layout.
+    pub shape: OptionsShape,
+    /// [`OptionsShape::param_count`] values in the layout of `docs/policy-options.md`.
+    pub weights: Vec<f32>,
 }
 
 /// A reward model to write.
@@ -163,8 +174,10 @@ pub struct ModelSpec {
     pub env: ModelEnvSpec,
     /// The categorical policy, if any.
     pub policy: Option<PolicySpec>,
-    /// The Gaussian policy, if any (format version 4; not with `policy`).
+    /// The Gaussian policy, if any (format version 4; not with another policy).
     pub gaussian: Option<GaussianSpec>,
+    /// The options policy, if any (format version 5; not with another policy).
+    pub options: Option<OptionsSpec>,
     /// The reward model, if any.
     pub reward: Option<RewardSpec>,
     /// Provenance.
@@ -181,7 +194,7 @@ pub enum EncodeError {
     TooLarge(&'static str),
     /// postcard failed to serialise (not expected with a `Vec` output).
     Serialize,
-    /// Both a categorical and a Gaussian policy: a file holds one policy.
+    /// Two policies (categorical, Gaussian, options): a file holds one policy.
     TwoPolicies,
 }
 
@@ -192,7 +205,7 @@ impl fmt::Display for EncodeError {
             EncodeError::TooLarge(what) => write!(f, "{what} does not fit in 32 bits"),
             EncodeError::Serialize => f.write_str("serialisation failed"),
             EncodeError::TwoPolicies => {
-                f.write_str("a model holds one policy, not a categorical and a Gaussian one")
+                f.write_str("a model holds one policy (categorical, Gaussian or options), not two")
             }
         }
     }
@@ -228,8 +241,9 @@ fn env_size(what: &'static str, expected: usize, found: usize) -> Result<(), Enc
 }
 
 /// Writes a model file: header, then the postcard payload (`FORMAT.md`), in the oldest
-/// version that holds the model: version 4 for a Gaussian policy or a continuous
-/// environment, else version 1 for the environments it can name, else version 3.
+/// version that holds the model: version 5 for an options policy, version 4 for a Gaussian
+/// policy or a continuous environment, else version 1 for the environments it can name,
+/// else version 3.
 pub fn encode(spec: &ModelSpec) -> Result<Vec<u8>, EncodeError> {
     let env = spec.env.as_model_env();
     if let ModelEnv::User { name, .. } = env {
@@ -251,6 +265,9 @@ pub fn encode(spec: &ModelSpec) -> Result<Vec<u8>, EncodeError> {
         (Some(r), Some(bytes)) => Some(reward_wire(r, bytes)?),
         _ => None,
     };
+    if let Some(o) = &spec.options {
+        return encode_v5(spec, o, env, reward);
+    }
     if spec.gaussian.is_some() || env.is_continuous() {
         return encode_v4(spec, env, policy, reward);
     }
@@ -284,8 +301,17 @@ pub fn encode(spec: &ModelSpec) -> Result<Vec<u8>, EncodeError> {
 /// The sizes the file keeps once (the environment's `obs_dim` and `n_actions`) against
 /// each network's: a shape that disagrees would otherwise be silently rewritten.
 fn check_sizes(spec: &ModelSpec, env: ModelEnv<'_>) -> Result<(), EncodeError> {
-    if spec.policy.is_some() && spec.gaussian.is_some() {
+    let policies = [
+        spec.policy.is_some(),
+        spec.gaussian.is_some(),
+        spec.options.is_some(),
+    ];
+    if policies.iter().filter(|&&p| p).count() > 1 {
         return Err(EncodeError::TwoPolicies);
+    }
+    if let Some(o) = &spec.options {
+        env_size("policy obs_dim", env.obs_dim(), o.shape.head.obs_dim)?;
+        env_size("policy n_actions", env.n_actions(), o.shape.head.n_actions)?;
     }
     if let Some(p) = &spec.policy {
         env_size("policy obs_dim", env.obs_dim(), p.shape.obs_dim)?;
@@ -350,6 +376,38 @@ fn encode_v4(
     };
     let bytes = body_of(body, env_wire)?;
     framed(&bytes, schema::VERSION_GAUSSIAN, schema::SCHEMA_V4_HASH)
+}
+
+/// Version 5: version 4's payload with the options head (layout tag, head count).
+fn encode_v5(
+    spec: &ModelSpec,
+    o: &OptionsSpec,
+    env: ModelEnv<'_>,
+    reward: Option<RewardWire<'_>>,
+) -> Result<Vec<u8>, EncodeError> {
+    let weights = le_bytes(&o.weights);
+    let policy = PolicyWireV4 {
+        hidden: hidden(o.shape.head.hidden)?,
+        activation: o.shape.head.activation.tag(),
+        head: HeadWire::Options {
+            layout: o.shape.layout.tag(),
+            heads: u32_of(o.shape.heads, "policy heads")?,
+        },
+        weights: Bytes(&weights),
+    };
+    let body = BodyV4 {
+        obs_dim: u32_of(env.obs_dim(), "obs_dim")?,
+        n_actions: u32_of(env.n_actions(), "n_actions")?,
+        meta: meta_wire(&spec.meta),
+        policy: Some(policy),
+        reward,
+    };
+    let env_wire = match env {
+        ModelEnv::Registered(id) => EnvWire::Registered(schema::env_tag(id)),
+        ModelEnv::User { name, .. } => EnvWire::User(name),
+    };
+    let bytes = body_of(body, env_wire)?;
+    framed(&bytes, schema::VERSION_OPTIONS, schema::SCHEMA_V5_HASH)
 }
 
 /// The header for `body` (format `version`, schema `hash`) and the body, once the reader
@@ -436,6 +494,10 @@ impl Model<'_> {
                     low: (0..n).map(|i| bound(i).0).collect(),
                     high: (0..n).map(|i| bound(i).1).collect(),
                 }
+            }),
+            options: self.options().map(|o| OptionsSpec {
+                shape: *o.shape(),
+                weights: floats(o.weights().bytes()),
             }),
             reward: self.reward().map(|r| RewardSpec {
                 shape: *r.shape(),

@@ -205,6 +205,18 @@ pub enum LoadError {
     /// and 3 only. Checked right after the header's fields; the same file loads in a build
     /// with the feature.
     GaussianUnsupported,
+    /// A version-5 options policy's layout tag is neither 0 (separate) nor 1 (shared).
+    UnknownLayout(u8),
+    /// A version-5 options policy without the reward that selects its heads: no reward
+    /// section, or one without a gate or whose combination is not `top1` (OptionGan's).
+    OptionsNeedTop1Gate,
+    /// A version-5 options policy whose head count differs from its reward's options.
+    OptionsCount {
+        /// The policy's heads.
+        heads: u64,
+        /// The reward's options.
+        options: u64,
+    },
 }
 
 impl fmt::Display for LoadError {
@@ -292,6 +304,14 @@ impl fmt::Display for LoadError {
             }
             LoadError::GaussianUnsupported => f.write_str(
                 "format version 4 (continuous actions) needs gairl-runtime's feature `gaussian`",
+            ),
+            LoadError::UnknownLayout(t) => write!(f, "policy: unknown options layout tag {t}"),
+            LoadError::OptionsNeedTop1Gate => f.write_str(
+                "policy: options heads need a reward with a gate and top1 combination (OptionGan)",
+            ),
+            LoadError::OptionsCount { heads, options } => write!(
+                f,
+                "policy: {heads} options heads, the reward has {options} options"
             ),
         }
     }

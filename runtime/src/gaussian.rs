@@ -22,6 +22,7 @@
 //!     env: EnvId::PendulumV1.into(),
 //!     policy: None,
 //!     gaussian: GaussianSpec::for_env(EnvId::PendulumV1, shape, weights),
+//!     options: None,
 //!     reward: None,
 //!     meta: MetaSpec::default(),
 //! })?;

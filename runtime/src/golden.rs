@@ -45,6 +45,7 @@ use crate::error::{EvalError, LoadError};
 #[cfg(feature = "gaussian")]
 use crate::golden_gaussian::{GAUSSIAN_GOLDEN_VERSION, verify_gaussian};
 use crate::model::load;
+use crate::options::OptionsRunner;
 use crate::policy::PolicyRunner;
 #[cfg(feature = "gaussian")]
 use crate::presets::PAPER_GAUSSIAN_SCRATCH;
@@ -55,8 +56,12 @@ use crate::schema::env_from_tag;
 /// The first 8 bytes of a golden file.
 pub const GOLDEN_MAGIC: [u8; 8] = *b"GAIRLGLD";
 
-/// The golden format version this reader implements.
+/// The golden format version of a plain categorical policy.
 pub const GOLDEN_VERSION: u32 = 1;
+
+/// The golden format version of an options policy (model format version 5): version 1's
+/// records with the selected head after `sampled`.
+pub const OPTIONS_GOLDEN_VERSION: u32 = 3;
 
 /// Bytes in a golden file's header.
 pub const GOLDEN_HEADER_LEN: usize = 32;
@@ -75,7 +80,7 @@ pub enum GoldenError {
     },
     /// The first 8 bytes are not `GAIRLGLD`.
     BadMagic,
-    /// A version other than [`GOLDEN_VERSION`].
+    /// A version other than [`GOLDEN_VERSION`] or [`OPTIONS_GOLDEN_VERSION`].
     UnsupportedVersion(u32),
     /// Unknown environment tag.
     UnknownEnv(u32),
@@ -228,13 +233,16 @@ pub struct GoldenHeader {
     pub options: usize,
     /// Number of episodes.
     pub episodes: u32,
+    /// Whether each record holds the selected head (version 3, an options policy).
+    pub heads: bool,
 }
 
 impl GoldenHeader {
     /// Bytes in one step record.
     pub fn record_len(&self) -> usize {
         // Bounded by the header checks: obs_dim <= 4, n_actions <= 3, options <= 4096.
-        4 * (self.obs_dim + 1 + self.n_actions + 2 + RewardRecord::words(self.options))
+        let head = usize::from(self.heads);
+        4 * (self.obs_dim + 1 + self.n_actions + 2 + head + RewardRecord::words(self.options))
     }
 }
 
@@ -256,9 +264,10 @@ impl<'a> Golden<'a> {
             return Err(GoldenError::BadMagic);
         }
         let version = take_u32(&mut rest, 0, total)?;
-        if version != GOLDEN_VERSION {
+        if version != GOLDEN_VERSION && version != OPTIONS_GOLDEN_VERSION {
             return Err(GoldenError::UnsupportedVersion(version));
         }
+        let heads = version == OPTIONS_GOLDEN_VERSION;
         let tag = take_u32(&mut rest, 0, total)?;
         let env = u8::try_from(tag)
             .ok()
@@ -268,9 +277,11 @@ impl<'a> Golden<'a> {
         let n_actions = take_u32(&mut rest, 0, total)?;
         let options = take_u32(&mut rest, 0, total)?;
         let episodes = take_u32(&mut rest, 0, total)?;
+        // An options policy's heads are its reward's options: at least two.
         if obs_dim as usize != env.obs_dim()
             || n_actions as usize != env.n_actions()
             || options > MAX_GOLDEN_OPTIONS
+            || (heads && options < 2)
         {
             return Err(GoldenError::BadHeader);
         }
@@ -280,6 +291,7 @@ impl<'a> Golden<'a> {
             n_actions: env.n_actions(),
             options: options as usize,
             episodes,
+            heads,
         };
         let golden = Golden { header, body: rest };
         // Walk every episode once so that iteration later cannot fail.
@@ -406,6 +418,8 @@ pub struct StepRecord<'a> {
     pub greedy: u32,
     /// The action drawn with `u` (taken, for `t < T`).
     pub sampled: u32,
+    /// An options policy's selected head (golden version 3).
+    pub head: Option<u32>,
     /// With a reward model: its outputs.
     pub reward: Option<RewardRecord<'a>>,
 }
@@ -421,6 +435,7 @@ impl<'a> StepRecord<'a> {
             probs: f.f32s(h.n_actions),
             greedy: f.word(),
             sampled: f.word(),
+            head: h.heads.then(|| f.word()),
             reward: RewardRecord::split(h.options, &mut f),
         }
     }
@@ -480,6 +495,8 @@ pub enum Quantity {
     TopOption,
     /// A gate probability.
     Gate,
+    /// An options policy's selected head.
+    Head,
     /// A Gaussian policy's (unclipped) mean, per action dimension.
     Mean,
     /// A Gaussian policy's deterministic action (the mean, clipped).
@@ -637,8 +654,6 @@ pub fn verify_with<
     if model.env() != h.env {
         return Err(GoldenError::ModelMismatch);
     }
-    let policy = model.policy().ok_or(GoldenError::NoPolicy)?;
-    let mut pi = PolicyRunner::<POLICY_SCRATCH>::new(policy).map_err(GoldenError::Eval)?;
     let mut rr = match (model.reward(), h.options) {
         (None, 0) => None,
         (Some(r), o) if o == r.options() => {
@@ -646,11 +661,64 @@ pub fn verify_with<
         }
         _ => return Err(GoldenError::ModelMismatch),
     };
+    // Version 3: the options policy, its runner's scratch `REWARD_SCRATCH` values (the
+    // gate's pass and then the head's reuse it).
+    if h.heads {
+        let policy = model.options().ok_or(GoldenError::NoPolicy)?;
+        let runner = OptionsRunner::<WINDOW_CAP, REWARD_SCRATCH>::new(policy);
+        let mut pi = OptionsReplay {
+            runner: runner.map_err(GoldenError::Eval)?,
+            head: None,
+        };
+        return Ok(replay(&golden, &mut pi, rr.as_mut()));
+    }
+    let policy = model.policy().ok_or(GoldenError::NoPolicy)?;
+    let mut pi = PolicyRunner::<POLICY_SCRATCH>::new(policy).map_err(GoldenError::Eval)?;
     Ok(replay(&golden, &mut pi, rr.as_mut()))
+}
+
+/// An options runner as a replayed policy: each record's observation enters its window
+/// once ([`ReplayPolicy::observe`]), then the three calls evaluate that window.
+struct OptionsReplay<'a, const W: usize, const S: usize> {
+    runner: OptionsRunner<'a, W, S>,
+    head: Option<usize>,
+}
+
+impl<const W: usize, const S: usize> ReplayPolicy for OptionsReplay<'_, W, S> {
+    fn observe(&mut self, t: usize, obs: &[f32]) -> Result<(), EvalError> {
+        if t == 0 {
+            self.runner.reset();
+        }
+        self.head = None;
+        self.runner.observe(obs)
+    }
+    fn probs(&mut self, _obs: &[f32]) -> Result<&[f32], EvalError> {
+        let p = self.runner.probs()?;
+        self.head = Some(p.head);
+        Ok(p.probs)
+    }
+    fn act(&mut self, _obs: &[f32]) -> Result<usize, EvalError> {
+        self.runner.act().map(|a| a.action)
+    }
+    fn act_sampled(&mut self, _obs: &[f32], u: f32) -> Result<usize, EvalError> {
+        self.runner.act_sampled(u).map(|a| a.action)
+    }
+    fn head(&self) -> Option<usize> {
+        self.head
+    }
 }
 
 /// What a replay asks of a policy runner: the float one and the int8 one both answer.
 pub(crate) trait ReplayPolicy {
+    /// Takes record `t`'s observation before the calls below (a policy with a window
+    /// keeps it; a plain one needs nothing).
+    fn observe(&mut self, _t: usize, _obs: &[f32]) -> Result<(), EvalError> {
+        Ok(())
+    }
+    /// The head the last [`ReplayPolicy::probs`] selected (an options policy only).
+    fn head(&self) -> Option<usize> {
+        None
+    }
     /// The action probabilities.
     fn probs(&mut self, obs: &[f32]) -> Result<&[f32], EvalError>;
     /// The greedy action.
@@ -741,9 +809,16 @@ pub(crate) fn replay<P: ReplayPolicy, R: ReplayReward>(
             }
             prev_action = Some(rec.sampled as usize);
             // Policy.
-            match pi.probs(obs) {
+            let observed = pi.observe(t, obs);
+            match observed.and_then(|()| pi.probs(obs)) {
                 Ok(p) => report.compare_f32s(at, Quantity::Probs, rec.probs, p),
                 Err(_) => report.failed(at, rec.probs.len()),
+            }
+            if let Some(want) = rec.head {
+                match pi.head() {
+                    Some(k) => report.compare(at, Quantity::Head, 0, want, sat32(k)),
+                    None => report.failed(at, 1),
+                }
             }
             match pi.act(obs) {
                 Ok(a) => report.compare(at, Quantity::Greedy, 0, rec.greedy, sat32(a)),

@@ -12,16 +12,17 @@
 use crate::crc::crc32;
 use crate::error::LoadError;
 use crate::schema::{
-    HEADER_LEN, MAGIC, SCHEMA_HASH, SCHEMA_V3_HASH, SCHEMA_V4_HASH, VERSION, VERSION_ENV,
-    VERSION_GAUSSIAN,
+    HEADER_LEN, MAGIC, SCHEMA_HASH, SCHEMA_V3_HASH, SCHEMA_V4_HASH, SCHEMA_V5_HASH, VERSION,
+    VERSION_ENV, VERSION_GAUSSIAN, VERSION_OPTIONS,
 };
 
 /// The f32 format versions and their schema hashes; a file naming another version is
 /// checked as version 1 (and refused as [`LoadError::UnsupportedVersion`]).
-const F32_SCHEMAS: [(u16, u64); 3] = [
+const F32_SCHEMAS: [(u16, u64); 4] = [
     (VERSION, SCHEMA_HASH),
     (VERSION_ENV, SCHEMA_V3_HASH),
     (VERSION_GAUSSIAN, SCHEMA_V4_HASH),
+    (VERSION_OPTIONS, SCHEMA_V5_HASH),
 ];
 
 /// The header fields of a model file.
@@ -86,10 +87,10 @@ impl Header {
         out
     }
 
-    /// Reads and checks the header of an f32 model (version 1, 3 or 4) alone, in this
+    /// Reads and checks the header of an f32 model (version 1, 3, 4 or 5) alone, in this
     /// order: length, magic, version, reserved field, the version's schema hash. The
     /// payload length and checksum are read but not checked (see [`Header::payload`]).
-    /// Another version is refused naming the newest f32 version, 4.
+    /// Another version is refused naming the newest f32 version, 5.
     pub fn parse(bytes: &[u8]) -> Result<Header, LoadError> {
         // One reading of the header, with the schema hash of the version it names (a
         // short or foreign file fails the same checks, in the same order, either way).
@@ -103,7 +104,7 @@ impl Header {
             Err(LoadError::UnsupportedVersion { found, .. }) => {
                 Err(LoadError::UnsupportedVersion {
                     found,
-                    supported: VERSION_GAUSSIAN,
+                    supported: VERSION_OPTIONS,
                 })
             }
             other => other,

@@ -48,6 +48,8 @@
 //! * [`model`]: [`load`] and the loaded [`Model`].
 //! * [`placement`]: where to embed a file so that its weights are word-aligned (faster
 //!   in firmware, same bits).
+//! * [`options`]: an options policy (format version 5: Ω heads picked by the reward's
+//!   gate) and its runner.
 //! * [`policy`], [`reward`]: evaluation and the runners. [`gaussian`]: a continuous-action
 //!   policy (format version 4) and its runner. [`presets`]: buffer sizes for the
 //!   paper's networks.
@@ -84,6 +86,7 @@ pub mod golden_gaussian;
 pub mod header;
 pub mod int8;
 pub mod model;
+pub mod options;
 pub mod placement;
 pub mod policy;
 pub mod presets;
@@ -95,7 +98,8 @@ mod wire;
 #[cfg(feature = "alloc")]
 #[cfg_attr(docsrs, doc(cfg(feature = "alloc")))]
 pub use encode::{
-    EncodeError, GaussianSpec, MetaSpec, ModelEnvSpec, ModelSpec, PolicySpec, RewardSpec, encode,
+    EncodeError, GaussianSpec, MetaSpec, ModelEnvSpec, ModelSpec, OptionsSpec, PolicySpec,
+    RewardSpec, encode,
 };
 pub use env_desc::ModelEnv;
 pub use error::{DecodeError, EvalError, LoadError, Section};
@@ -103,6 +107,7 @@ pub use error::{DecodeError, EvalError, LoadError, Section};
 pub use gaussian::{GaussianPolicy, GaussianRunner};
 pub use header::Header;
 pub use model::{Meta, Model, load};
+pub use options::{HeadAction, HeadProbs, OptionsPolicy, OptionsRunner};
 pub use policy::{Policy, PolicyRunner};
 #[cfg(feature = "gaussian")]
 pub use presets::PaperGaussianRunner;
@@ -113,5 +118,6 @@ pub use presets::{
 pub use reward::{Reward, RewardOutput, RewardRunner};
 pub use schema::{
     HEADER_LEN, MAGIC, MAX_META_LEN, SCHEMA, SCHEMA_HASH, SCHEMA_V3, SCHEMA_V3_HASH, SCHEMA_V4,
-    SCHEMA_V4_HASH, VERSION, VERSION_ENV, VERSION_GAUSSIAN,
+    SCHEMA_V4_HASH, SCHEMA_V5, SCHEMA_V5_HASH, VERSION, VERSION_ENV, VERSION_GAUSSIAN,
+    VERSION_OPTIONS,
 };

@@ -14,6 +14,7 @@ use gairl_core::params::LeBytes;
 #[cfg(feature = "gaussian")]
 use gairl_core::params::Params;
 use gairl_core::policy::PolicyShape;
+use gairl_core::policy_options::{Layout, OptionsShape};
 use gairl_core::reward::{Combine, RewardForm, RewardShape};
 
 use crate::decode::Reader;
@@ -22,6 +23,7 @@ use crate::error::{LoadError, Section};
 #[cfg(feature = "gaussian")]
 use crate::gaussian::GaussianPolicy;
 use crate::header::Header;
+use crate::options::OptionsPolicy;
 use crate::policy::Policy;
 use crate::reward::Reward;
 use crate::schema::{self, MAX_META_LEN};
@@ -50,6 +52,7 @@ pub struct Model<'a> {
     policy: Option<Policy<'a>>,
     #[cfg(feature = "gaussian")]
     gaussian: Option<GaussianPolicy<'a>>,
+    options: Option<OptionsPolicy<'a>>,
     reward: Option<Reward<'a>>,
 }
 
@@ -97,13 +100,19 @@ impl<'a> Model<'a> {
         self.gaussian
     }
 
+    /// The options policy (Ω heads picked by the reward's gate), if the file holds one
+    /// (format version 5). A file holds at most one policy.
+    pub fn options(&self) -> Option<OptionsPolicy<'a>> {
+        self.options
+    }
+
     /// The reward model, if the file holds one.
     pub fn reward(&self) -> Option<Reward<'a>> {
         self.reward
     }
 }
 
-/// Reads a model file (format version 1, 3 or 4), checking everything before any
+/// Reads a model file (format version 1, 3, 4 or 5), checking everything before any
 /// evaluation: header (length, magic, version, schema hash, payload length, CRC-32), the
 /// payload's encoding (valid postcard, canonical, no trailing bytes), then its meaning
 /// (known tags, a valid user-environment name, sizes equal to the environment's, a policy
@@ -115,14 +124,20 @@ pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
     let version = header.version;
     // Version 4 exists for continuous actions: a build without them reads 1 and 3 only,
     // and leaves version 4's decoding and checks out of its code.
-    let v4 = version == schema::VERSION_GAUSSIAN;
-    if v4 && !cfg!(feature = "gaussian") {
+    if version == schema::VERSION_GAUSSIAN && !cfg!(feature = "gaussian") {
         return Err(LoadError::GaussianUnsupported);
     }
+    // Version 5 is version 4 with one more head variant (the options policy).
+    let v4 = version >= schema::VERSION_GAUSSIAN;
+    let heads = match version {
+        schema::VERSION_OPTIONS => 3,
+        _ if v4 => 2,
+        _ => 0,
+    };
     let payload = header.payload(bytes)?;
     let mut r = Reader::new(payload);
     let (env, p) = r
-        .payload(version != schema::VERSION, v4)
+        .payload(version != schema::VERSION, heads)
         .map_err(LoadError::Decode)?;
     if !r.rest().is_empty() {
         return Err(LoadError::TrailingBytes {
@@ -173,8 +188,12 @@ fn build<'a>(
         policy: None,
         #[cfg(feature = "gaussian")]
         gaussian: None,
+        options: None,
         reward: None,
     };
+    // The reward is checked after the policy (file order), and an options policy's
+    // selection by the reward last: its shape first, then the reward that picks its heads.
+    let mut options = None;
     if let Some(w) = p.policy {
         match w.head {
             // Versions 1 and 3 name discrete environments only; a user environment with
@@ -192,10 +211,71 @@ fn build<'a>(
             // Only version 4 has a head, and `load` refuses it first in this build.
             #[cfg(not(feature = "gaussian"))]
             HeadWire::Gaussian { .. } => return Err(LoadError::GaussianUnsupported),
+            HeadWire::Options { .. } if env.is_continuous() => {
+                return Err(LoadError::HeadMismatch { gaussian: false });
+            }
+            HeadWire::Options { layout, heads } => {
+                options = Some(options_policy(w, env, layout, heads)?);
+            }
         }
     }
     model.reward = p.reward.map(|w| reward(w, env)).transpose()?;
+    if let Some((shape, weights)) = options {
+        let reward = model.reward.ok_or(LoadError::OptionsNeedTop1Gate)?;
+        model.options = Some(OptionsPolicy::new(
+            shape,
+            weights,
+            selecting(&shape, reward)?,
+        ));
+    }
     Ok(model)
+}
+
+/// A version-5 options policy's shape and weights, checked in `FORMAT.md`'s order: the
+/// activation, the layout tag, the shape, the weights.
+fn options_policy<'a>(
+    w: PolicyWire<'a>,
+    env: ModelEnv<'_>,
+    layout: u8,
+    heads: u32,
+) -> Result<(OptionsShape, LeBytes<'a>), LoadError> {
+    let section = Section::Policy;
+    let head = PolicyShape {
+        obs_dim: env.obs_dim(),
+        hidden: [dim(w.hidden[0]), dim(w.hidden[1])],
+        n_actions: env.n_actions(),
+        activation: activation(w.activation)?,
+    };
+    let shape = OptionsShape {
+        head,
+        heads: dim(heads),
+        layout: Layout::from_tag(layout).ok_or(LoadError::UnknownLayout(layout))?,
+    };
+    shape
+        .validate()
+        .map_err(|error| LoadError::Shape { section, error })?;
+    let weights = weights(section, sizes::options_params(&shape), w.weights.0)?;
+    Ok((shape, weights))
+}
+
+/// `reward` once it can select `shape`'s heads: a gate, top-1 combination, one option per
+/// head (its states are the environment's, as the heads' observations).
+fn selecting<'a>(shape: &OptionsShape, reward: Reward<'a>) -> Result<Reward<'a>, LoadError> {
+    let r = reward.shape();
+    if !r.has_gate() || r.combine != Combine::Top1 {
+        return Err(LoadError::OptionsNeedTop1Gate);
+    }
+    if r.options != shape.heads {
+        return Err(LoadError::OptionsCount {
+            heads: shape.heads as u64,
+            options: r.options as u64,
+        });
+    }
+    shape.check_reward(r).map_err(|error| LoadError::Shape {
+        section: Section::Policy,
+        error,
+    })?;
+    Ok(reward)
 }
 
 pub(crate) fn same_as_env(

@@ -1,4 +1,4 @@
-//! The constants that identify format versions 1, 3 and 4 (the f32 formats): magic, versions,
+//! The constants that identify format versions 1, 3, 4 and 5 (the f32 formats): magic, versions,
 //! header size, the canonical schema descriptions and their hashes, the environment tags
 //! and the metadata bounds.
 //!
@@ -111,6 +111,27 @@ act:mean=clip(mu,low,high),sampled=clip(mu+expf(log_std)*z,low,high)";
 /// The schema hash stored in every version-4 header.
 pub const SCHEMA_V4_HASH: u64 = fnv1a64(SCHEMA_V4.as_bytes());
 
+/// The f32 format version whose policy head may also be an options policy (Ω categorical
+/// heads picked by the reward's top-1 gate): written only for an options policy.
+pub const VERSION_OPTIONS: u16 = 5;
+
+/// Canonical description of format version 5, byte for byte as `FORMAT.md` gives it:
+/// version 4's with a third head variant, the options policy, its layout tags, the
+/// parameter layouts of its heads and the selection rule.
+pub const SCHEMA_V5: &str = "gairl-model/5;\
+header:magic=GAIRLMDL,version:u16le=5,reserved:u16le=0,schema:u64le,payload_len:u32le,payload_crc32:u32le;\
+payload:version-4,\
+head:enum{categorical=0,gaussian(action_dim:varint32,low:bytes<f32le>,high:bytes<f32le>)=1,\
+options(layout:u8,heads:varint32)=2};\
+tags:version-4,layout{separate=0,shared=1};\
+layout:version-4,options.separate=policy*heads,\
+options.shared=dense(obs_dim,h0)+dense(h0,h1)+dense(h1,n_actions)*heads;\
+act:options=policy[k](obs_t),k=argmax(softmax(gate(window_t))),first-on-ties,\
+reward.combine=top1,reward.options=heads";
+
+/// The schema hash stored in every version-5 header.
+pub const SCHEMA_V5_HASH: u64 = fnv1a64(SCHEMA_V5.as_bytes());
+
 /// The environment's tag in the payload (the order of [`EnvId::ALL`]); versions 1 and 2
 /// hold only the tags below [`V1_ENV_TAGS`], version 3 those [`env_from_tag`] reads, version
 /// 4 (the only one with the continuous environments, tags 4 and 5) [`env_from_v4_tag`].
@@ -215,5 +236,6 @@ mod tests {
         }
         assert_eq!(env_from_v4_tag(6), None);
         assert_ne!(SCHEMA_V4_HASH, SCHEMA_V3_HASH);
+        assert_ne!(SCHEMA_V5_HASH, SCHEMA_V4_HASH);
     }
 }

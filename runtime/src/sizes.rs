@@ -10,6 +10,7 @@
 use gairl_core::discriminator::DiscShape;
 use gairl_core::layers::KERNEL;
 use gairl_core::policy::PolicyShape;
+use gairl_core::policy_options::{Layout, OptionsShape};
 use gairl_core::reward::RewardShape;
 
 // Each network's count is taken in u32 (checked): with every size at most 4096 it is below
@@ -40,6 +41,21 @@ pub(crate) fn policy_params(s: &PolicyShape) -> Option<u64> {
         .checked_add(dense(h0, h1)?)?
         .checked_add(dense(h1, u(s.n_actions)?)?)?;
     Some(u64::from(n))
+}
+
+/// [`OptionsShape::param_count`] without overflow: the trunk once, then each head's own
+/// parameters (for [`gairl_core::policy_options::Layout::Separate`] the trunk is empty).
+pub(crate) fn options_params(s: &OptionsShape) -> Option<u64> {
+    let whole = policy_params(&s.head)?;
+    let trunk = match s.layout {
+        Layout::Separate => 0,
+        Layout::Shared => {
+            let (h0, h1) = (u(s.head.hidden[0])?, u(s.head.hidden[1])?);
+            u64::from(dense(u(s.head.obs_dim)?, h0)?.checked_add(dense(h0, h1)?)?)
+        }
+    };
+    let own = whole.checked_sub(trunk)?;
+    own.checked_mul(s.heads as u64)?.checked_add(trunk)
 }
 
 /// [`DiscShape::param_count`] without overflow.

@@ -84,7 +84,7 @@ pub(crate) struct PolicyWire<'a> {
     pub weights: Bytes<'a>,
 }
 
-/// Version 4's policy head: postcard's enum (variant index as a varint, then its fields).
+/// The policy head of versions 4 and 5: postcard's enum (variant index as a varint, then its fields).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub(crate) enum HeadWire<'a> {
     /// Softmax over `n_actions` logits (the only head of versions 1 and 3).
@@ -98,6 +98,9 @@ pub(crate) enum HeadWire<'a> {
         #[serde(borrow)]
         high: Bytes<'a>,
     },
+    /// Version 5's options policy: `heads` categorical heads sharing parameters as the
+    /// layout tag says ([`gairl_core::policy_options::Layout::tag`]).
+    Options { layout: u8, heads: u32 },
 }
 
 /// Version 4's policy section as the writer serialises it ([`PolicyWire`] with its head).

@@ -7,7 +7,7 @@ use gairl_core::env::EnvId;
 use gairl_runtime::{
     DecodeError, EvalError, HEADER_LEN, LoadError, PaperPolicyRunner, PaperRewardRunner,
     PolicyRunner, RewardRunner, SCHEMA_HASH, SCHEMA_V3_HASH, Section, VERSION, VERSION_ENV,
-    VERSION_GAUSSIAN, encode, load,
+    VERSION_OPTIONS, encode, load,
 };
 
 /// `payload` edited by `f`, re-wrapped with a correct header: the error is then about the
@@ -48,8 +48,11 @@ fn every_flipped_bit_is_caught() {
             let e = load(&f).unwrap_err();
             match byte {
                 0..8 => assert_eq!(e, LoadError::BadMagic),
-                // Version 1 with bit 1 flipped is version 3, whose schema hash differs.
-                8 if bit == 1 => assert!(matches!(e, LoadError::SchemaMismatch { .. })),
+                // Version 1 with bit 1 or 2 flipped is version 3 or 5, whose schema hashes
+                // differ.
+                8 if bit == 1 || bit == 2 => {
+                    assert!(matches!(e, LoadError::SchemaMismatch { .. }))
+                }
                 8..10 => assert!(matches!(e, LoadError::UnsupportedVersion { .. })),
                 10..12 => assert!(matches!(e, LoadError::Reserved(_))),
                 12..20 => assert!(matches!(e, LoadError::SchemaMismatch { .. })),
@@ -77,14 +80,14 @@ fn wrong_magic() {
 
 #[test]
 fn newer_and_unknown_versions() {
-    for v in [0u16, 2, 5, u16::MAX] {
+    for v in [0u16, 2, 6, u16::MAX] {
         let mut f = tiny_file();
         f[8..10].copy_from_slice(&v.to_le_bytes());
         assert_eq!(
             load(&f).unwrap_err(),
             LoadError::UnsupportedVersion {
                 found: v,
-                supported: VERSION_GAUSSIAN
+                supported: VERSION_OPTIONS
             }
         );
     }

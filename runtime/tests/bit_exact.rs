@@ -94,6 +94,7 @@ fn compare(spec: &ModelSpec, episodes: u64, sampled: bool) -> Totals {
 
 fn spec(env: EnvId, reward: RewardShape, seed: u64) -> ModelSpec {
     ModelSpec {
+        options: None,
         gaussian: None,
         env: env.into(),
         policy: Some(policy_spec(env, [100, 100], Activation::Tanh, seed)),

@@ -16,6 +16,7 @@ use gairl_runtime::{
 fn acrobot_spec() -> ModelSpec {
     let env = EnvId::AcrobotV1;
     ModelSpec {
+        options: None,
         gaussian: None,
         env: env.into(),
         policy: Some(policy_spec(env, [100, 100], Activation::Tanh, 3)),
@@ -37,6 +38,7 @@ fn user_spec(name: &str) -> ModelSpec {
     };
     let weights = Gen(9).weights(shape.param_count(), 0.5);
     ModelSpec {
+        options: None,
         gaussian: None,
         env: ModelEnvSpec::User {
             name: name.into(),

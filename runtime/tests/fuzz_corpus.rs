@@ -194,6 +194,7 @@ fn pendulum_gaussian_spec() -> ModelSpec {
     reward.disc.filters = [2, 2];
     reward.disc.hidden = 3;
     ModelSpec {
+        options: None,
         env: env.into(),
         policy: None,
         gaussian: GaussianSpec::for_env(env, shape, Gen(17).weights(shape.param_count(), 0.8)),
@@ -231,6 +232,7 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     let tiny = tiny_file();
     let env = EnvId::MountainCarV0;
     let mc = encode(&ModelSpec {
+        options: None,
         gaussian: None,
         env: env.into(),
         policy: Some(policy_spec(env, [2, 3], Activation::Identity, 5)),
@@ -243,6 +245,7 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     shape.disc.filters = [2, 2];
     shape.disc.hidden = 4;
     let cp_reward = encode(&ModelSpec {
+        options: None,
         gaussian: None,
         env: env.into(),
         policy: None,
@@ -251,6 +254,7 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     })
     .unwrap();
     let cp_policy = encode(&ModelSpec {
+        options: None,
         gaussian: None,
         env: env.into(),
         policy: Some(policy_spec(env, [8, 8], Activation::Relu, 9)),
@@ -270,6 +274,7 @@ fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     shape.disc.filters = [2, 1];
     shape.disc.hidden = 3;
     let acrobot = encode(&ModelSpec {
+        options: None,
         gaussian: None,
         env: env.into(),
         policy: Some(policy_spec(env, [3, 3], Activation::Tanh, 11)),

@@ -31,6 +31,7 @@ fn pendulum_spec() -> ModelSpec {
     let mut weights = Gen(21).weights(s.param_count(), 0.6);
     weights[s.log_std_offset()] = -0.3;
     ModelSpec {
+        options: None,
         env: env.into(),
         policy: None,
         gaussian: GaussianSpec::for_env(env, s, weights),
@@ -243,6 +244,7 @@ fn heads_and_action_spaces_must_agree() {
         ..shape(env)
     };
     let spec = ModelSpec {
+        options: None,
         env: env.into(),
         policy: None,
         gaussian: Some(GaussianSpec {
@@ -265,6 +267,7 @@ fn heads_and_action_spaces_must_agree() {
         activation: Activation::Tanh,
     };
     let spec = ModelSpec {
+        options: None,
         env: EnvId::PendulumV1.into(),
         policy: Some(PolicySpec {
             shape: cat,
@@ -287,6 +290,7 @@ fn continuous_models_without_a_policy_and_user_environments() {
     // A reward-only Pendulum model needs version 4 too (versions 1 and 3 cannot name it).
     let env = EnvId::PendulumV1;
     let spec = ModelSpec {
+        options: None,
         env: env.into(),
         policy: None,
         gaussian: None,
@@ -308,6 +312,7 @@ fn continuous_models_without_a_policy_and_user_environments() {
         activation: Activation::Relu,
     };
     let user = ModelSpec {
+        options: None,
         env: ModelEnvSpec::User {
             name: "motor".into(),
             obs_dim: 2,

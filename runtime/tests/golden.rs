@@ -6,7 +6,7 @@
 use gairl_runtime::golden::{Golden, GoldenError, Quantity, verify};
 
 /// `(name, model, golden)` for every fixture in `fixtures/`.
-const FIXTURES: [(&str, &[u8], &[u8]); 8] = [
+const FIXTURES: [(&str, &[u8], &[u8]); 10] = [
     (
         "cartpole-v0-expert",
         include_bytes!("../../fixtures/cartpole-v0-expert.gairl"),
@@ -47,14 +47,24 @@ const FIXTURES: [(&str, &[u8], &[u8]); 8] = [
         include_bytes!("../../fixtures/mountaincar-gairl.gairl"),
         include_bytes!("../../fixtures/mountaincar-gairl.golden"),
     ),
+    (
+        "options-separate",
+        include_bytes!("../../fixtures/options-separate.gairl"),
+        include_bytes!("../../fixtures/options-separate.golden"),
+    ),
+    (
+        "options-shared",
+        include_bytes!("../../fixtures/options-shared.gairl"),
+        include_bytes!("../../fixtures/options-shared.golden"),
+    ),
 ];
 
-/// Values each record holds: obs, episode-over flag, probs, greedy, sampled, and with a
-/// reward model reward, top and gate.
+/// Values each record holds: obs, episode-over flag, probs, greedy, sampled, an options
+/// policy's head, and with a reward model reward, top and gate.
 fn values_per_record(golden: &[u8]) -> u32 {
     let h = *Golden::parse(golden).unwrap().header();
     let reward = if h.options > 0 { 2 + h.options } else { 0 };
-    (h.obs_dim + 1 + h.n_actions + 2 + reward) as u32
+    (h.obs_dim + 1 + h.n_actions + 2 + usize::from(h.heads) + reward) as u32
 }
 
 #[test]
@@ -89,6 +99,8 @@ struct Layout {
     obs_dim: usize,
     n_actions: usize,
     options: usize,
+    /// 1 when each record holds the selected head (golden version 3), else 0.
+    head: usize,
 }
 
 impl Layout {
@@ -98,6 +110,7 @@ impl Layout {
             obs_dim: u(16),
             n_actions: u(20),
             options: u(24),
+            head: usize::from(u(8) == 3),
         }
     }
 
@@ -107,7 +120,7 @@ impl Layout {
         } else {
             0
         };
-        4 * (self.obs_dim + 1 + self.n_actions + 2 + reward)
+        4 * (self.obs_dim + 1 + self.n_actions + 2 + self.head + reward)
     }
 
     /// Offset of the first record of the first episode.
@@ -148,9 +161,13 @@ fn a_flipped_bit_in_an_expected_value_is_detected() {
         // Record t = 0: greedy action.
         let greedy = probs + 4 * l.n_actions;
         flipped_is_caught(name, model, golden, greedy, 0, Quantity::Greedy);
+        if l.head > 0 {
+            // Record t = 0: the selected head (an options policy).
+            flipped_is_caught(name, model, golden, greedy + 8, 0, Quantity::Head);
+        }
         if l.options > 0 {
             // Record t = 0: the reward's sign bit and its lowest bit, and a gate value.
-            let reward = greedy + 8;
+            let reward = greedy + 8 + 4 * l.head;
             flipped_is_caught(name, model, golden, reward, 31, Quantity::Reward);
             flipped_is_caught(name, model, golden, reward, 0, Quantity::Reward);
             flipped_is_caught(name, model, golden, reward + 8, 0, Quantity::Gate);
@@ -164,13 +181,18 @@ fn a_flipped_bit_in_an_expected_value_is_detected() {
 fn the_fixtures_cover_every_env_activation_combine_and_form() {
     use gairl_core::env::EnvId;
     use gairl_core::math::Activation;
+    use gairl_core::policy_options::Layout as Heads;
     use gairl_core::reward::{Combine, RewardForm};
     let (mut envs, mut acts, mut combines, mut forms) = (vec![], vec![], vec![], vec![]);
+    let mut layouts = vec![];
     for (_, model, _) in FIXTURES {
         let m = gairl_runtime::load(model).unwrap();
         envs.push(m.env_id().unwrap());
         if let Some(p) = m.policy() {
             acts.push(p.shape().activation);
+        }
+        if let Some(o) = m.options() {
+            layouts.push(o.shape().layout);
         }
         if let Some(r) = m.reward() {
             acts.push(r.shape().disc.conv_activation);
@@ -200,6 +222,9 @@ fn the_fixtures_cover_every_env_activation_combine_and_form() {
     use RewardForm::*;
     for f in [D, DMinusOne, LogD, NegLogOneMinusD] {
         assert!(forms.contains(&f), "no fixture with {f:?}");
+    }
+    for l in [Heads::Separate, Heads::Shared] {
+        assert!(layouts.contains(&l), "no options fixture with {l:?}");
     }
 }
 

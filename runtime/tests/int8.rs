@@ -90,7 +90,7 @@ fn versions_are_told_apart_and_the_encoding_is_canonical() {
         gairl_runtime::load(N4).unwrap_err(),
         LoadError::UnsupportedVersion {
             found: 2,
-            supported: 4
+            supported: 5
         }
     );
     assert_eq!(encode(&payload(N4)).unwrap(), N4);

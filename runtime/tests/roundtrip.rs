@@ -71,6 +71,7 @@ fn every_tag_round_trips() {
             shape.disc.conv_activation = act;
             shape.disc.hidden = 6;
             let spec = ModelSpec {
+                options: None,
                 gaussian: None,
                 env: env.into(),
                 policy: Some(policy_spec(env, [5, 4], act, i as u64)),
@@ -155,6 +156,7 @@ fn format_md_states_the_schema_and_its_hash() {
 pub fn format_example() -> ModelSpec {
     let env = EnvId::MountainCarV0;
     ModelSpec {
+        options: None,
         gaussian: None,
         env: env.into(),
         policy: Some(PolicySpec {

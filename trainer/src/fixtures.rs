@@ -7,7 +7,7 @@
 //! tests then check that the runtime, reading the model file, reproduces them.
 
 use crate::adversarial::schedule::Schedule;
-use crate::adversarial::{self, Algo, TrainConfig};
+use crate::adversarial::{self, Algo, PolicyOptions, TrainConfig};
 use crate::data::demos;
 use crate::formats::fsio;
 use crate::formats::model::{self, ModelSpec};
@@ -30,14 +30,21 @@ pub const GOLDEN_MAGIC: &[u8; 8] = b"GAIRLGLD";
 /// discrete ones); `gairl_runtime::golden_gaussian` reads it.
 pub const GAUSSIAN_GOLDEN_VERSION: u32 = 2;
 
+/// Golden format version of options-policy files (model format version 5): version 1's
+/// records with the selected head after `sampled`; `gairl_runtime::golden` reads it.
+pub const OPTIONS_GOLDEN_VERSION: u32 = 3;
+
 /// Episodes per golden file.
 pub const GOLDEN_EPISODES: usize = 3;
 
 /// Writes the golden records of `spec` over `episodes` sampled episodes from the
-/// `(Eval, 0, k)` streams of `seed`.
+/// `(Eval, 0, k)` streams of `seed`: version 1 for a plain policy, version 3 (each record
+/// with the selected head) for an options policy.
 pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
-    let Some(p) = &spec.policy else {
-        bail!("a golden file needs a model with a policy")
+    let (version, policy_scratch) = match (&spec.policy, &spec.options, &spec.reward) {
+        (Some(p), ..) => (1, p.shape.scratch_len()),
+        (_, Some(o), Some(r)) => (OPTIONS_GOLDEN_VERSION, o.shape.scratch_len(&r.shape)),
+        _ => bail!("a golden file needs a model with a categorical or options policy"),
     };
     let env_id = spec
         .env
@@ -47,7 +54,7 @@ pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     out.extend_from_slice(GOLDEN_MAGIC);
     for v in [
-        1,
+        version,
         gairl_runtime::schema::env_tag(env_id) as u32,
         env_id.obs_dim() as u32,
         env_id.n_actions() as u32,
@@ -58,12 +65,12 @@ pub fn golden(spec: &ModelSpec, episodes: usize, seed: u64) -> Result<Vec<u8>> {
     }
     let streams = Streams::new(seed);
     let mut scratch = GoldenScratch {
-        policy: vec![0.0f32; p.shape.scratch_len()],
+        policy: vec![0.0f32; policy_scratch],
         reward: vec![0.0f32; spec.reward.as_ref().map_or(0, |r| r.shape.scratch_len())],
     };
     for k in 0..episodes {
         let mut rng = streams.get(Purpose::Eval, 0, k as u64);
-        golden_episode(spec, env_id, p, &mut rng, &mut scratch, &mut out)?;
+        golden_episode(spec, env_id, &mut rng, &mut scratch, &mut out)?;
     }
     Ok(out)
 }
@@ -74,12 +81,17 @@ struct GoldenScratch {
     reward: Vec<f32>,
 }
 
+/// A fresh window of `r`'s length over states of `d` values.
+fn reward_window(r: &model::RewardSpec, d: usize) -> Result<StateWindow<64>> {
+    StateWindow::<64>::new(r.shape.disc.window, d).map_err(|e| anyhow::anyhow!("{e}"))
+}
+
 /// Appends one episode drawn from `rng`: its step count, its initial state, then a record
-/// per observation (the policy's outputs and, with a reward model, the reward's).
+/// per observation (the policy's outputs, an options policy's head, and with a reward
+/// model the reward's).
 fn golden_episode(
     spec: &ModelSpec,
     env_id: EnvId,
-    p: &model::PolicySpec,
     rng: &mut crate::rng::Rng32,
     scratch: &mut GoldenScratch,
     out: &mut Vec<u8>,
@@ -90,17 +102,31 @@ fn golden_episode(
     let state: Vec<f64> = env.state().to_vec();
     let mut obs = vec![0.0f32; d];
     env.observe(&mut obs)?;
-    let mut window = spec
-        .reward
-        .as_ref()
-        .map(|r| StateWindow::<64>::new(r.shape.disc.window, d))
-        .transpose()
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let window = |r: &Option<model::RewardSpec>| r.as_ref().map(|r| reward_window(r, d));
+    let mut window = window(&spec.reward).transpose()?;
+    // An options policy selects with a window of its own, the same as the reward's.
+    let mut heads_window = spec.options.as_ref().and(window.clone());
     let mut records = Vec::new();
     let mut steps = 0u32;
     loop {
         let u = rng.uniform_f32();
-        let sampled = golden_policy_record(p, &obs, u, &mut scratch.policy, &mut records)?;
+        let sampled = match (&spec.policy, &spec.options, &spec.reward, &mut heads_window) {
+            (Some(p), ..) => golden_policy_record(p, &obs, u, &mut scratch.policy, &mut records)?,
+            (_, Some(o), Some(r), Some(w)) => {
+                w.push(&obs).map_err(|e| anyhow::anyhow!("{e}"))?;
+                let win = w.window().unwrap_or(&[]);
+                let reward = (&r.shape, &r.weights[..]);
+                let (k, probs) = o
+                    .shape
+                    .forward(&o.weights[..], reward, (win, &obs), &mut scratch.policy)
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                let probs = probs.to_vec();
+                let a = probs_record(&obs, u, &probs, &mut records);
+                records.extend_from_slice(&(k as u32).to_le_bytes());
+                a
+            }
+            _ => bail!("a golden file needs a policy"),
+        };
         if let (Some(r), Some(w)) = (&spec.reward, window.as_mut()) {
             golden_reward_record(r, w, &obs, &mut scratch.reward, &mut records)?;
         }
@@ -157,8 +183,14 @@ fn golden_policy_record(
         .forward(&p.weights[..], obs, scratch)
         .map_err(|e| anyhow::anyhow!("{e}"))?
         .to_vec();
-    let greedy = policy::greedy(&probs);
-    let sampled = policy::sample(&probs, u);
+    Ok(probs_record(obs, u, &probs, records))
+}
+
+/// Appends the observation, `u`, the probabilities, the greedy and the sampled action;
+/// returns the sampled action.
+fn probs_record(obs: &[f32], u: f32, probs: &[f32], records: &mut Vec<u8>) -> usize {
+    let greedy = policy::greedy(probs);
+    let sampled = policy::sample(probs, u);
     obs.iter()
         .for_each(|v| records.extend_from_slice(&v.to_le_bytes()));
     records.extend_from_slice(&u.to_le_bytes());
@@ -167,7 +199,7 @@ fn golden_policy_record(
         .for_each(|v| records.extend_from_slice(&v.to_le_bytes()));
     records.extend_from_slice(&(greedy as u32).to_le_bytes());
     records.extend_from_slice(&(sampled as u32).to_le_bytes());
-    Ok(sampled)
+    sampled
 }
 
 /// The expert of the fixtures: a solved CartPole-v0 (its demonstrations feed the tests of
@@ -287,6 +319,39 @@ pub(crate) fn coverage_configs() -> Vec<(&'static str, TrainConfig)> {
                 ..base
             },
         ),
+    ]
+}
+
+/// The policy-options fixtures (model format version 5, golden version 3): OptionGan in
+/// CartPole-v0 with 3 options, window 2, 8-8 heads and 16 hidden discriminator units (a
+/// few KB, for the 256 KiB flash parts), 3 iterations from the expert's demonstrations:
+/// one `separate` and one `shared` options policy. (file stem, configuration).
+pub(crate) fn options_configs() -> Vec<(&'static str, TrainConfig)> {
+    let mut base = TrainConfig {
+        env: EnvId::CartPoleV0.into(),
+        algo: Algo::Optiongan,
+        seed: 19,
+        iterations: 3,
+        batch_steps: 1000,
+        n_demos: 10,
+        window: 2,
+        options: 3,
+        disc_hidden: 16,
+        schedule: Schedule::Fixed {
+            epochs: 2,
+            every: 3,
+        },
+        eval_episodes: 3,
+        ..TrainConfig::default()
+    };
+    base.policy.hidden = [8, 8];
+    let with = |layout| TrainConfig {
+        policy_options: Some(layout),
+        ..base.clone()
+    };
+    vec![
+        ("options-separate", with(PolicyOptions::Separate)),
+        ("options-shared", with(PolicyOptions::Shared)),
     ]
 }
 
@@ -482,7 +547,10 @@ pub fn generate(out: &Path) -> Result<Vec<String>> {
         false,
         "fixtures expert in cartpole-v1".into(),
     )?;
-    let runs = irl_configs().into_iter().chain(coverage_configs());
+    let runs = irl_configs()
+        .into_iter()
+        .chain(coverage_configs())
+        .chain(options_configs());
     for (stem, cfg) in runs {
         let dir = work.join(stem);
         let d = match cfg.env.as_str() {

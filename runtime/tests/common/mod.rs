@@ -78,6 +78,7 @@ pub fn tiny_spec() -> ModelSpec {
     shape.disc.filters = [1, 1];
     shape.disc.hidden = 2;
     ModelSpec {
+        options: None,
         gaussian: None,
         env: env.into(),
         policy: Some(policy_spec(env, [3, 2], Activation::Tanh, 1)),

@@ -16,7 +16,7 @@ use crate::rng::{Purpose, Streams};
 use crate::run::target::{self, TargetStop};
 use crate::run::{self, driver};
 use crate::timing::{Laps, RunTimes};
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
 
@@ -212,22 +212,10 @@ impl<'a> Adversarial<'a> {
 
     /// Saves the model (policy and reward), evaluates the policy and writes the summary.
     fn finish(&self, state: &TrainState, train_time_s: f64, logs_s: f64) -> Result<TrainSummary> {
-        let (config, out, env) = (self.config, self.out, self.env);
+        let (config, out) = (self.config, self.out);
         // Iterations run: the configured count, unless the target stopped the run early.
         let iterations = state.log.len() as u64;
-        let (eval, eval_mean_action, eval_s) = match options_actor(state) {
-            // The model file has no options policy yet (docs/policy-options.md): such a
-            // run is evaluated here, with the episodes' streams a plain run would use, and
-            // its policy stays in the checkpoint.
-            Some(actor) => {
-                let t0 = std::time::Instant::now();
-                let episodes = (config.eval_episodes, config.seed, false);
-                let n = env.n_actions();
-                let eval = eval::evaluate_actor(env, actor, n, episodes)?;
-                (eval, None, t0.elapsed().as_secs_f64())
-            }
-            None => self.save_and_evaluate(state, iterations)?,
-        };
+        let (eval, eval_mean_action, eval_s) = self.save_and_evaluate(state, iterations)?;
         let (time, target) = target::summary_parts(
             &state.log,
             |r| (&r.time, r.return_mean),
@@ -265,12 +253,41 @@ impl<'a> Adversarial<'a> {
         };
         let meta = model::meta(config.algo.name(), config.seed, iterations);
         let file = out.join("model.gairl");
-        let spec = written::model_spec(env, &state.policy, &weights, Some(reward), meta)?;
+        let spec = match &state.policy.options {
+            // Format version 5: the heads' parameters as trained (obs_norm is refused with
+            // policy options, so nothing is folded) and the reward that picks them.
+            Some(shape) => model::ModelSpec {
+                env: env.model_env(),
+                policy: None,
+                gaussian: None,
+                options: Some(model::OptionsSpec {
+                    shape: *shape,
+                    weights: state.policy.params.clone(),
+                }),
+                reward: Some(reward),
+                meta,
+            },
+            None => written::model_spec(env, &state.policy, &weights, Some(reward), meta)?,
+        };
         model::save(&file, &spec)?;
         let t0 = std::time::Instant::now();
-        let episodes = (config.eval_episodes, config.seed);
-        let (eval, eval_mean_action) =
-            written::evaluate(env, &state.policy, &weights, episodes, &file)?;
+        let (eval, eval_mean_action) = match &spec.options {
+            // The file's heads and gate, with the episodes' streams a plain run would use.
+            Some(o) => {
+                let reward = spec.reward.as_ref().map(|r| (&r.shape, &r.weights[..]));
+                let Some(reward) = reward else {
+                    bail!("{}: an options policy needs its reward", file.display());
+                };
+                let episodes = (config.eval_episodes, config.seed, false);
+                let eval = eval::evaluate_options(env, &o.shape, &o.weights, reward, episodes)
+                    .with_context(|| file.display().to_string())?;
+                (eval, None)
+            }
+            None => {
+                let episodes = (config.eval_episodes, config.seed);
+                written::evaluate(env, &state.policy, &weights, episodes, &file)?
+            }
+        };
         Ok((eval, eval_mean_action, t0.elapsed().as_secs_f64()))
     }
 }

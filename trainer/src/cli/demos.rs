@@ -52,18 +52,25 @@ pub fn demos(a: DemosArgs) -> Result<()> {
                 bail!("--episodes must be at least 1");
             }
             limits::check_count("--episodes", a.episodes, limits::MAX_DEMO_EPISODES)?;
-            let (env, p) = model::load_any_policy(m, env)?;
             let source = format!("gairl demos --model {} --seed {}", m.display(), a.seed);
-            match p {
-                model::AnyPolicy::Categorical(p) => demos::record(
-                    env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy, source,
-                ),
-                // --greedy records the mean action.
-                model::AnyPolicy::Gaussian(g) => demos::record_gaussian(
-                    env, &g.shape, &g.weights, a.episodes, a.seed, a.greedy, source,
-                ),
+            if let Some((env, (o, r))) = model::load_options_policy(m, env)? {
+                let reward = (&r.shape, &r.weights[..]);
+                let episodes = (a.episodes, a.seed, a.greedy);
+                demos::record_options(env, &o.shape, &o.weights, reward, episodes, source)
+                    .with_context(|| m.display().to_string())?
+            } else {
+                let (env, p) = model::load_any_policy(m, env)?;
+                match p {
+                    model::AnyPolicy::Categorical(p) => demos::record(
+                        env, &p.shape, &p.weights, a.episodes, a.seed, a.greedy, source,
+                    ),
+                    // --greedy records the mean action.
+                    model::AnyPolicy::Gaussian(g) => demos::record_gaussian(
+                        env, &g.shape, &g.weights, a.episodes, a.seed, a.greedy, source,
+                    ),
+                }
+                .with_context(|| m.display().to_string())?
             }
-            .with_context(|| m.display().to_string())?
         }
         (None, Some(f)) => Demos::load(f)?,
         _ => bail!("give either --model (record) or --from (convert)"),

@@ -45,8 +45,8 @@ pub struct EvalArgs {
     pub json: bool,
 }
 
-/// Runs `gairl eval`: a float model (format versions 1, 3 and 4: categorical or Gaussian
-/// policy) or an int8 one (version 2), reported alike; the text report of an int8 one says
+/// Runs `gairl eval`: a float model (format versions 1, 3, 4 and 5: categorical, Gaussian
+/// or options policy) or an int8 one (version 2), reported alike; the text report of an int8 one says
 /// so.
 pub fn eval(a: EvalArgs) -> Result<()> {
     if a.episodes == 0 {
@@ -66,6 +66,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         Ok(m) if a.variant.is_some() || a.transfer || is_variant(&m.to_spec().env) => {
             (eval_variant(&a, &m.to_spec().env, env)?, "")
         }
+        Ok(m) if m.options().is_some() => (eval_options(&a, env)?, ""),
         _ => {
             let (env, p) = model::load_any_policy(&a.model, env)?;
             let (episodes, seed, greedy) = (a.episodes, a.seed, a.greedy);
@@ -88,6 +89,17 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         println!("{r}{numbers}");
     }
     Ok(())
+}
+
+/// An options policy (format version 5), its heads picked by the file's reward gate.
+fn eval_options(a: &EvalArgs, env: Option<EnvId>) -> Result<EvalResult> {
+    let Some((env, (o, r))) = model::load_options_policy(&a.model, env)? else {
+        bail!("{}: the model holds no options policy", a.model.display());
+    };
+    let episodes = (a.episodes, a.seed, a.greedy);
+    let reward = (&r.shape, &r.weights[..]);
+    eval::evaluate_options(env, &o.shape, &o.weights, reward, episodes)
+        .with_context(|| a.model.display().to_string())
 }
 
 /// Whether a model was trained on a variant.

@@ -1,8 +1,9 @@
-//! `gairl inspect`: what a model file holds, float (versions 1, 3 and 4) or int8 (version 2).
+//! `gairl inspect`: what a model file holds, float (versions 1, 3, 4 and 5) or int8 (version 2).
 
 use crate::formats::model;
 use anyhow::Result;
 use gairl_core::policy::PolicyShape;
+use gairl_core::policy_options::OptionsShape;
 use gairl_core::reward::RewardShape;
 use gairl_runtime::{GaussianPolicy, Header, LoadError, Meta};
 use std::path::Path;
@@ -19,6 +20,8 @@ struct Contents<'a> {
     policy: Option<PolicyShape>,
     /// A version-4 file's Gaussian policy (continuous actions).
     gaussian: Option<GaussianPolicy<'a>>,
+    /// A version-5 file's options policy (heads picked by the reward's gate).
+    options: Option<OptionsShape>,
     reward: Option<RewardShape>,
 }
 
@@ -39,6 +42,7 @@ pub fn inspect(path: &Path) -> Result<()> {
                 meta: *m.meta(),
                 policy: m.policy().map(|p| *p.shape()),
                 gaussian: m.gaussian(),
+                options: m.options().map(|o| *o.shape()),
                 reward: m.reward().map(|r| *r.shape()),
             },
         ),
@@ -59,6 +63,7 @@ pub fn inspect(path: &Path) -> Result<()> {
                     meta: q.meta,
                     policy: q.policy.map(|p| p.shape),
                     gaussian: None,
+                    options: None,
                     reward: q.reward.map(|r| r.shape),
                 },
             )
@@ -104,7 +109,10 @@ fn print(path: &Path, len: usize, c: &Contents<'_>) {
             s.param_count()
         ),
         None if c.gaussian.is_some() => {}
-        None => println!("  policy: none"),
+        None => match &c.options {
+            Some(o) => print_options(o),
+            None => println!("  policy: none"),
+        },
     }
     if let Some(g) = &c.gaussian {
         print_gaussian(g);
@@ -128,6 +136,22 @@ fn print(path: &Path, len: usize, c: &Contents<'_>) {
         }
         None => println!("  reward: none"),
     }
+}
+
+/// An options policy's line: the heads' network, how many, how they share parameters.
+fn print_options(o: &OptionsShape) {
+    let s = &o.head;
+    println!(
+        "  policy: {} {:?} options heads, each {} -> {} -> {} -> {} ({:?}), picked by the reward's gate; {} parameters",
+        o.heads,
+        o.layout,
+        s.obs_dim,
+        s.hidden[0],
+        s.hidden[1],
+        s.n_actions,
+        s.activation,
+        o.param_count()
+    );
 }
 
 /// A Gaussian policy's line: the mean network, the log-stds and the bounds actions are

@@ -180,10 +180,10 @@ pub fn train(a: TrainArgs) -> Result<()> {
     if let Some(t) = &s.target {
         println!("{}", super::target_line(t));
     }
-    // An options policy has no model file yet (docs/policy-options.md).
+    // An options policy is written as format version 5 (runtime/FORMAT.md).
     let model = match c.policy_options {
         None => "model.gairl (policy + reward), ",
-        Some(_) => "checkpoint.json (options policy + reward; no model.gairl yet), ",
+        Some(_) => "model.gairl (options policy + reward, format version 5), ",
     };
     println!(
         "{} trained {} iterations in {:.1} s from {} demonstrations; wrote {}/{model}log.csv, log.jsonl, curve.svg, summary.json",

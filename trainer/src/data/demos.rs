@@ -37,6 +37,8 @@ use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
 use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
+use gairl_core::policy_options::OptionsShape;
+use gairl_core::reward::RewardShape;
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
 
@@ -817,6 +819,26 @@ pub fn record_gaussian(
         deterministic,
     };
     record_with(env.into(), actor, 0, episodes, seed, source)
+}
+
+/// [`record`] for an options policy, the head of each step picked by `reward`'s gate (as
+/// [`crate::data::eval::evaluate_options`]).
+pub fn record_options(
+    env: impl Into<EnvSource>,
+    shape: &OptionsShape,
+    params: &[f32],
+    reward: (&RewardShape, &[f32]),
+    (episodes, seed, greedy): (usize, u64, bool),
+    source: String,
+) -> Result<Demos> {
+    let actor = Actor::Options {
+        shape,
+        params,
+        reward,
+        greedy,
+    };
+    let n = shape.head.n_actions;
+    record_with(env.into(), actor, n, episodes, seed, source)
 }
 
 /// `episodes` episodes of `actor` (of `n_actions` discrete actions, 0 for a Gaussian) from

@@ -6,6 +6,8 @@ use crate::par;
 use crate::rng::{Purpose, Streams};
 use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
+use gairl_core::policy_options::OptionsShape;
+use gairl_core::reward::RewardShape;
 use serde::{Deserialize, Serialize};
 
 /// Mean and spread of the true return over evaluation episodes.
@@ -112,6 +114,25 @@ pub fn evaluate_gaussian(
         deterministic,
     };
     evaluate_actor(env, actor, 0, (episodes, seed, deterministic))
+}
+
+/// [`evaluate`] for an options policy (its parameters `params`), the head of each step
+/// picked by the gate of `reward` on the window ending at that step's state, as in the
+/// run's rollouts.
+pub fn evaluate_options(
+    env: impl Into<EnvSource>,
+    shape: &OptionsShape,
+    params: &[f32],
+    reward: (&RewardShape, &[f32]),
+    (episodes, seed, greedy): (usize, u64, bool),
+) -> anyhow::Result<EvalResult> {
+    let actor = Actor::Options {
+        shape,
+        params,
+        reward,
+        greedy,
+    };
+    evaluate_actor(env, actor, shape.head.n_actions, (episodes, seed, greedy))
 }
 
 /// The episodes of [`evaluate`] with any actor (`n_actions` sizes the probability check).

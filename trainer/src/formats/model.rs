@@ -6,7 +6,9 @@ use anyhow::{Context, Result, bail};
 use gairl_core::env::EnvId;
 use gairl_core::gaussian::GaussianShape;
 use gairl_core::policy::PolicyShape;
-pub use gairl_runtime::{GaussianSpec, MetaSpec, ModelEnvSpec, ModelSpec, PolicySpec, RewardSpec};
+pub use gairl_runtime::{
+    GaussianSpec, MetaSpec, ModelEnvSpec, ModelSpec, OptionsSpec, PolicySpec, RewardSpec,
+};
 use std::io::Read;
 use std::path::Path;
 
@@ -39,6 +41,7 @@ pub fn save_policy(
     meta: MetaSpec,
 ) -> Result<()> {
     let spec = ModelSpec {
+        options: None,
         gaussian: None,
         env: env.into().model_env(),
         policy: Some(PolicySpec {
@@ -68,6 +71,7 @@ pub fn save_gaussian(
         );
     };
     let spec = ModelSpec {
+        options: None,
         env: env.into(),
         policy: None,
         gaussian: Some(gaussian),
@@ -177,6 +181,10 @@ pub fn load_policy(path: &Path, env: Option<EnvId>) -> Result<(EnvId, PolicySpec
             "{}: the model holds a Gaussian (continuous-action) policy, not a categorical one",
             path.display()
         ),
+        None if spec.options.is_some() => bail!(
+            "{}: the model holds an options policy (heads picked by its reward's gate), not a plain categorical one",
+            path.display()
+        ),
         None => bail!("{}: the model holds no policy", path.display()),
     }
 }
@@ -197,8 +205,29 @@ pub fn load_any_policy(path: &Path, env: Option<EnvId>) -> Result<(EnvId, AnyPol
     match (spec.policy, spec.gaussian) {
         (Some(p), _) => Ok((env, AnyPolicy::Categorical(p))),
         (_, Some(g)) => Ok((env, AnyPolicy::Gaussian(g))),
+        _ if spec.options.is_some() => bail!(
+            "{}: the model holds an options policy; read it with load_options_policy",
+            path.display()
+        ),
         _ => bail!("{}: the model holds no policy", path.display()),
     }
+}
+
+/// An options policy (format version 5) with the reward whose gate picks its heads.
+pub type OptionsPolicy = (OptionsSpec, RewardSpec);
+
+/// Reads a model and, if it holds an options policy, returns it with its reward and the
+/// environment it is to act in (as [`load_policy`]); `None` for any other model.
+pub fn load_options_policy(
+    path: &Path,
+    env: Option<EnvId>,
+) -> Result<Option<(EnvId, OptionsPolicy)>> {
+    let spec = load(path)?;
+    let (Some(o), Some(r)) = (spec.options.clone(), spec.reward.clone()) else {
+        // The loader refuses an options policy without its reward.
+        return Ok(None);
+    };
+    Ok(Some((acting_env(&spec, path, env)?, (o, r))))
 }
 
 /// Reads a model that must hold a policy for `env` (registered or a user's): a model of

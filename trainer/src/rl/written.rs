@@ -42,6 +42,7 @@ pub fn model_spec(
         }
     };
     Ok(ModelSpec {
+        options: None,
         env: env.model_env(),
         policy,
         gaussian,
