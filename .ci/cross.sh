@@ -213,14 +213,15 @@ machine() {
     riscv32imac-unknown-none-elf) echo "qemu-system-riscv32 -machine virt -bios none" ;;
   esac
 }
-# Fixture sets per firmware build: all ten fit the 4 MiB / 16 MiB machines; the 256 KiB
+# Fixture sets per firmware build: all twelve fit the 4 MiB / 16 MiB machines; the 256 KiB
 # flash parts take three builds: two of about 140 KB of models and golden files each (plus
-# about 60 KB of code) and one of the four small coverage fixtures and the two Gaussian ones.
+# about 60 KB of code) and one of the four small coverage fixtures, the two Gaussian ones
+# and the two policy-options ones (about 140 KB).
 fixture_sets() {
   case $1 in
     thumbv7m-none-eabi | thumbv6m-none-eabi)
-      echo "fx-expert,fx-optiongan fx-gairl-n4,fx-mixgan fx-mixed-logit,fx-sigmoid,fx-cartpole-v1,fx-mountaincar,fx-pendulum,fx-pendulum-optiongan" ;;
-    *) echo "fx-expert,fx-gairl-n4,fx-mixgan,fx-optiongan,fx-mixed-logit,fx-sigmoid,fx-cartpole-v1,fx-mountaincar,fx-pendulum,fx-pendulum-optiongan" ;;
+      echo "fx-expert,fx-optiongan fx-gairl-n4,fx-mixgan fx-mixed-logit,fx-sigmoid,fx-cartpole-v1,fx-mountaincar,fx-pendulum,fx-pendulum-optiongan,fx-options-separate,fx-options-shared" ;;
+    *) echo "fx-expert,fx-gairl-n4,fx-mixgan,fx-optiongan,fx-mixed-logit,fx-sigmoid,fx-cartpole-v1,fx-mountaincar,fx-pendulum,fx-pendulum-optiongan,fx-options-separate,fx-options-shared" ;;
   esac
 }
 qemu_run() { # elf, output file, machine args...: semihosting, stdin closed, never piped

@@ -77,6 +77,18 @@ static FIXTURES: &[(&str, &[u8], &[u8])] = &[
         gairl_firmware::aligned_model!("../../fixtures/pendulum-v1-optiongan.gairl"),
         include_bytes!("../../fixtures/pendulum-v1-optiongan.golden"),
     ),
+    #[cfg(feature = "fx-options-separate")]
+    (
+        "options-separate",
+        gairl_firmware::aligned_model!("../../fixtures/options-separate.gairl"),
+        include_bytes!("../../fixtures/options-separate.golden"),
+    ),
+    #[cfg(feature = "fx-options-shared")]
+    (
+        "options-shared",
+        gairl_firmware::aligned_model!("../../fixtures/options-shared.gairl"),
+        include_bytes!("../../fixtures/options-shared.golden"),
+    ),
 ];
 
 fn quantity(q: Quantity) -> &'static str {
@@ -89,6 +101,7 @@ fn quantity(q: Quantity) -> &'static str {
         Quantity::Reward => "reward",
         Quantity::TopOption => "top-option",
         Quantity::Gate => "gate",
+        Quantity::Head => "head",
         Quantity::Mean => "mean",
         Quantity::Action => "action",
         Quantity::SampledAction => "sampled-action",
