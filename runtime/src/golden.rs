@@ -33,7 +33,10 @@
 //!   [`PolicyRunner`] ([`PolicyRunner::probs`], [`PolicyRunner::act`],
 //!   [`PolicyRunner::act_sampled`]) on the *recorded* observation;
 //! * with a reward model: `reward`, `top` and `gate` (each value) from the
-//!   [`RewardRunner`], reset at `t = 0`, after observing the recorded `s_t`.
+//!   [`RewardRunner`], reset at `t = 0`, after observing the recorded `s_t`;
+//! * golden version 3 (an options policy, model format version 5): `probs`, `greedy`,
+//!   `sampled` and the selected `head` from an [`OptionsRunner`] (window `WINDOW_CAP`,
+//!   scratch `REWARD_SCRATCH`), reset at `t = 0`, after observing the recorded `s_t`.
 //!
 //! The policy and the reward see the recorded observations, so a dynamics difference shows
 //! as `obs` mismatches only and does not cascade. Floats compare with `to_bits()`; an

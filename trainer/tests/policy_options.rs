@@ -96,8 +96,7 @@ fn runs_are_deterministic_resumable_and_record_the_gates_heads() {
         let o = sa.policy.options.expect("an options policy");
         assert_eq!((o.heads, o.layout), (3, layout.layout()));
         assert_eq!(sa.policy.params.len(), o.param_count());
-        // The policy file format has no options policy yet: none is written.
-        assert!(!a.join("model.gairl").exists());
+        file_is_the_trained_policy_and_evaluates_the_same(&a, &sa, &s.eval, c.seed);
         let toml = std::fs::read_to_string(a.join("config.toml")).unwrap();
         let line = format!("policy_options = \"{}\"", name.to_lowercase());
         assert!(toml.contains(&line), "{toml}");
@@ -133,6 +132,61 @@ fn runs_are_deterministic_resumable_and_record_the_gates_heads() {
         for p in [a, b, r] {
             std::fs::remove_dir_all(p).unwrap();
         }
+    }
+}
+
+/// The run's `model.gairl` (format version 5) holds the trained heads and reward bit for
+/// bit; evaluating the file as `gairl eval` does gives the run's summary, and the
+/// in-trainer evaluation of the checkpoint's policy (what a run reported before the file
+/// existed) gives the same numbers; the runtime's runner picks the same heads with the
+/// same probabilities on a rollout's states.
+fn file_is_the_trained_policy_and_evaluates_the_same(
+    dir: &Path,
+    st: &TrainState,
+    summary: &gairl_trainer::data::eval::EvalResult,
+    seed: u64,
+) {
+    use gairl_trainer::data::eval;
+    let file = dir.join("model.gairl");
+    let bytes = std::fs::read(&file).unwrap();
+    let m = gairl_runtime::load(&bytes).unwrap();
+    assert_eq!(m.header().version, gairl_runtime::VERSION_OPTIONS);
+    let (env, (o, r)) = model::load_options_policy(&file, None).unwrap().unwrap();
+    assert_eq!(env, EnvId::CartPoleV0);
+    assert_eq!(Some(o.shape), st.policy.options);
+    assert_eq!(bits(&o.weights), bits(&st.policy.params));
+    assert_eq!(bits(&r.weights), bits(&st.reward.params));
+    let n = summary.returns.len();
+    let from_file = eval::evaluate_options(
+        env,
+        &o.shape,
+        &o.weights,
+        (&r.shape, &r.weights),
+        (n, seed, false),
+    )
+    .unwrap();
+    let shape = st.policy.options.unwrap();
+    let reward = (&st.reward.shape, &st.reward.params[..]);
+    let in_trainer =
+        eval::evaluate_options(env, &shape, &st.policy.params, reward, (n, seed, false)).unwrap();
+    assert_eq!(from_file.returns, summary.returns);
+    assert_eq!(in_trainer.returns, summary.returns);
+    assert_eq!(in_trainer.mean_length, from_file.mean_length);
+    // The runtime on the file: the rollout's heads and probabilities.
+    let actor = Actor::Options {
+        shape: &shape,
+        params: &st.policy.params,
+        reward,
+        greedy: false,
+    };
+    let mut rng = Streams::new(5).get(Purpose::Rollout, 0, 0);
+    let path = rollout::run_episode(EnvId::CartPoleV0, actor, &mut rng);
+    let mut runner = gairl_runtime::OptionsRunner::<64, 256>::new(m.options().unwrap()).unwrap();
+    for t in 0..path.len() {
+        runner.observe(&path.obs[t * 4..(t + 1) * 4]).unwrap();
+        let got = runner.probs().unwrap();
+        assert_eq!(got.head, path.heads[t] as usize, "step {t}");
+        assert_eq!(bits(got.probs), bits(&path.probs[t * 2..(t + 1) * 2]));
     }
 }
 
