@@ -175,3 +175,18 @@ fn truncations_and_damaged_bytes_are_errors_not_panics() {
         }
     }
 }
+
+/// FORMAT.md restates the version-5 schema string, its hash and its length.
+#[test]
+fn format_md_quotes_the_v5_schema() {
+    let doc = include_str!("../FORMAT.md");
+    let schema = gairl_runtime::SCHEMA_V5;
+    let joined: String = schema.split(';').collect::<Vec<_>>().join(";\n");
+    assert!(
+        doc.contains(&joined),
+        "FORMAT.md must hold the v5 schema string, split after each ';':\n{joined}"
+    );
+    let hash = gairl_runtime::SCHEMA_V5_HASH;
+    assert!(doc.contains(&format!("0x{hash:016x}")));
+    assert!(doc.contains(&format!("{} bytes, line breaks removed", schema.len())));
+}
