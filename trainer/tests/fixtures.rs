@@ -7,7 +7,7 @@ fn trainer_still_produces_the_committed_fixtures() {
     let dir = std::env::temp_dir().join(format!("gairl-fixtures-test-{}", std::process::id()));
     let files = gairl_trainer::fixtures::generate(&dir).unwrap();
     let committed = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures");
-    assert_eq!(files.len(), 20);
+    assert_eq!(files.len(), 24);
     let mut differ = Vec::new();
     for f in &files {
         let new = std::fs::read(dir.join(f)).unwrap();
