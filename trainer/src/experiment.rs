@@ -26,8 +26,10 @@
 //! single-policy `mean ± std`) and as the mean ± std of the per-seed means.
 
 mod bc_run;
+pub mod head_map;
 pub mod mesh;
 pub mod plan;
+pub mod policy_options;
 pub mod report;
 pub mod slurm;
 pub mod transfer;
@@ -56,7 +58,8 @@ pub use plan::{ExpertKey, Name, Scale};
 #[derive(Args, Debug, Clone)]
 pub struct ExperimentArgs {
     /// Which experiment: table1, frames, importance, mountaincar, options, schedule, acrobot,
-    /// transfer, continuous, or all (all but transfer and continuous).
+    /// transfer, continuous, policy-options, or all (all but transfer, continuous and
+    /// policy-options).
     #[arg(value_enum)]
     pub name: Name,
     /// Output folder (each experiment writes `DIR/<name>/`, experts go to `DIR/experts/`).

@@ -125,6 +125,14 @@ pub enum PolicyOptions {
 }
 
 impl PolicyOptions {
+    /// Its name in configurations and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            PolicyOptions::Separate => "separate",
+            PolicyOptions::Shared => "shared",
+        }
+    }
+
     /// The core's layout.
     pub fn layout(self) -> Layout {
         match self {
@@ -224,7 +232,7 @@ impl TrainConfig {
         let Some(layout) = self.policy_options else {
             return Ok(());
         };
-        let name = format!("{layout:?}").to_lowercase();
+        let name = layout.name();
         if self.algo != Algo::Optiongan {
             bail!(
                 "policy_options = \"{name}\" needs algo = \"optiongan\" (its heads are picked by OptionGan's top-1 gate), got {}",

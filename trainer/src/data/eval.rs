@@ -119,7 +119,20 @@ pub(crate) fn evaluate_actor(
     env: impl Into<EnvSource>,
     actor: Actor<'_>,
     n_actions: usize,
+    episodes: (usize, u64, bool),
+) -> anyhow::Result<EvalResult> {
+    evaluate_actor_seeing(env, actor, n_actions, episodes, |_, _| ())
+}
+
+/// [`evaluate_actor`], showing every episode's path to `see` (its index and path, in
+/// episode order) before it is reduced to its return: the same episodes, for reports that
+/// need more of them than the return (which heads acted, the states visited).
+pub(crate) fn evaluate_actor_seeing(
+    env: impl Into<EnvSource>,
+    actor: Actor<'_>,
+    n_actions: usize,
     (episodes, seed, greedy): (usize, u64, bool),
+    mut see: impl FnMut(usize, &Path),
 ) -> anyhow::Result<EvalResult> {
     let env = env.into();
     let streams = Streams::new(seed);
@@ -137,6 +150,9 @@ pub(crate) fn evaluate_actor(
             paths.push(r.map_err(|e| anyhow::anyhow!("evaluation episode {}: {e}", first + k))?);
         }
         rollout::check_finite(&paths, n_actions, first).map_err(anyhow::Error::msg)?;
+        for (k, p) in paths.iter().enumerate() {
+            see(first + k, p);
+        }
         returns.extend(paths.iter().map(Path::true_return));
         lengths.extend(paths.iter().map(|p| p.len() as f64));
     }

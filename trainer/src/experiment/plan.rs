@@ -2,7 +2,7 @@
 
 use super::{BcJob, Job, JobKind};
 use crate::adversarial::schedule::Schedule;
-use crate::adversarial::{Algo, TrainConfig};
+use crate::adversarial::{Algo, PolicyOptions, TrainConfig};
 use crate::bc::BcConfig;
 use crate::rl::expert::ExpertConfig;
 use gairl_core::env::EnvId;
@@ -35,6 +35,10 @@ pub enum Name {
     /// GAIRL, MixGan and OptionGan from 20 of its demonstrations, each with the CLI's
     /// recipe of its task. Not part of `all`.
     Continuous,
+    /// Issue 18: Table 1's OptionGan runs against the same runs with policy options (one
+    /// policy head per reward option, `separate` or `shared`), and the gate's heads over
+    /// the state space. Not part of `all`.
+    PolicyOptions,
     /// Every experiment, one after the other.
     All,
 }
@@ -63,6 +67,7 @@ impl Name {
             Name::Acrobot => "acrobot",
             Name::Transfer => "transfer",
             Name::Continuous => "continuous",
+            Name::PolicyOptions => "policy-options",
             Name::All => "all",
         }
     }
@@ -70,7 +75,7 @@ impl Name {
     /// Environments whose experts the experiment needs.
     pub fn envs(self) -> Vec<EnvId> {
         match self {
-            Name::Table1 | Name::Transfer => TABLE1_TASKS.to_vec(),
+            Name::Table1 | Name::Transfer | Name::PolicyOptions => TABLE1_TASKS.to_vec(),
             Name::Mountaincar => vec![EnvId::MountainCarV0],
             Name::Acrobot => vec![EnvId::AcrobotV1],
             Name::Continuous => CONTINUOUS.to_vec(),
@@ -501,7 +506,43 @@ pub fn jobs(name: Name, scale: &Scale) -> Vec<Job> {
         Name::Continuous => task_jobs(&CONTINUOUS, scale, ExpertKey::new),
         // The source runs: Table 1's (the variant runs are the experiment's own).
         Name::Transfer => table1_jobs(scale),
+        Name::PolicyOptions => policy_options_jobs(scale),
     }
+}
+
+/// The policy-options layouts the experiment compares with Table 1's OptionGan (none).
+pub const POLICY_OPTIONS: [PolicyOptions; 2] = [PolicyOptions::Separate, PolicyOptions::Shared];
+
+/// The method name of an OptionGan run with policy options `layout` (none: Table 1's).
+pub fn optiongan_method(layout: Option<PolicyOptions>) -> String {
+    match layout {
+        None => Algo::Optiongan.name().into(),
+        Some(l) => format!("{}-{}", Algo::Optiongan.name(), l.name()),
+    }
+}
+
+/// Policy options: per task (MountainCar-v0 first, the long runs and the map's task) and
+/// seed, Table 1's OptionGan run (the same job, so a finished Table 1 run is reused), then
+/// the same settings with each of [`POLICY_OPTIONS`]: same seed, same demonstrations, only
+/// the policy differs.
+fn policy_options_jobs(scale: &Scale) -> Vec<Job> {
+    let mut out = Vec::new();
+    for env in [EnvId::MountainCarV0, EnvId::CartPoleV0] {
+        for &seed in &scale.seeds {
+            let plain = scale.irl(env, Algo::Optiongan, seed);
+            let layouts = std::iter::once(None).chain(POLICY_OPTIONS.map(Some));
+            for layout in layouts {
+                let method = optiongan_method(layout);
+                let c = TrainConfig {
+                    policy_options: layout,
+                    ..plain.clone()
+                };
+                let name = format!("{}-{method}-s{seed}", short(env));
+                out.push(irl(name, table1_group(env, &method), c, scale));
+            }
+        }
+    }
+    out
 }
 
 /// The methods with a reward gate (MixGan and OptionGan).

@@ -63,6 +63,17 @@ impl Written<'_> {
         Ok(())
     }
 
+    /// Writes the categorical map figure `fig` as the SVG `name`.
+    pub fn grid_figure(
+        &mut self,
+        name: &str,
+        fig: &crate::formats::grid_plot::GridFigure,
+    ) -> Result<()> {
+        crate::formats::grid_plot::write_svg(&self.dir.join(name), fig)?;
+        self.files.push(name.into());
+        Ok(())
+    }
+
     /// Draws and writes a learning-curve figure.
     pub fn curves(
         &mut self,
@@ -218,6 +229,10 @@ pub fn write(
         }
         Name::Transfer => {
             let w = super::transfer::write(&mut out, dir, scale, results);
+            return w.map(|()| out.files);
+        }
+        Name::PolicyOptions => {
+            let w = super::policy_options::write(&mut out, scale, experts, results);
             return w.map(|()| out.files);
         }
         Name::Frames => frames(scale),

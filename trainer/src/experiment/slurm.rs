@@ -146,7 +146,7 @@ impl SlurmArgs {
 fn defaults(name: Name, scale: &Scale) -> Resources {
     let quick = scale.mode == "quick";
     let paper = scale.mode == "paper-scale";
-    let mountaincar = matches!(name, Name::Table1 | Name::Mountaincar);
+    let mountaincar = matches!(name, Name::Table1 | Name::Mountaincar | Name::PolicyOptions);
     // A paper-scale MountainCar run: about 35 minutes on one core here (RESULTS.md).
     let time = match (quick, mountaincar && paper) {
         (true, _) => "0:15:00",

@@ -6,6 +6,7 @@
 
 pub(crate) mod csvlog;
 pub mod fsio;
+pub mod grid_plot;
 pub mod model;
 pub mod npz;
 pub mod outputs;
