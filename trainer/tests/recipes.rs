@@ -24,3 +24,21 @@ fn the_fast_cartpole_v1_expert_recipe_is_the_default_but_its_own_keys() {
     let paper = ExpertConfig::for_env(EnvId::CartPoleV1);
     assert_eq!((paper.target, paper.policy.trpo.fvp_subsample), (None, 1));
 }
+
+#[test]
+fn the_acrobot_critic_recipe_is_the_default_but_its_baseline_and_lambda() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../recipes/expert-acrobot-v1-critic.toml");
+    let bytes = std::fs::read(&path).unwrap();
+    let c = expert_config_from_bytes(&bytes, &path, None).unwrap();
+    c.validate().unwrap();
+    let mut want = ExpertConfig::for_env(EnvId::AcrobotV1);
+    want.policy.baseline = gairl_trainer::rl::pg::BaselineKind::Mlp;
+    want.policy.gae_lambda = 0.95;
+    assert_eq!(c, want);
+    let default = ExpertConfig::for_env(EnvId::AcrobotV1).policy;
+    assert_eq!(
+        default.gae_lambda, 1.0,
+        "the CLI's Acrobot recipe is unchanged"
+    );
+}
