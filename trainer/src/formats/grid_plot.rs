@@ -4,12 +4,9 @@
 //!
 //! Output is deterministic, as [`super::plot`]'s: the same figure gives the same bytes.
 
+use super::plot::{PALETTE, escape, num, wrap};
 use std::fmt::Write as _;
 
-/// Okabe-Ito colours, as the line charts use (yellow last).
-const PALETTE: [&str; 7] = [
-    "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442",
-];
 const PANEL_W: f64 = 250.0;
 const PLOT: f64 = 170.0;
 const MARGIN_L: f64 = 58.0;
@@ -19,8 +16,6 @@ const LEGEND_ROW_H: f64 = 15.0;
 const TITLE_H: f64 = 30.0;
 const CAPTION_LINE_H: f64 = 15.0;
 const CAPTION_FONT: f64 = 11.0;
-/// Rough width of one character relative to the font size (no font metrics here).
-const CHAR_W: f64 = 0.6;
 
 /// One map: `cells[iy * nx + ix]` is the category of grid point `(ix, iy)`, `iy = 0` the
 /// lowest `y`; the box is `x` by `y`.
@@ -241,37 +236,6 @@ impl GridFigure {
 /// Writes `fig` as SVG to `path`, atomically.
 pub fn write_svg(path: &std::path::Path, fig: &GridFigure) -> anyhow::Result<()> {
     super::fsio::write_atomic(path, fig.to_svg().as_bytes())
-}
-
-/// `text` in lines of at most `width` pixels at font size `font` (words kept whole).
-fn wrap(text: &str, width: f64, font: f64) -> Vec<String> {
-    let max = ((width / (font * CHAR_W)) as usize).max(10);
-    let mut lines = Vec::new();
-    let mut line = String::new();
-    for word in text.split_whitespace() {
-        if !line.is_empty() && line.len() + 1 + word.len() > max {
-            lines.push(std::mem::take(&mut line));
-        }
-        if !line.is_empty() {
-            line.push(' ');
-        }
-        line.push_str(word);
-    }
-    if !line.is_empty() {
-        lines.push(line);
-    }
-    lines
-}
-
-/// A coordinate with two decimals (fixed formatting: the same figure, the same bytes).
-fn num(v: f64) -> String {
-    format!("{v:.2}")
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }
 
 #[cfg(test)]

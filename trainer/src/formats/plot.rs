@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// Okabe-Ito colours (safe for colour-blind readers), yellow last: it is faint on white.
-const PALETTE: [&str; 7] = [
+pub(super) const PALETTE: [&str; 7] = [
     "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442",
 ];
 /// Reference lines: black, then grey.
@@ -562,7 +562,7 @@ fn draw_legend(
 
 /// `text` broken at spaces into lines of at most `max_w` pixels at `font_size` (a word
 /// longer than a line stays whole); no lines for empty text.
-fn wrap(text: &str, max_w: f64, font_size: f64) -> Vec<String> {
+pub(super) fn wrap(text: &str, max_w: f64, font_size: f64) -> Vec<String> {
     let mut lines: Vec<String> = Vec::new();
     for word in text.split_whitespace() {
         match lines.last_mut() {
@@ -780,7 +780,7 @@ fn text_width(text: &str, font_size: f64) -> f64 {
 
 /// A coordinate with at most two decimals and no trailing zeros: fixed, so output is
 /// byte-for-byte reproducible.
-fn num(v: f64) -> String {
+pub(super) fn num(v: f64) -> String {
     let text = format!("{v:.2}");
     let text = text.trim_end_matches('0').trim_end_matches('.');
     if text == "-0" {
@@ -791,7 +791,7 @@ fn num(v: f64) -> String {
 }
 
 /// Escapes text for XML content and attribute values.
-fn escape(text: &str) -> String {
+pub(super) fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {
