@@ -26,7 +26,7 @@ fn the_fast_cartpole_v1_expert_recipe_is_the_default_but_its_own_keys() {
 }
 
 #[test]
-fn the_acrobot_critic_recipe_is_the_default_but_its_baseline_and_lambda() {
+fn the_acrobot_critic_recipe_is_the_default_but_its_baseline_lambda_and_entropy() {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../recipes/expert-acrobot-v1-critic.toml");
     let bytes = std::fs::read(&path).unwrap();
@@ -35,6 +35,7 @@ fn the_acrobot_critic_recipe_is_the_default_but_its_baseline_and_lambda() {
     let mut want = ExpertConfig::for_env(EnvId::AcrobotV1);
     want.policy.baseline = gairl_trainer::rl::pg::BaselineKind::Mlp;
     want.policy.gae_lambda = 0.95;
+    want.policy.trpo.entropy_coef = 0.01;
     assert_eq!(c, want);
     let default = ExpertConfig::for_env(EnvId::AcrobotV1).policy;
     assert_eq!(

@@ -1,4 +1,4 @@
-"""Tables of the expert probe: python3 collect.py OUT > table.md (OUT as in run.sh).
+"""Tables of the expert probe: python3 collect.py runs > table.md (OUT of run.sh).
 
 Per recipe and seed: 100 sampled and 100 greedy episodes of `gairl eval` (the sampled one is
 checked against the expert's own evaluation in summary.json), the first training batch with
@@ -7,7 +7,8 @@ import csv, json, os, sys
 
 out = sys.argv[1]
 RECIPES = [("base", "CLI recipe (linear baseline, GAE lambda 1.0)"),
-           ("zoo-critic", "MLP baseline, GAE lambda 0.95")]
+           ("zoo-critic", "MLP baseline, GAE lambda 0.95"),
+           ("zoo-critic-ent", "MLP baseline, GAE lambda 0.95, entropy bonus 0.01")]
 
 def first(log, level):
     """The first batch whose mean true return reaches `level`: steps sampled until then."""
@@ -24,14 +25,14 @@ for name, label in RECIPES:
         d = os.path.join(out, name, f"s{seed}")
         if not os.path.exists(os.path.join(d, "done")):
             continue
-        ev = {m: json.load(open(os.path.join(out, name, f"s{seed}-{m}.json")))
+        ev = {m: json.load(open(os.path.join(d, f"eval-{m}.json")))
               for m in ("sampled", "greedy")}
         summary = json.load(open(os.path.join(d, "summary.json")))
         own = summary["eval"]["mean"]
         assert abs(own - ev["sampled"]["mean"]) < 1e-9, (d, own)
         log = list(csv.DictReader(open(os.path.join(d, "log.csv"))))
         steps = sum(int(r["steps"]) for r in log)
-        u, s, _ = open(os.path.join(out, name, f"s{seed}.time")).read().split()
+        u, s, _ = open(os.path.join(d, "time.txt")).read().split()
         rows.append((seed, ev["sampled"]["mean"], ev["greedy"]["mean"], first(log, -100),
                      first(log, -85), steps, summary["kept_iteration"], float(u) + float(s)))
     if not rows:
