@@ -4,7 +4,7 @@
 //!
 //! Output is deterministic, as [`super::plot`]'s: the same figure gives the same bytes.
 
-use super::plot::{PALETTE, escape, num, wrap};
+use super::plot::{PALETTE, escape, num, svg_start, wrap};
 use std::fmt::Write as _;
 
 const PANEL_W: f64 = 250.0;
@@ -71,19 +71,7 @@ impl GridFigure {
         let caption = wrap(&self.caption, width - 20.0, CAPTION_FONT);
         let grid_h = TITLE_H + rows as f64 * cell_h;
         let height = grid_h + caption.len() as f64 * CAPTION_LINE_H + 10.0;
-        let mut svg = String::new();
-        let _ = writeln!(
-            svg,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="DejaVu Sans, Arial, Helvetica, sans-serif">"#,
-            w = num(width),
-            h = num(height)
-        );
-        let _ = writeln!(
-            svg,
-            r##"<rect x="0" y="0" width="{}" height="{}" fill="#ffffff"/>"##,
-            num(width),
-            num(height)
-        );
+        let mut svg = svg_start(width, height);
         let _ = writeln!(
             svg,
             r#"<text x="{}" y="20" font-size="14" font-weight="bold" text-anchor="middle">{}</text>"#,

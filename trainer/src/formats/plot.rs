@@ -178,19 +178,7 @@ impl Figure {
         let grid_h = title_h + rows as f64 * cell_h;
         let height = grid_h + figure_legend.as_ref().map_or(0.0, |(_, l)| legend_h(l.1));
 
-        let mut svg = String::new();
-        let _ = writeln!(
-            svg,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="DejaVu Sans, Arial, Helvetica, sans-serif">"#,
-            w = num(width),
-            h = num(height)
-        );
-        let _ = writeln!(
-            svg,
-            r##"<rect x="0" y="0" width="{}" height="{}" fill="#ffffff"/>"##,
-            num(width),
-            num(height)
-        );
+        let mut svg = svg_start(width, height);
         for (k, line) in title.iter().enumerate() {
             let _ = writeln!(
                 svg,
@@ -788,6 +776,24 @@ pub(super) fn num(v: f64) -> String {
     } else {
         text.to_string()
     }
+}
+
+/// An SVG document of `width` x `height` pixels, opened with its white background.
+pub(super) fn svg_start(width: f64, height: f64) -> String {
+    let mut svg = String::new();
+    let _ = writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="DejaVu Sans, Arial, Helvetica, sans-serif">"#,
+        w = num(width),
+        h = num(height)
+    );
+    let _ = writeln!(
+        svg,
+        r##"<rect x="0" y="0" width="{}" height="{}" fill="#ffffff"/>"##,
+        num(width),
+        num(height)
+    );
+    svg
 }
 
 /// Escapes text for XML content and attribute values.
