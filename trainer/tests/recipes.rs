@@ -26,20 +26,24 @@ fn the_fast_cartpole_v1_expert_recipe_is_the_default_but_its_own_keys() {
 }
 
 #[test]
-fn the_acrobot_critic_recipe_is_the_default_but_its_baseline_lambda_and_entropy() {
+fn the_acrobot_default_is_the_critic_recipe_and_the_linear_one_is_the_old_default() {
     let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../recipes/expert-acrobot-v1-critic.toml");
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../recipes/expert-acrobot-v1-linear.toml");
     let bytes = std::fs::read(&path).unwrap();
-    let c = expert_config_from_bytes(&bytes, &path, None).unwrap();
-    c.validate().unwrap();
-    let mut want = ExpertConfig::for_env(EnvId::AcrobotV1);
+    let old = expert_config_from_bytes(&bytes, &path, None).unwrap();
+    old.validate().unwrap();
+    // The default before issue 12's critic recipe: what made the first Acrobot experts.
+    let want_old = ExpertConfig {
+        env: EnvId::AcrobotV1.into(),
+        iterations: 200,
+        batch_steps: 5_000,
+        ..ExpertConfig::default()
+    };
+    assert_eq!(old, want_old);
+    // The default is the old one but for the critic side and the entropy bonus.
+    let mut want = want_old;
     want.policy.baseline = gairl_trainer::rl::pg::BaselineKind::Mlp;
     want.policy.gae_lambda = 0.95;
     want.policy.trpo.entropy_coef = 0.01;
-    assert_eq!(c, want);
-    let default = ExpertConfig::for_env(EnvId::AcrobotV1).policy;
-    assert_eq!(
-        default.gae_lambda, 1.0,
-        "the CLI's Acrobot recipe is unchanged"
-    );
+    assert_eq!(ExpertConfig::for_env(EnvId::AcrobotV1), want);
 }

@@ -3,7 +3,7 @@
 # entropy bonus. Usage: GAIRL=path/to/gairl OUT=dir SEEDS="6 7" bash run.sh NAME [flags]:
 #   bash run.sh base
 #   bash run.sh zoo-critic --config zoo-critic.toml
-#   bash run.sh zoo-critic-ent --config zoo-critic-ent.toml   (= recipes/expert-acrobot-v1-critic.toml)
+#   bash run.sh zoo-critic-ent --config zoo-critic-ent.toml   (= the default recipe since issue 12's rerun)
 # Per seed, OUT/NAME/sS/: the expert (one thread, 100 sampled evaluation episodes), then
 # `gairl eval` of its policy over 100 episodes, greedy and sampled (eval-*.json), and the
 # expert process's user, system and wall seconds (time.txt). Then: python3 collect.py OUT.

@@ -104,7 +104,8 @@ impl Default for ExpertConfig {
 
 impl ExpertConfig {
     /// The defaults for `env`: [`ExpertConfig::default`] on CartPole; on Acrobot 200
-    /// iterations of 5000 steps (measured in RESULTS.md); on MountainCar the
+    /// iterations of 5000 steps with an MLP value function, GAE 0.95 and an entropy bonus
+    /// of 0.01 (measured in RESULTS.md); on MountainCar the
     /// recipe that reached the goal on seeds 1-5 (200 iterations of 10000 steps and an
     /// entropy bonus of 0.01; without the bonus seed 3 never found the goal).
     pub fn for_env(env: EnvId) -> ExpertConfig {
@@ -118,11 +119,17 @@ impl ExpertConfig {
                 c.batch_steps = 10_000;
                 c.policy.trpo.entropy_coef = 0.01;
             }
-            // Episodes of up to 500 steps: batches of at least 10 of them. Seed 1: -91.1
-            // after 100 iterations, -86.6 after 200 (RESULTS.md).
+            // Episodes of up to 500 steps: batches of at least 10 of them. The zoo's critic
+            // side (an MLP value function, GAE 0.95) and MountainCar's entropy bonus: with the
+            // linear baseline 2 of 5 seeds met -85, with this 5 of 5; without the bonus seed
+            // 2 never solved an episode (results/acrobot-v1/expert-critic/).
+            // `recipes/expert-acrobot-v1-linear.toml` is the recipe before it.
             EnvId::AcrobotV1 => {
                 c.iterations = 200;
                 c.batch_steps = 5_000;
+                c.policy.baseline = BaselineKind::Mlp;
+                c.policy.gae_lambda = 0.95;
+                c.policy.trpo.entropy_coef = 0.01;
             }
             EnvId::CartPoleV0 | EnvId::CartPoleV1 => {}
             // The Gaussian head (see `recipes/expert-pendulum-v1.toml`): 50 iterations of
