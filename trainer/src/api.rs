@@ -247,7 +247,10 @@ pub fn evaluate(
     seed: u64,
     greedy: bool,
 ) -> Result<EvalResult> {
-    evaluate_with(model::load_policy_for, model, env, episodes, seed, greedy)
+    check_episodes(episodes)?;
+    let p = model::load_policy_for(model, env)?;
+    eval::evaluate(env, &p.shape, &p.weights, episodes, seed, greedy)
+        .with_context(|| model.display().to_string())
 }
 
 /// Trains a fresh TRPO policy on the reward of `reward_model` (a GAIRL, MixGan or
@@ -269,9 +272,10 @@ pub fn train_on_reward(
     })
 }
 
-/// Evaluates the policy in `model` unchanged in `env`, which may be another variant of the
-/// task it was trained on (or that task itself): the transfer test, asked for by name so
-/// that it is never an accident; a model of another task is refused.
+/// Evaluates the policy in `model` (plain, or policy options whose heads the model's reward
+/// gate picks) unchanged in `env`, which may be another variant of the task it was trained
+/// on (or that task itself): the transfer test, asked for by name so that it is never an
+/// accident; a model of another task is refused.
 pub fn evaluate_transfer(
     model: &Path,
     env: EnvSource,
@@ -279,33 +283,18 @@ pub fn evaluate_transfer(
     seed: u64,
     greedy: bool,
 ) -> Result<EvalResult> {
-    evaluate_with(
-        crate::variants::transfer_policy,
-        model,
-        env,
-        episodes,
-        seed,
-        greedy,
-    )
+    check_episodes(episodes)?;
+    crate::variants::load_transfer(model, env)?
+        .evaluate(env, episodes, seed, greedy)
+        .with_context(|| model.display().to_string())
 }
 
-/// [`evaluate`] and [`evaluate_transfer`]: the count checked before the file is read, then
-/// the policy `load` accepts for `env` evaluated on `env`'s true reward.
-fn evaluate_with(
-    load: fn(&Path, EnvSource) -> Result<model::PolicySpec>,
-    model: &Path,
-    env: EnvSource,
-    episodes: usize,
-    seed: u64,
-    greedy: bool,
-) -> Result<EvalResult> {
+/// An evaluation's episode count, checked before any file is read.
+fn check_episodes(episodes: usize) -> Result<()> {
     if episodes == 0 {
         bail!("episodes must be at least 1");
     }
-    limits::check_count("episodes", episodes, limits::MAX_EVAL_EPISODES)?;
-    let p = load(model, env)?;
-    eval::evaluate(env, &p.shape, &p.weights, episodes, seed, greedy)
-        .with_context(|| model.display().to_string())
+    limits::check_count("episodes", episodes, limits::MAX_EVAL_EPISODES)
 }
 
 /// Refuses demonstrations of another environment (a user environment's must name it).

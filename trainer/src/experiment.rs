@@ -180,9 +180,10 @@ impl ExperimentArgs {
             if self.name == Name::All {
                 bail!("--slurm: one experiment at a time, not 'all'");
             }
-            if self.name == Name::Transfer {
+            if transfer::Sources::of(self.name).is_some() {
                 bail!(
-                    "--slurm: transfer runs in the process only (its variant runs follow its source runs)"
+                    "--slurm: {} runs in the process only (its variant runs follow its source runs)",
+                    self.name.as_str()
                 );
             }
             let resources = Box::new(self.slurm.resources(self.name, scale)?);
@@ -540,8 +541,8 @@ fn plan_listing(name: Name, opts: &Options) -> Result<ExperimentReport> {
     for (j, st) in jobs.iter().zip(statuses(&opts.out, name, &jobs)?) {
         println!("  {:<28} seed {:<3} {:?}", j.name, j.seed, st);
     }
-    if name == Name::Transfer {
-        let runs = transfer::variant_runs(&opts.scale)?;
+    if let Some(sources) = transfer::Sources::of(name) {
+        let runs = transfer::variant_runs(&opts.scale, &sources)?;
         println!("then {} runs in the variants:", runs.len());
         let exp_dir = opts.out.join(name.as_str());
         for (run, seed) in runs {
@@ -780,11 +781,12 @@ fn queue(name: Name, opts: &Options) -> Result<ExperimentReport> {
     if run::interrupted() {
         bail!("interrupted; run the same command again to continue");
     }
-    // 3b. The transfer experiment's runs in the variants, on its finished source runs.
+    // 3b. The runs in the variants (transfer, policy options), on the finished source runs.
     let mut ran = todo.len();
-    if name == Name::Transfer {
+    if let Some(sources) = transfer::Sources::of(name) {
         let results = finished_results(root, name, &jobs)?;
-        ran += on_runs_pool(opts, || transfer::run_variants(&exp_dir, scale, &results))?;
+        let variants = || transfer::run_variants(&exp_dir, scale, &results, &sources);
+        ran += on_runs_pool(opts, variants)?;
     }
     // 4. Aggregate.
     aggregate(name, opts, &experts, &jobs, t0, [ran, skipped, reused])

@@ -10,6 +10,7 @@
 //! [`transfer_policy`] and `gairl eval --transfer` ask for it by name, and they still
 //! refuse a model of another task.
 
+use crate::data::eval::{self, EvalResult};
 use crate::env_source::{EnvSource, UserEnv};
 use crate::formats::model::{self, PolicySpec};
 use anyhow::{Result, bail};
@@ -109,9 +110,45 @@ pub fn transferable(trained: &ModelEnvSpec, env: EnvSource) -> bool {
     }
 }
 
-/// Reads the policy of `path` to run it unchanged in `env`, which may be another variant of
-/// the task it was trained on (see the module docs); a model of another task is refused.
-pub fn transfer_policy(path: &Path, env: EnvSource) -> Result<PolicySpec> {
+/// A policy read to run unchanged in another variant of its task: a plain one, or policy
+/// options with the reward whose gate picks their heads (format version 5).
+#[derive(Debug, Clone)]
+pub enum TransferPolicy {
+    /// One network (categorical).
+    Plain(PolicySpec),
+    /// Policy heads and the reward that selects them.
+    Options(model::OptionsPolicy),
+}
+
+impl TransferPolicy {
+    /// Its true return in `env` over `episodes` episodes from the evaluation streams of
+    /// `seed`, as `gairl eval` reports it.
+    pub fn evaluate(
+        &self,
+        env: EnvSource,
+        episodes: usize,
+        seed: u64,
+        greedy: bool,
+    ) -> Result<EvalResult> {
+        match self {
+            TransferPolicy::Plain(p) => {
+                eval::evaluate(env, &p.shape, &p.weights, episodes, seed, greedy)
+            }
+            TransferPolicy::Options((o, r)) => eval::evaluate_options(
+                env,
+                &o.shape,
+                &o.weights,
+                (&r.shape, &r.weights),
+                (episodes, seed, greedy),
+            ),
+        }
+    }
+}
+
+/// Reads the policy of `path`, plain or options, to run it unchanged in `env`, which may
+/// be another variant of the task it was trained on (see the module docs); a model of
+/// another task is refused.
+pub fn load_transfer(path: &Path, env: EnvSource) -> Result<TransferPolicy> {
     let spec = model::load(path)?;
     if !transferable(&spec.env, env) {
         let m = spec.env.as_model_env();
@@ -121,9 +158,22 @@ pub fn transfer_policy(path: &Path, env: EnvSource) -> Result<PolicySpec> {
             m.name()
         );
     }
-    match spec.policy {
-        Some(p) => Ok(p),
-        None => bail!("{}: the model holds no policy", path.display()),
+    match (spec.policy, spec.options, spec.reward) {
+        (Some(p), _, _) => Ok(TransferPolicy::Plain(p)),
+        (None, Some(o), Some(r)) => Ok(TransferPolicy::Options((o, r))),
+        _ => bail!("{}: the model holds no policy", path.display()),
+    }
+}
+
+/// Reads the plain policy of `path` to run it unchanged in `env` ([`load_transfer`]
+/// without policy options, which act only with their reward's gate).
+pub fn transfer_policy(path: &Path, env: EnvSource) -> Result<PolicySpec> {
+    match load_transfer(path, env)? {
+        TransferPolicy::Plain(p) => Ok(p),
+        TransferPolicy::Options(_) => bail!(
+            "{}: the model's policy is policy options, whose heads its reward's gate picks (read it with load_transfer)",
+            path.display()
+        ),
     }
 }
 

@@ -145,7 +145,12 @@ fn quick_policy_options_writes_its_report_equals_the_cli_and_skips_when_done() {
     let r = experiment::run(Name::PolicyOptions, &opts)
         .unwrap()
         .remove(0);
-    assert_eq!((r.total, r.ran), (2 * 2 * 3, 2 * 2 * 3));
+    // The 12 runs, then (b) for each of them in each variant.
+    let variants = gairl_trainer::experiment::transfer::task_variants();
+    assert_eq!(
+        (r.total, r.ran),
+        (2 * 2 * 3, 2 * 2 * 3 + variants.len() * 2 * 3)
+    );
     let dir = out.join("policy-options");
     let md = std::fs::read_to_string(dir.join("policy-options.md")).unwrap();
     assert!(!md.contains("NaN"), "{md}");
@@ -193,6 +198,55 @@ fn quick_policy_options_writes_its_report_equals_the_cli_and_skips_when_done() {
             .sum();
         assert!((shares - 1.0).abs() < 1e-9, "{line}");
     }
+    // The transfer protocol on the three methods: per variant (b) and (c) of each, and no
+    // baseline rows (the transfer experiment has them).
+    let transfer = std::fs::read_to_string(dir.join("transfer.md")).unwrap();
+    assert!(md.contains("[transfer.md](transfer.md)"));
+    assert!(
+        !transfer.contains("NaN") && !transfer.contains("| (a"),
+        "{transfer}"
+    );
+    for m in ["OptionGan", "OptionGan, separate", "OptionGan, shared"] {
+        for row in [
+            format!("| (b) {m} reward |"),
+            format!("| (c) {m} policy, unchanged |"),
+        ] {
+            assert_eq!(transfer.matches(&row).count(), variants.len(), "{row}");
+        }
+    }
+    for (task, v) in &variants {
+        assert!(
+            transfer.contains(&format!("### {}.{v}\n", task.name())),
+            "{v}"
+        );
+    }
+    let rows = std::fs::read_to_string(dir.join("transfer.csv")).unwrap();
+    // Per seed: 3 originals per task, 6 rows per variant.
+    assert_eq!(rows.lines().count(), 1 + 2 * (2 * 3 + variants.len() * 6));
+    assert!(dir.join("transfer-curves.svg").exists());
+    // (c) of an options model is `gairl eval --transfer` in the variant.
+    let model = dir.join("mountaincar-optiongan-separate-s1/model.gairl");
+    let eval = Command::new(env!("CARGO_BIN_EXE_gairl"))
+        .args(["eval", "--variant", "weak-engine", "--transfer", "--json"])
+        .args(["--episodes", "3", "--seed", "1", "--model"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(
+        eval.status.success(),
+        "{}",
+        String::from_utf8_lossy(&eval.stderr)
+    );
+    let mean = serde_json::from_slice::<Value>(&eval.stdout).unwrap()["mean"]
+        .as_f64()
+        .unwrap();
+    let prefix = "mountaincar-v0.weak-engine,\"(c) OptionGan, separate policy, unchanged\",1,";
+    let row = rows
+        .lines()
+        .find(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no {prefix} row: {rows}"));
+    let csv_mean: f64 = row.rsplit(',').nth(2).unwrap().parse().unwrap();
+    assert_eq!(mean, csv_mean, "{row}");
     let grid = std::fs::read_to_string(dir.join("state-map.csv")).unwrap();
     assert_eq!(grid.lines().count(), 1 + 2 * 2 * 4);
     for f in [

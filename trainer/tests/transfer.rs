@@ -297,7 +297,8 @@ fn the_transfer_plan_lists_both_tasks_source_and_variant_runs() {
             4 * 5
         );
     }
-    let runs = transfer::variant_runs(&scale).unwrap();
+    let all = transfer::Sources::of(Name::Transfer).unwrap();
+    let runs = transfer::variant_runs(&scale, &all).unwrap();
     assert_eq!(runs.len(), transfer::task_variants().len() * 5 * 5);
     for (task, v) in transfer::task_variants() {
         for seed in 1..=5 {

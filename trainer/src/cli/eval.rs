@@ -124,15 +124,16 @@ fn eval_variant(a: &EvalArgs, trained: &ModelEnvSpec, env: Option<EnvId>) -> Res
     };
     let target = variants::resolve(base, a.variant.as_deref().or(own))?;
     let p = if a.transfer {
-        variants::transfer_policy(&a.model, target)?
+        variants::load_transfer(&a.model, target)?
     } else {
-        model::load_policy_for(&a.model, target).map_err(|e| {
+        let p = model::load_policy_for(&a.model, target).map_err(|e| {
             anyhow::anyhow!(
                 "{e} (to run it unchanged in another variant of its task, add --transfer)"
             )
-        })?
+        })?;
+        variants::TransferPolicy::Plain(p)
     };
-    eval::evaluate(target, &p.shape, &p.weights, a.episodes, a.seed, a.greedy)
+    p.evaluate(target, a.episodes, a.seed, a.greedy)
         .with_context(|| path.to_string())
 }
 

@@ -517,6 +517,13 @@ pub fn run_episode_checked(
             (Some(c), _) => categorical_action(c, &current, bufs, rng, &mut path.probs)
                 .map_err(|e| format!("policy at step {t}: {e}"))?,
             (None, Actor::Uniform) => rng.below(limits.n_actions as u64) as usize,
+            // The gate reads the states so far: the path's, lent for the call.
+            (None, Actor::Options { .. }) => {
+                let states = std::mem::take(&mut path.obs);
+                let a = options_action(actor, &states, bufs, rng, &mut path);
+                path.obs = states;
+                a.map_err(|e| format!("policy at step {t}: {e}"))?
+            }
             (None, _) => {
                 return Err("a Gaussian (continuous-action) policy cannot act in a user environment with discrete actions".into());
             }

@@ -8,9 +8,12 @@
 //! report (`policy-options.md`, `.csv`, curves) gives each one's final true return with
 //! Table 1's protocol (the runs' own sampled evaluations), how many seeds hold the
 //! threshold, the training time, and which heads acted in the evaluation episodes. Those
-//! episodes are replayed from the run's `checkpoint.json` (an options run writes no model
-//! file yet), and must give the summary's returns exactly. On MountainCar-v0 the heads are
-//! also mapped over position x velocity ([`super::head_map`]).
+//! episodes are replayed from the run's `checkpoint.json` (the training state, which holds
+//! the reward and the heads together), and must give the summary's returns exactly. On
+//! MountainCar-v0 the heads are also mapped over position x velocity
+//! ([`super::head_map`]). Then the three methods go through the transfer experiment's
+//! protocol in each task's variants ([`super::transfer`]: (b) a fresh policy on each
+//! run's frozen reward, (c) each run's policy unchanged; `transfer.md`).
 
 use super::head_map::{self, HeadMap};
 use super::plan::{POLICY_OPTIONS, Scale, TABLE1_TASKS, optiongan_method, table1_group};
@@ -435,7 +438,7 @@ fn intro(scale: &Scale, results: &[RunResult]) -> Result<String> {
     ))
 }
 
-const NOTES: &str = "Notes: Table 1's OptionGan rows are the same runs as in Table 1 (reused from its folder when present, else trained with its exact settings). Train time is the wall time of each run's training (runs shared two cores, two at a time), mean ± std over seeds.\n";
+const NOTES: &str = "Notes: Table 1's OptionGan rows are the same runs as in Table 1 (reused from its folder when present, else trained with its exact settings). Train time is the wall time of each run's training (runs shared two cores, two at a time), mean ± std over seeds. The same runs in changed dynamics: [transfer.md](transfer.md).\n";
 
 /// The learning curves: one panel per task, one line per method.
 fn curve_figure(scale: &Scale) -> CurveFigure {

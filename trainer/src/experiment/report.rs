@@ -227,12 +227,12 @@ pub fn write(
         Name::Continuous => {
             return continuous::write(&mut out, scale, experts, results).map(|()| out.files);
         }
-        Name::Transfer => {
-            let w = super::transfer::write(&mut out, dir, scale, results);
-            return w.map(|()| out.files);
-        }
-        Name::PolicyOptions => {
-            let w = super::policy_options::write(&mut out, scale, experts, results);
+        Name::Transfer | Name::PolicyOptions => {
+            if name == Name::PolicyOptions {
+                super::policy_options::write(&mut out, scale, experts, results)?;
+            }
+            let sources = super::transfer::Sources::of(name).context("no variant runs")?;
+            let w = super::transfer::write(&mut out, dir, scale, (results, &sources));
             return w.map(|()| out.files);
         }
         Name::Frames => frames(scale),

@@ -32,13 +32,15 @@
 //! returns are the true reward's), since -1 per step gives no signal before the flag; on
 //! CartPole with none. Nothing else differs between the tasks.
 
-use super::plan::{ALGOS, Scale, TABLE1_TASKS, table1_group};
+use super::plan::{
+    ALGOS, Name, POLICY_OPTIONS, Scale, TABLE1_TASKS, optiongan_method, table1_group,
+};
 use super::report::Written;
 use super::report::curves::display_name;
 use super::report::stats::{curve_of, pm};
 use super::{JobKind, RunResult};
+use crate::adversarial::TrainLogRow;
 use crate::adversarial::frozen::{self, RewardTrainConfig, RewardTrainSummary};
-use crate::adversarial::{Algo, TrainLogRow};
 use crate::data::eval::{self, EvalResult};
 use crate::env_source::EnvSource;
 use crate::formats::{fsio, plot};
@@ -73,44 +75,86 @@ pub fn task_variants() -> Vec<(EnvId, &'static str)> {
         .collect()
 }
 
+/// Whose rewards and policies an experiment transfers, and whether with the baselines.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sources {
+    /// The source runs' methods (the method part of their Table 1 group: `gairl`, ...,
+    /// `optiongan-shared`), in row order. The first one's run of a seed gives (a) and (b)
+    /// their settings.
+    methods: Vec<String>,
+    /// Whether (a) and (a') train and (d) BC is shown: the transfer experiment's
+    /// baselines (the policy-options experiment refers to its table for them).
+    baselines: bool,
+}
+
+impl Sources {
+    /// The experiments with runs in the variants: `transfer` (Table 1's methods, with
+    /// the baselines) and `policy-options` (OptionGan without and with policy options).
+    pub fn of(name: Name) -> Option<Sources> {
+        match name {
+            Name::Transfer => Some(Sources {
+                methods: ALGOS.iter().map(|a| a.name().to_string()).collect(),
+                baselines: true,
+            }),
+            Name::PolicyOptions => Some(Sources {
+                methods: std::iter::once(None)
+                    .chain(POLICY_OPTIONS.map(Some))
+                    .map(optiongan_method)
+                    .collect(),
+                baselines: false,
+            }),
+            _ => None,
+        }
+    }
+
+    /// The runs trained in each variant per seed, in training and row order.
+    fn trained(&self) -> Vec<Trained> {
+        let mut v = Vec::new();
+        if self.baselines {
+            v.extend([Trained::TruePolicyBudget, Trained::ExpertRecipe]);
+        }
+        v.extend(self.methods.iter().cloned().map(Trained::Reward));
+        v
+    }
+
+    /// The method whose runs give (a) and (b) their settings.
+    fn settings_method(&self) -> &str {
+        &self.methods[0]
+    }
+}
+
 /// One trained run in a variant: TRPO on the true reward (with the policies' budget or
 /// the expert recipe) or on a frozen reward.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 enum Trained {
     /// (a): the policies' settings and budget.
     TruePolicyBudget,
     /// (a'): the task's expert recipe.
     ExpertRecipe,
-    /// (b): a source run's frozen reward.
-    Reward(Algo),
+    /// (b): the frozen reward of a source run of this method.
+    Reward(String),
 }
 
 impl Trained {
-    fn all() -> Vec<Trained> {
-        let mut v = vec![Trained::TruePolicyBudget, Trained::ExpertRecipe];
-        v.extend(ALGOS.iter().map(|&a| Trained::Reward(a)));
-        v
-    }
-
-    fn dir_name(self, seed: u64) -> String {
+    fn dir_name(&self, seed: u64) -> String {
         match self {
             Trained::TruePolicyBudget => format!("trpo-s{seed}"),
             Trained::ExpertRecipe => format!("expert-recipe-s{seed}"),
-            Trained::Reward(a) => format!("{}-reward-s{seed}", a.name()),
+            Trained::Reward(m) => format!("{m}-reward-s{seed}"),
         }
     }
 
     /// Its row label in the report.
-    fn label(self) -> String {
+    fn label(&self) -> String {
         match self {
             Trained::TruePolicyBudget => "(a) TRPO, true reward, the policies' budget".into(),
             Trained::ExpertRecipe => "(a') TRPO, true reward, the expert recipe".into(),
-            Trained::Reward(a) => format!("(b) {} reward", display_name(a.name())),
+            Trained::Reward(m) => format!("(b) {} reward", display_name(m)),
         }
     }
 
     /// Whether it trains on the true reward (a dashed curve).
-    fn on_true_reward(self) -> bool {
+    fn on_true_reward(&self) -> bool {
         !matches!(self, Trained::Reward(_))
     }
 }
@@ -137,15 +181,16 @@ fn irl_config(r: &RunResult) -> Result<&crate::adversarial::TrainConfig> {
     }
 }
 
-/// The settings of (a) and (b) in variant `name` of `task`, from the task's GAIRL source
-/// run of the seed.
+/// The settings of (a) and (b) in variant `name` of `task`, from the task's source run of
+/// the seed of the first of `sources` (the transfer experiment's GAIRL run).
 fn settings(
     results: &[RunResult],
+    sources: &Sources,
     task: EnvId,
     name: &str,
     seed: u64,
 ) -> Result<RewardTrainConfig> {
-    let c = irl_config(source(results, task, "gairl", seed)?)?;
+    let c = irl_config(source(results, task, sources.settings_method(), seed)?)?;
     Ok(RewardTrainConfig {
         env: task.into(),
         variant: Some(name.into()),
@@ -192,12 +237,12 @@ fn recipe_settings(scale: &Scale, task: EnvId, c: &RewardTrainConfig) -> ExpertC
 /// The runs of (a), (a') and (b) that follow the source runs, in training order: per
 /// task, variant, seed and run, its folder `<variant env>/<run>-s<seed>` in the
 /// experiment's folder and its seed (what `--plan` lists after the source runs).
-pub fn variant_runs(scale: &Scale) -> Result<Vec<(String, u64)>> {
+pub fn variant_runs(scale: &Scale, sources: &Sources) -> Result<Vec<(String, u64)>> {
     let mut runs = Vec::new();
     for (task, name) in task_variants() {
         let env = variants::source(task, name)?;
         for &seed in &scale.seeds {
-            for t in Trained::all() {
+            for t in sources.trained() {
                 runs.push((format!("{}/{}", env.name(), t.dir_name(seed)), seed));
             }
         }
@@ -210,15 +255,21 @@ pub fn variant_runs(scale: &Scale) -> Result<Vec<(String, u64)>> {
 /// own folder, so neither the pool nor the order changes a bit): a folder with a
 /// `summary.json` is done; an unfinished one is started again (variant runs start fresh,
 /// as user-environment runs do). Returns the runs trained.
-pub fn run_variants(exp_dir: &Path, scale: &Scale, results: &[RunResult]) -> Result<usize> {
+pub fn run_variants(
+    exp_dir: &Path,
+    scale: &Scale,
+    results: &[RunResult],
+    sources: &Sources,
+) -> Result<usize> {
     let mut todo = Vec::new();
     for (task, name) in task_variants() {
         let env = variants::source(task, name)?;
         for &seed in &scale.seeds {
-            for t in Trained::all() {
+            for t in sources.trained() {
                 let dir = exp_dir.join(env.name()).join(t.dir_name(seed));
                 if !dir.join("summary.json").exists() {
-                    todo.push((env, settings(results, task, name, seed)?, t, dir));
+                    let c = settings(results, sources, task, name, seed)?;
+                    todo.push((env, c, t, dir));
                 }
             }
         }
@@ -231,7 +282,7 @@ pub fn run_variants(exp_dir: &Path, scale: &Scale, results: &[RunResult]) -> Res
             if crate::run::interrupted() {
                 return None;
             }
-            let r = train_fresh(dir, *env, c, *t, scale, results);
+            let r = train_fresh(dir, *env, c, t, scale, results);
             pb.inc(1);
             match r {
                 Ok(ev) => {
@@ -263,7 +314,7 @@ fn train_fresh(
     dir: &Path,
     env: EnvSource,
     c: &RewardTrainConfig,
-    t: Trained,
+    t: &Trained,
     scale: &Scale,
     results: &[RunResult],
 ) -> Result<EvalResult> {
@@ -296,7 +347,7 @@ fn train_one(
     dir: &Path,
     env: EnvSource,
     c: &RewardTrainConfig,
-    t: Trained,
+    t: &Trained,
     scale: &Scale,
     results: &[RunResult],
 ) -> Result<EvalResult> {
@@ -309,8 +360,8 @@ fn train_one(
             let e = recipe_settings(scale, c.env.id(), c);
             Ok(expert::run_in(dir, env, &e, false, None)?.eval)
         }
-        Trained::Reward(algo) => {
-            let src = source(results, c.env.id(), algo.name(), c.seed)?;
+        Trained::Reward(method) => {
+            let src = source(results, c.env.id(), method, c.seed)?;
             let reward = frozen::load_reward(&src.dir.join("model.gairl"), env)?;
             Ok(frozen::run_in(dir, env, c, &reward, false)?.eval)
         }
@@ -347,10 +398,10 @@ fn variant_cells(
     task: EnvId,
     env: EnvSource,
     scale: &Scale,
-    results: &[RunResult],
+    (results, sources): (&[RunResult], &Sources),
 ) -> Result<Vec<Cell>> {
     let mut cells = Vec::new();
-    for t in Trained::all() {
+    for t in sources.trained() {
         let mut cell = Cell {
             method: t.label(),
             evals: Vec::new(),
@@ -359,7 +410,7 @@ fn variant_cells(
         };
         for &seed in &scale.seeds {
             let dir = exp_dir.join(env.name()).join(t.dir_name(seed));
-            let (ev, log) = read_trained(&dir, t)?;
+            let (ev, log) = read_trained(&dir, &t)?;
             cell.evals.push((seed, ev));
             cell.logs.push(log);
         }
@@ -380,27 +431,30 @@ fn variant_cells(
                 "model.gairl"
             };
             let path = src.dir.join(file);
-            let p = variants::transfer_policy(&path, env)?;
+            let p = variants::load_transfer(&path, env)?;
             let episodes = src.eval.returns.len().max(1);
-            let ev = eval::evaluate(env, &p.shape, &p.weights, episodes, seed, greedy)
+            let ev = p
+                .evaluate(env, episodes, seed, greedy)
                 .with_context(|| path.display().to_string())?;
             cell.evals.push((seed, ev));
         }
         cells.push(cell);
         Ok(())
     };
-    for a in ALGOS {
+    for m in &sources.methods {
         unchanged(
-            format!("(c) {} policy, unchanged", display_name(a.name())),
-            a.name(),
+            format!("(c) {} policy, unchanged", display_name(m)),
+            m,
             false,
         )?;
     }
-    unchanged("(d) BC policy, unchanged".into(), "bc", true)?;
+    if sources.baselines {
+        unchanged("(d) BC policy, unchanged".into(), "bc", true)?;
+    }
     Ok(cells)
 }
 
-fn read_trained(dir: &Path, t: Trained) -> Result<(EvalResult, Vec<(u64, f64)>)> {
+fn read_trained(dir: &Path, t: &Trained) -> Result<(EvalResult, Vec<(u64, f64)>)> {
     let text = std::fs::read_to_string(dir.join("log.jsonl"))
         .with_context(|| format!("{}: not finished (no log.jsonl)", dir.display()))?;
     let lines = text.lines().filter(|l| !l.trim().is_empty());
@@ -427,18 +481,18 @@ fn read_trained(dir: &Path, t: Trained) -> Result<(EvalResult, Vec<(u64, f64)>)>
 }
 
 /// The source runs' own evaluations in the original `task`, as a reference row.
-fn original_cells(task: EnvId, scale: &Scale, results: &[RunResult]) -> Result<Vec<Cell>> {
+fn original_cells(
+    task: EnvId,
+    scale: &Scale,
+    (results, sources): (&[RunResult], &Sources),
+) -> Result<Vec<Cell>> {
     let mut cells = Vec::new();
-    for (label, method) in ALGOS
-        .iter()
-        .map(|a| {
-            (
-                format!("{} (original task)", display_name(a.name())),
-                a.name(),
-            )
-        })
-        .chain([("BC (original task)".to_string(), "bc")])
-    {
+    let bc = sources.baselines.then_some("bc");
+    for method in sources.methods.iter().map(String::as_str).chain(bc) {
+        let label = match method {
+            "bc" => "BC (original task)".to_string(),
+            m => format!("{} (original task)", display_name(m)),
+        };
         let mut cell = Cell {
             method: label,
             evals: Vec::new(),
@@ -454,41 +508,36 @@ fn original_cells(task: EnvId, scale: &Scale, results: &[RunResult]) -> Result<V
     Ok(cells)
 }
 
-/// Writes `transfer.md`, `transfer.csv` and `transfer-curves.svg`: one section per task
-/// in [`TASKS`] order, one curve panel per variant.
+/// Writes `transfer.md`, `transfer.csv` and `transfer-curves.svg` of `sources`' runs
+/// (the transfer experiment's, or the policy-options experiment's in its own folder): one
+/// section per task in [`TASKS`] order, one curve panel per variant.
 pub fn write(
     out: &mut Written<'_>,
     exp_dir: &Path,
     scale: &Scale,
-    results: &[RunResult],
+    (results, sources): (&[RunResult], &Sources),
 ) -> Result<()> {
-    let mut md = String::new();
+    let mut md = intro(scale, sources);
     let mut csv = String::from("env,method,seed,mean,std,episodes\n");
-    let tasks: Vec<&str> = TASKS.iter().map(|t| t.name()).collect();
-    let _ = writeln!(
-        md,
-        "# Transfer to changed dynamics (issue 18)\n\nRewards and policies learned on each of Table 1's tasks ({}; Table 1's settings, seeds {:?}), then run in each variant of that task. Per cell: mean ± std across seeds of the per-seed mean true return (per-seed means in brackets); sampled actions except BC (greedy). (a) and (b) train with the policies' settings and budget (each task's GAIRL source runs'), (a') with the task's expert recipe; each task's budgets are under its heading.\n",
-        tasks.join(", "),
-        scale.seeds
-    );
     let mut panels = Vec::new();
     for task in TASKS {
         let mut sections = vec![(
             task.name(),
             " (original task)",
-            original_cells(task, scale, results)?,
+            original_cells(task, scale, (results, sources))?,
         )];
         for name in variant_names(task) {
             let env = variants::source(task, name)?;
-            let cells = variant_cells(exp_dir, task, env, scale, results)?;
+            let cells = variant_cells(exp_dir, task, env, scale, (results, sources))?;
             panels.push(curve_panel(env.name(), &cells));
             sections.push((env.name(), "", cells));
         }
         let _ = writeln!(md, "## {}\n", task.name());
         if let (Some(&seed), Some(name)) = (scale.seeds.first(), variant_names(task).first()) {
-            let c = settings(results, task, name, seed)?;
+            let c = settings(results, sources, task, name, seed)?;
             let a = policy_budget_settings(variants::source(task, name)?, &c);
-            let _ = writeln!(md, "{}\n", budgets(&a, &recipe_settings(scale, task, &c)));
+            let recipe = sources.baselines.then(|| recipe_settings(scale, task, &c));
+            let _ = writeln!(md, "{}\n", budgets(&a, recipe.as_ref()));
         }
         for (env, note, cells) in &sections {
             write_section(&mut md, &mut csv, env, note, cells);
@@ -496,19 +545,39 @@ pub fn write(
     }
     out.text("transfer.md", &md)?;
     out.text("transfer.csv", &csv)?;
+    let title = if sources.baselines {
+        "Transfer: TRPO in each variant on the true reward (dashed: the policies' budget, the expert recipe) and on each frozen learned reward"
+    } else {
+        "Transfer: TRPO in each variant on each frozen learned reward (lines: the source policies, unchanged)"
+    };
     let fig = plot::Figure {
-        title:
-            "Transfer: TRPO in each variant on the true reward (dashed: the policies' budget, the expert recipe) and on each frozen learned reward"
-                .into(),
+        title: title.into(),
         panels,
         columns: 2,
     };
     out.figure("transfer-curves.svg", &fig)
 }
 
+/// The report's title and protocol paragraph.
+fn intro(scale: &Scale, sources: &Sources) -> String {
+    let tasks: Vec<&str> = TASKS.iter().map(|t| t.name()).collect();
+    if sources.baselines {
+        return format!(
+            "# Transfer to changed dynamics (issue 18)\n\nRewards and policies learned on each of Table 1's tasks ({}; Table 1's settings, seeds {:?}), then run in each variant of that task. Per cell: mean ± std across seeds of the per-seed mean true return (per-seed means in brackets); sampled actions except BC (greedy). (a) and (b) train with the policies' settings and budget (each task's GAIRL source runs'), (a') with the task's expert recipe; each task's budgets are under its heading.\n\n",
+            tasks.join(", "),
+            scale.seeds
+        );
+    }
+    format!(
+        "# Policy options in changed dynamics (issue 18)\n\nThe transfer experiment's protocol (`gairl experiment transfer`, whose report has the ceiling (a), (a') and BC) on this experiment's runs: OptionGan with Table 1's settings and the same runs with policy options, on {} (seeds {:?}), then run in each variant of that task. (b): a fresh TRPO policy on each run's frozen reward, with the policies' settings and budget (each task's OptionGan runs'; these are the transfer experiment's settings, so OptionGan's rows are its rows); (c): each run's policy unchanged, an options policy with its heads picked by its own reward's gate. Per cell: mean ± std across seeds of the per-seed mean true return (per-seed means in brackets); sampled actions.\n\n",
+        tasks.join(", "),
+        scale.seeds
+    )
+}
+
 /// The budgets line of a task: (a)'s settings `a` (whose budget (b) shares) and (a')'s
-/// `recipe`.
-fn budgets(a: &ExpertConfig, recipe: &ExpertConfig) -> String {
+/// `recipe` (none: only (b) trains).
+fn budgets(a: &ExpertConfig, recipe: Option<&ExpertConfig>) -> String {
     let run = |e: &ExpertConfig| {
         let keep = match e.keep {
             Keep::Last => "the last iterate kept",
@@ -523,11 +592,16 @@ fn budgets(a: &ExpertConfig, recipe: &ExpertConfig) -> String {
             e.policy.trpo.entropy_coef,
         )
     };
-    format!(
-        "Budgets in environment steps per run (a batch is whole episodes until at least its size): (a) and (b) {}; (a') {}; (c) and (d) train nothing in the variant.",
-        run(a),
-        run(recipe)
-    )
+    let lead =
+        "Budgets in environment steps per run (a batch is whole episodes until at least its size):";
+    match recipe {
+        Some(recipe) => format!(
+            "{lead} (a) and (b) {}; (a') {}; (c) and (d) train nothing in the variant.",
+            run(a),
+            run(recipe)
+        ),
+        None => format!("{lead} (b) {}; (c) trains nothing in the variant.", run(a)),
+    }
 }
 
 /// A baseline's name in the report: `auto` left unresolved is the linear baseline (only
