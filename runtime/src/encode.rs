@@ -495,6 +495,10 @@ impl Model<'_> {
                     high: (0..n).map(|i| bound(i).1).collect(),
                 }
             }),
+            // Without feature `options`, `load` refuses an options policy: none to copy.
+            #[cfg(not(feature = "options"))]
+            options: None,
+            #[cfg(feature = "options")]
             options: self.options().map(|o| OptionsSpec {
                 shape: *o.shape(),
                 weights: floats(o.weights().bytes()),

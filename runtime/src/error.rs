@@ -205,6 +205,11 @@ pub enum LoadError {
     /// and 3 only. Checked right after the header's fields; the same file loads in a build
     /// with the feature.
     GaussianUnsupported,
+    /// A format-version-5 file (the version of policy options: Ω heads picked by the
+    /// reward's gate), and this build of gairl-runtime was compiled without its feature
+    /// `options` (a firmware with one plain policy, to save code). Checked right after the
+    /// header's fields; the same file loads in a build with the feature.
+    OptionsUnsupported,
     /// A version-5 options policy's layout tag is neither 0 (separate) nor 1 (shared).
     UnknownLayout(u8),
     /// A version-5 options policy without the reward that selects its heads: no reward
@@ -304,6 +309,9 @@ impl fmt::Display for LoadError {
             }
             LoadError::GaussianUnsupported => f.write_str(
                 "format version 4 (continuous actions) needs gairl-runtime's feature `gaussian`",
+            ),
+            LoadError::OptionsUnsupported => f.write_str(
+                "policy options (format version 5) need gairl-runtime's feature `options`",
             ),
             LoadError::UnknownLayout(t) => write!(f, "policy: unknown options layout tag {t}"),
             LoadError::OptionsNeedTop1Gate => f.write_str(

@@ -48,6 +48,7 @@ use crate::error::{EvalError, LoadError};
 #[cfg(feature = "gaussian")]
 use crate::golden_gaussian::{GAUSSIAN_GOLDEN_VERSION, verify_gaussian};
 use crate::model::load;
+#[cfg(feature = "options")]
 use crate::options::OptionsRunner;
 use crate::policy::PolicyRunner;
 #[cfg(feature = "gaussian")]
@@ -665,7 +666,8 @@ pub fn verify_with<
         _ => return Err(GoldenError::ModelMismatch),
     };
     // Version 3: the options policy, its runner's scratch `REWARD_SCRATCH` values (the
-    // gate's pass and then the head's reuse it).
+    // gate's pass and then the head's reuse it). Its model loads only with the feature.
+    #[cfg(feature = "options")]
     if h.heads {
         let policy = model.options().ok_or(GoldenError::NoPolicy)?;
         let runner = OptionsRunner::<WINDOW_CAP, REWARD_SCRATCH>::new(policy);
@@ -682,11 +684,13 @@ pub fn verify_with<
 
 /// An options runner as a replayed policy: each record's observation enters its window
 /// once ([`ReplayPolicy::observe`]), then the three calls evaluate that window.
+#[cfg(feature = "options")]
 struct OptionsReplay<'a, const W: usize, const S: usize> {
     runner: OptionsRunner<'a, W, S>,
     head: Option<usize>,
 }
 
+#[cfg(feature = "options")]
 impl<const W: usize, const S: usize> ReplayPolicy for OptionsReplay<'_, W, S> {
     fn observe(&mut self, t: usize, obs: &[f32]) -> Result<(), EvalError> {
         if t == 0 {

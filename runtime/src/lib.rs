@@ -18,6 +18,10 @@
 //!   categorical builds without it (`default-features = false`) and saves version 4's
 //!   code; [`load`] then reads versions 1 and 3 and refuses a version-4 file with
 //!   [`LoadError::GaussianUnsupported`].
+//! * Feature `options` (on by default): format version 5's policy options (Ω heads picked
+//!   by the reward's gate, [`OptionsRunner`]). Without it [`load`] refuses a version-5
+//!   file with [`LoadError::OptionsUnsupported`], and a firmware with one plain policy
+//!   saves their code.
 //! * Feature `alloc`: `encode()`, the writer the trainer uses.
 //!
 //! ```
@@ -86,6 +90,8 @@ pub mod golden_gaussian;
 pub mod header;
 pub mod int8;
 pub mod model;
+#[cfg(feature = "options")]
+#[cfg_attr(docsrs, doc(cfg(feature = "options")))]
 pub mod options;
 pub mod placement;
 pub mod policy;
@@ -107,6 +113,7 @@ pub use error::{DecodeError, EvalError, LoadError, Section};
 pub use gaussian::{GaussianPolicy, GaussianRunner};
 pub use header::Header;
 pub use model::{Meta, Model, load};
+#[cfg(feature = "options")]
 pub use options::{HeadAction, HeadProbs, OptionsPolicy, OptionsRunner};
 pub use policy::{Policy, PolicyRunner};
 #[cfg(feature = "gaussian")]

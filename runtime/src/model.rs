@@ -14,6 +14,7 @@ use gairl_core::params::LeBytes;
 #[cfg(feature = "gaussian")]
 use gairl_core::params::Params;
 use gairl_core::policy::PolicyShape;
+#[cfg(feature = "options")]
 use gairl_core::policy_options::{Layout, OptionsShape};
 use gairl_core::reward::{Combine, RewardForm, RewardShape};
 
@@ -23,6 +24,7 @@ use crate::error::{LoadError, Section};
 #[cfg(feature = "gaussian")]
 use crate::gaussian::GaussianPolicy;
 use crate::header::Header;
+#[cfg(feature = "options")]
 use crate::options::OptionsPolicy;
 use crate::policy::Policy;
 use crate::reward::Reward;
@@ -52,6 +54,7 @@ pub struct Model<'a> {
     policy: Option<Policy<'a>>,
     #[cfg(feature = "gaussian")]
     gaussian: Option<GaussianPolicy<'a>>,
+    #[cfg(feature = "options")]
     options: Option<OptionsPolicy<'a>>,
     reward: Option<Reward<'a>>,
 }
@@ -102,6 +105,8 @@ impl<'a> Model<'a> {
 
     /// The options policy (Ω heads picked by the reward's gate), if the file holds one
     /// (format version 5). A file holds at most one policy.
+    #[cfg(feature = "options")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "options")))]
     pub fn options(&self) -> Option<OptionsPolicy<'a>> {
         self.options
     }
@@ -127,8 +132,15 @@ pub fn load(bytes: &[u8]) -> Result<Model<'_>, LoadError> {
     if version == schema::VERSION_GAUSSIAN && !cfg!(feature = "gaussian") {
         return Err(LoadError::GaussianUnsupported);
     }
-    // Version 5 is version 4 with one more head variant (the options policy).
-    let v4 = version >= schema::VERSION_GAUSSIAN;
+    // Version 5 exists for policy options (the trainer writes it for them alone): a build
+    // without them leaves version 5's decoding, and so version 4's head, out of its code.
+    if version == schema::VERSION_OPTIONS && !cfg!(feature = "options") {
+        return Err(LoadError::OptionsUnsupported);
+    }
+    // Version 5 is version 4 with one more head variant (the options policy). Spelled out
+    // per feature, so that a build with neither knows `v4` is false and drops the head.
+    let v4 = (cfg!(feature = "gaussian") && version == schema::VERSION_GAUSSIAN)
+        || (cfg!(feature = "options") && version == schema::VERSION_OPTIONS);
     let heads = match version {
         schema::VERSION_OPTIONS => 3,
         _ if v4 => 2,
@@ -188,11 +200,13 @@ fn build<'a>(
         policy: None,
         #[cfg(feature = "gaussian")]
         gaussian: None,
+        #[cfg(feature = "options")]
         options: None,
         reward: None,
     };
     // The reward is checked after the policy (file order), and an options policy's
     // selection by the reward last: its shape first, then the reward that picks its heads.
+    #[cfg(feature = "options")]
     let mut options = None;
     if let Some(w) = p.policy {
         match w.head {
@@ -214,12 +228,17 @@ fn build<'a>(
             HeadWire::Options { .. } if env.is_continuous() => {
                 return Err(LoadError::HeadMismatch { gaussian: false });
             }
+            #[cfg(feature = "options")]
             HeadWire::Options { layout, heads } => {
                 options = Some(options_policy(w, env, layout, heads)?);
             }
+            // Only version 5 has it, and `load` refuses that first in this build.
+            #[cfg(not(feature = "options"))]
+            HeadWire::Options { .. } => return Err(LoadError::OptionsUnsupported),
         }
     }
     model.reward = p.reward.map(|w| reward(w, env)).transpose()?;
+    #[cfg(feature = "options")]
     if let Some((shape, weights)) = options {
         let reward = model.reward.ok_or(LoadError::OptionsNeedTop1Gate)?;
         model.options = Some(OptionsPolicy::new(
@@ -233,6 +252,7 @@ fn build<'a>(
 
 /// A version-5 options policy's shape and weights, checked in `FORMAT.md`'s order: the
 /// activation, the layout tag, the shape, the weights.
+#[cfg(feature = "options")]
 fn options_policy<'a>(
     w: PolicyWire<'a>,
     env: ModelEnv<'_>,
@@ -260,6 +280,7 @@ fn options_policy<'a>(
 
 /// `reward` once it can select `shape`'s heads: a gate, top-1 combination, one option per
 /// head (its states are the environment's, as the heads' observations).
+#[cfg(feature = "options")]
 fn selecting<'a>(shape: &OptionsShape, reward: Reward<'a>) -> Result<Reward<'a>, LoadError> {
     let r = reward.shape();
     if !r.has_gate() || r.combine != Combine::Top1 {
@@ -512,5 +533,41 @@ mod without_gaussian {
         let v3 = include_bytes!("../fuzz/corpus/load_and_eval/valid-acrobot-v3");
         // The fuzz corpus's files start with 9 bytes of fuzzing controls.
         assert_eq!(load(&v3[9..]).unwrap().header().version, 3);
+    }
+}
+
+/// The build without feature `options` (the same CI line as `without_gaussian`): version
+/// 5 refused by name after the header's checks, its golden replay with it, and every other
+/// file as always.
+#[cfg(all(test, not(feature = "options")))]
+mod without_options {
+    use super::*;
+
+    const SEPARATE: &[u8] = include_bytes!("../../fixtures/options-separate.gairl");
+    const SHARED: &[u8] = include_bytes!("../../fixtures/options-shared.gairl");
+
+    #[test]
+    fn version_5_is_refused_by_name() {
+        for file in [SEPARATE, SHARED] {
+            assert_eq!(load(file).err(), Some(LoadError::OptionsUnsupported));
+        }
+        // The header's own checks still come first.
+        assert!(matches!(
+            load(&SEPARATE[..20]),
+            Err(LoadError::Truncated { .. })
+        ));
+    }
+
+    #[cfg(feature = "golden")]
+    #[test]
+    fn its_golden_replay_names_the_feature() {
+        let golden = include_bytes!("../../fixtures/options-separate.golden");
+        assert_eq!(
+            crate::golden::verify(SEPARATE, golden).err(),
+            Some(crate::golden::GoldenError::Load(LoadError::OptionsUnsupported))
+        );
+        let v1 = include_bytes!("../../fixtures/gairl-n4.gairl");
+        let g1 = include_bytes!("../../fixtures/gairl-n4.golden");
+        assert!(crate::golden::verify(v1, g1).is_ok());
     }
 }

@@ -10,6 +10,7 @@
 use gairl_core::discriminator::DiscShape;
 use gairl_core::layers::KERNEL;
 use gairl_core::policy::PolicyShape;
+#[cfg(feature = "options")]
 use gairl_core::policy_options::{Layout, OptionsShape};
 use gairl_core::reward::RewardShape;
 
@@ -45,6 +46,7 @@ pub(crate) fn policy_params(s: &PolicyShape) -> Option<u64> {
 
 /// [`OptionsShape::param_count`] without overflow: the trunk once, then each head's own
 /// parameters (for [`gairl_core::policy_options::Layout::Separate`] the trunk is empty).
+#[cfg(feature = "options")]
 pub(crate) fn options_params(s: &OptionsShape) -> Option<u64> {
     let whole = policy_params(&s.head)?;
     let trunk = match s.layout {
