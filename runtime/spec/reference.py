@@ -13,13 +13,15 @@ softmax or a reward form (form-d, form-d-minus-one, form-log-d, form-neg-log-one
 through it and compares with gairl-core.
 
 `reference.py replay MODEL GOLDEN RECORDS` reads a model file (FORMAT.md sections 1-7, the
-sections of versions 3 and 4, or an int8 one: the section "int8") and a golden file
-(fixtures/README.md, version 1 or 2) and evaluates the policy and the reward model on
+sections of versions 3, 4 and 5, or an int8 one: the section "int8") and a golden file
+(fixtures/README.md, version 1, 2 or 3) and evaluates the policy and the reward model on
 the first RECORDS recorded observations of every episode: probabilities, greedy and
 sampled actions, reward, top option and gate (version 1), or a Gaussian policy's mean,
 deterministic and sampled actions from the recorded draws and, with a reward model, the
-same reward, top option and gate (version 2), each compared bit for bit. It prints `N values compared, M mismatches` and exits 1 on a mismatch or a
-refused file. The environments' dynamics are not part of it: the policies and rewards
+same reward, top option and gate (version 2), or an options policy's head picked by the
+reward's gate, that head's probabilities, greedy and sampled actions, and the reward, top
+option and gate (version 3), each compared bit for bit. It prints `N values compared, M
+mismatches` and exits 1 on a mismatch or a refused file. The environments' dynamics are not part of it: the policies and rewards
 are evaluated on the recorded observations.
 """
 import math
@@ -282,19 +284,36 @@ class Reader:
 
 
 SCHEMA_HASH = 0xB4EB08EA337796A0
-# Versions 3 (the environment descriptor) and 4 (continuous actions): FORMAT.md's last sections.
-SCHEMA_HASHES = {1: SCHEMA_HASH, 3: 0x4B74FA24637D7844, 4: 0x7751EAD63F667B87}
+# Versions 3 (the environment descriptor), 4 (continuous actions) and 5 (policy options):
+# FORMAT.md's last sections.
+SCHEMA_HASHES = {1: SCHEMA_HASH, 3: 0x4B74FA24637D7844, 4: 0x7751EAD63F667B87, 5: 0xCC9A0376A0C49064}
 
 
 def f32s(raw):
     return list(struct.unpack("<%df" % (len(raw) // 4), raw))
 
 
+def parse_head(r, version, p):
+    """Versions 4 and 5: the head enum (categorical 0, gaussian 1, options 2: version 5 only)."""
+    variant = r.varint(5) if version >= 4 else 0
+    if variant > (2 if version == 5 else 1):
+        raise ValueError("bad policy head")
+    if variant == 1:
+        a = r.varint(5)
+        p["gaussian"] = {"action_dim": a, "low": f32s(r.bytes()), "high": f32s(r.bytes())}
+    elif variant == 2:
+        layout, heads = r.u8(), r.varint(5)
+        if layout > 1 or heads < 2:
+            raise ValueError("bad options head")
+        p["options"] = {"shared": layout == 1, "heads": heads}
+
+
 def parse_model(data):
-    """An f32 model: version 1 (sections 1-7), 3 (the descriptor) or 4 (the policy head)."""
+    """An f32 model: version 1 (sections 1-7), 3 (the descriptor), 4 (the policy head) or 5
+    (the options head)."""
     magic, version, reserved, schema, length, crc = struct.unpack("<8sHHQII", data[:28])
     if magic != b"GAIRLMDL" or reserved != 0 or SCHEMA_HASHES.get(version) != schema:
-        raise ValueError("not a version-1, 3 or 4 gairl model")
+        raise ValueError("not a version-1, 3, 4 or 5 gairl model")
     payload = data[28:]
     if len(payload) != length or zlib.crc32(payload) != crc:
         raise ValueError("bad length or CRC-32")
@@ -312,10 +331,8 @@ def parse_model(data):
     m["policy"] = None
     if r.option():
         h = (r.varint(5), r.varint(5))
-        p = {"hidden": h, "act": r.u8(), "gaussian": None}
-        if version == 4 and r.varint(5) == 1:  # the head: categorical = 0, gaussian = 1
-            a = r.varint(5)
-            p["gaussian"] = {"action_dim": a, "low": f32s(r.bytes()), "high": f32s(r.bytes())}
+        p = {"hidden": h, "act": r.u8(), "gaussian": None, "options": None}
+        parse_head(r, version, p)
         p["w"] = f32s(r.bytes())
         m["policy"] = p
     m["reward"] = None
@@ -398,6 +415,33 @@ def gaussian_mean(m, obs):
     return mu, p["w"][at:at + len(mu)]
 
 
+def head_policy(m, k):
+    """Version 5: head k of an options policy as a version-1 policy, its parameters read at
+    FORMAT.md's indices (separate: whole networks one after another; shared: the trunk,
+    then each head's last layer)."""
+    p, d, na = m["policy"], m["obs_dim"], m["n_actions"]
+    (h0, h1), heads, w = p["hidden"], p["options"]["heads"], p["w"]
+    p1, p3 = (d * h0 + h0) + (h0 * h1 + h1), h1 * na + na
+    if p["options"]["shared"]:
+        if len(w) != p1 + heads * p3:
+            raise ValueError("options weight length")
+        own = w[:p1] + w[p1 + k * p3:p1 + (k + 1) * p3]
+    else:
+        if len(w) != heads * (p1 + p3):
+            raise ValueError("options weight length")
+        own = w[k * (p1 + p3):(k + 1) * (p1 + p3)]
+    return {"hidden": p["hidden"], "act": p["act"], "w": own}
+
+
+def options_outputs(m, window, obs, u):
+    """Version 5: the head k* = argmax of the gate on the window (first on ties), then its
+    probabilities at obs alone, greedy and sampled actions, and k*."""
+    k = greedy(gate(m, window))
+    z, _ = policy_mlp(head_policy(m, k), obs, m["n_actions"])
+    probs = softmax(z)
+    return [bits(p) for p in probs] + [greedy(probs), sample(probs, u), k]
+
+
 def clip(x, lo, hi):
     """numpy.clip's rule: lo if x < lo, else hi if x > hi, else x."""
     return lo if x < lo else (hi if x > hi else x)
@@ -440,10 +484,21 @@ def reward_value(m, window):
     for _ in range(rw["options"]):
         zi, at = disc(rw["w"], at, window, rw, d, 1)
         z.append(zi[0])
-    g = [1.0]
-    if rw["options"] > 1:
-        g = softmax(disc(rw["w"], at, window, rw, d, rw["options"])[0])
+    g = gate(m, window) if rw["options"] > 1 else [1.0]
     return combine(rw, z, g)
+
+
+def disc_len(rw, d, out):
+    """Section 7's D(out): the parameters of one discriminator with `out` outputs."""
+    n, (f0, f1), hidden = rw["window"], rw["filters"], rw["hidden"]
+    return (3 * d * f0 + f0) + (3 * f0 * f1 + f1) + (n * f1 * hidden + hidden) + (hidden * out + out)
+
+
+def gate(m, window):
+    """The gate's probabilities g (Ω > 1): the network after the Ω option discriminators."""
+    rw, d = m["reward"], m["obs_dim"]
+    at = rw["options"] * disc_len(rw, d, 1)
+    return softmax(disc(rw["w"], at, window, rw, d, rw["options"])[0])
 
 
 def combine(rw, z, g):
@@ -649,13 +704,21 @@ def step_outputs(m, obs, u):
     return [bits(p) for p in probs] + [greedy(probs), sample(probs, u)]
 
 
-def reward_outputs(m, win, t, obs):
-    """Step t's window (the backward window, the first state repeated: section 8) and the
-    reward, top option and gate on it (either golden version)."""
-    win = [obs] * m["reward"]["window"] if t == 0 else win[1:] + [obs]
+def next_window(m, win, t, obs):
+    """Step t's window of the reward (the backward window, the first state repeated:
+    section 8), oldest first."""
+    return [obs] * m["reward"]["window"] if t == 0 else win[1:] + [obs]
+
+
+def flat(win):
+    return [v for s in win for v in s]
+
+
+def reward_outputs(m, win):
+    """The reward, top option and gate on a window (every golden version)."""
     value = q_reward_value if m.get("int8") else reward_value
-    r, top, gate = value(m, [v for s in win for v in s])
-    return win, [bits(r), top] + [bits(v) for v in gate]
+    r, top, g = value(m, flat(win))
+    return [bits(r), top] + [bits(v) for v in g]
 
 
 # A version-2 golden file's initial state: the environment's float64 state, by tag.
@@ -689,8 +752,8 @@ def replay_gaussian(m, g, records):
                 continue
             got = gaussian_outputs(m, obs, z)
             if options:
-                win, reward = reward_outputs(m, win, t, obs)
-                got += reward
+                win = next_window(m, win, t, obs)
+                got += reward_outputs(m, win)
             compared += len(want)
             bad += [(ep, t, i) for i, (x, y) in enumerate(zip(got, want)) if x != y]
     if at != len(g):
@@ -698,20 +761,27 @@ def replay_gaussian(m, g, records):
     return compared, bad
 
 
-def replay(model_path, golden_path, records):
-    m = parse_any(open(model_path, "rb").read())
-    g = open(golden_path, "rb").read()
-    if g[8:12] == struct.pack("<I", 2):
-        compared, bad = replay_gaussian(m, g, records)
-        print("%d values compared, %d mismatches" % (compared, len(bad)))
-        if bad:
-            print("first mismatches (episode, step, value):", bad[:5])
-        return 0 if compared and not bad else 1
+def categorical_header(m, g):
+    """A version-1 or version-3 golden file's header, checked against the model: (version,
+    options, episodes). Version 3 records an options policy (FORMAT.md version 5)."""
     magic, version, _env, d, na, options, episodes = struct.unpack("<8s6I", g[:32])
-    if magic != b"GAIRLGLD" or version != 1 or d != m["obs_dim"] or na != m["n_actions"]:
+    if magic != b"GAIRLGLD" or version not in (1, 3) or d != m["obs_dim"] or na != m["n_actions"]:
         raise ValueError("golden file does not fit the model")
-    if m["policy"] is None or m["policy"].get("gaussian"):
-        raise ValueError("a version-1 golden file needs a categorical policy")
+    p = m["policy"]
+    if p is None or p.get("gaussian") or bool(p.get("options")) != (version == 3):
+        raise ValueError("a version-1 golden file needs a categorical policy, a version-3 one an options policy")
+    if version == 3 and options != p["options"]["heads"]:
+        raise ValueError("golden file does not fit the model")
+    return version, options, episodes
+
+
+def replay_categorical(m, g, records):
+    """A version-1 golden file (fixtures/README.md): per record the probabilities, greedy
+    and sampled actions, then (options > 0) the reward, top option and gate; version 3
+    (an options policy) has the head k* after the sampled action."""
+    version, options, episodes = categorical_header(m, g)
+    d, na = m["obs_dim"], m["n_actions"]
+    policy_values = na + 2 + (1 if version == 3 else 0)
     at, compared, bad = 32, 0, []
     for ep in range(episodes):
         (steps,) = struct.unpack_from("<I", g, at)
@@ -721,19 +791,30 @@ def replay(model_path, golden_path, records):
             obs = list(struct.unpack_from("<%df" % d, g, at))
             u, = struct.unpack_from("<f", g, at + 4 * d)
             at += 4 * (d + 1)
-            want = list(struct.unpack_from("<%dI" % (na + 2), g, at))
-            at += 4 * (na + 2)
+            want = list(struct.unpack_from("<%dI" % policy_values, g, at))
+            at += 4 * policy_values
             if options:
                 want += list(struct.unpack_from("<%dI" % (2 + options), g, at))
                 at += 4 * (2 + options)
             if t >= records:
                 continue
-            got = step_outputs(m, obs, u)
             if options:
-                win, reward = reward_outputs(m, win, t, obs)
-                got += reward
+                win = next_window(m, win, t, obs)
+            got = options_outputs(m, flat(win), obs, u) if version == 3 else step_outputs(m, obs, u)
+            if options:
+                got += reward_outputs(m, win)
             compared += len(want)
             bad += [(ep, t, i) for i, (a, b) in enumerate(zip(got, want)) if a != b]
+    if at != len(g):
+        raise ValueError("golden file length")
+    return compared, bad
+
+
+def replay(model_path, golden_path, records):
+    m = parse_any(open(model_path, "rb").read())
+    g = open(golden_path, "rb").read()
+    gaussian = g[8:12] == struct.pack("<I", 2)
+    compared, bad = (replay_gaussian if gaussian else replay_categorical)(m, g, records)
     print("%d values compared, %d mismatches" % (compared, len(bad)))
     if bad:
         print("first mismatches (episode, step, value):", bad[:5])
