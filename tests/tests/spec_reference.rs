@@ -8,7 +8,10 @@
 //! way: the script reproduces every record of the int8 fixtures (format version 2), and
 //! its sections of versions 3 and 4 every record of the two Gaussian fixtures (golden
 //! format version 2: mean, deterministic and sampled actions of `pendulum-v1-expert`, and
-//! those plus the reward, top option and gate of `pendulum-v1-optiongan`).
+//! those plus the reward, top option and gate of `pendulum-v1-optiongan`), and its section
+//! of version 5 every record of the two options-policy fixtures (golden format version 3:
+//! the selected head, its probabilities and actions, and the reward, top option and gate of
+//! `options-separate` and `options-shared`).
 //! (Needs `python3` on the PATH, as the machines that run CI have.)
 
 use gairl_core::math;
@@ -218,7 +221,8 @@ fn replay(model: &std::path::Path, golden: &std::path::Path, records: u32) -> (b
 fn expected_values(golden: &[u8], records: usize) -> usize {
     let g = gairl_runtime::golden::Golden::parse(golden).unwrap();
     let h = *g.header();
-    let per = h.n_actions + 2 + if h.options > 0 { 2 + h.options } else { 0 };
+    let head = usize::from(h.heads);
+    let per = h.n_actions + 2 + head + if h.options > 0 { 2 + h.options } else { 0 };
     g.episodes()
         .map(|e| (e.steps as usize + 1).min(records) * per)
         .sum()
@@ -306,6 +310,42 @@ fn the_spec_alone_replays_the_gaussian_fixtures() {
             assert!(line.ends_with(" 1 mismatches"), "{name}: {line}");
             std::fs::remove_dir_all(&dir).unwrap();
         }
+    }
+}
+
+/// The options-policy fixtures (model format version 5, golden format version 3).
+const OPTIONS_FIXTURES: [&str; 2] = ["options-separate", "options-shared"];
+
+/// The options fixtures, replayed whole: per record the head the gate picked, its
+/// probabilities, greedy and sampled actions, then the reward, top option and gate.
+#[test]
+fn the_spec_alone_replays_the_options_fixtures() {
+    for name in OPTIONS_FIXTURES {
+        let model = fixture(&format!("{name}.gairl"));
+        let golden = fixture(&format!("{name}.golden"));
+        let bytes = std::fs::read(&golden).unwrap();
+        let want = expected_values(&bytes, usize::MAX);
+        let (ok, line) = replay(&model, &golden, u32::MAX);
+        assert!(ok, "{name}: {line}");
+        assert_eq!(
+            line,
+            format!("{want} values compared, 0 mismatches"),
+            "{name}"
+        );
+        println!("{name}: {line}");
+        // Episode 0, record 0 (after the header, T and 4 f64): obs[4], u, the two
+        // probabilities, greedy and sampled, then the head, whose lowest bit is flipped.
+        let at = 32 + 4 + 8 * 4 + 4 * (5 + 4);
+        let dir = std::env::temp_dir().join(format!("gairl-spec-options-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut flipped = bytes.clone();
+        flipped[at] ^= 1;
+        let bad = dir.join("bad.golden");
+        std::fs::write(&bad, &flipped).unwrap();
+        let (ok, line) = replay(&model, &bad, 1);
+        assert!(!ok, "{name}: a flipped head bit passed: {line}");
+        assert!(line.ends_with(" 1 mismatches"), "{name}: {line}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
 
