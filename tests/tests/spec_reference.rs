@@ -282,14 +282,7 @@ fn the_spec_alone_replays_the_gaussian_fixtures() {
         let reward = if h.options > 0 { 2 + h.options } else { 0 };
         let per = 3 * h.action_dim + reward;
         let want: usize = g.episodes().map(|e| (e.steps as usize + 1) * per).sum();
-        let (ok, line) = replay(&model, &golden, u32::MAX);
-        assert!(ok, "{name}: {line}");
-        assert_eq!(
-            line,
-            format!("{want} values compared, 0 mismatches"),
-            "{name}"
-        );
-        println!("{name}: {line}");
+        replays_whole(name, &model, &golden, want);
         // Episode 0, record 0 (after the header, T and the 2 f64 of the state): obs[3], z,
         // mean, act, then the sampled action, whose lowest bit is flipped; with a reward,
         // the last gate value's too.
@@ -299,18 +292,36 @@ fn the_spec_alone_replays_the_gaussian_fixtures() {
             flips.push(record0 + 4 * (3 + 4 + reward - 1));
         }
         for at in flips {
-            let dir = std::env::temp_dir().join(format!("gairl-spec-gauss-{}", std::process::id()));
-            std::fs::create_dir_all(&dir).unwrap();
-            let mut flipped = bytes.clone();
-            flipped[at] ^= 1;
-            let bad = dir.join("bad.golden");
-            std::fs::write(&bad, &flipped).unwrap();
-            let (ok, line) = replay(&model, &bad, 1);
-            assert!(!ok, "{name}: a flipped bit at byte {at} passed: {line}");
-            assert!(line.ends_with(" 1 mismatches"), "{name}: {line}");
-            std::fs::remove_dir_all(&dir).unwrap();
+            one_flip_is_one_mismatch(name, &model, &bytes, at);
         }
     }
+}
+
+/// `golden` replayed whole against `model` by the script: `want` values, no mismatch.
+fn replays_whole(name: &str, model: &std::path::Path, golden: &std::path::Path, want: usize) {
+    let (ok, line) = replay(model, golden, u32::MAX);
+    assert!(ok, "{name}: {line}");
+    assert_eq!(
+        line,
+        format!("{want} values compared, 0 mismatches"),
+        "{name}"
+    );
+    println!("{name}: {line}");
+}
+
+/// The golden file `bytes` with the lowest bit of byte `at` (a value of its first record)
+/// flipped: the script's replay of that record must report exactly one mismatch.
+fn one_flip_is_one_mismatch(name: &str, model: &std::path::Path, bytes: &[u8], at: usize) {
+    let dir = std::env::temp_dir().join(format!("gairl-spec-flip-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut flipped = bytes.to_vec();
+    flipped[at] ^= 1;
+    let bad = dir.join("bad.golden");
+    std::fs::write(&bad, &flipped).unwrap();
+    let (ok, line) = replay(model, &bad, 1);
+    assert!(!ok, "{name}: a flipped bit at byte {at} passed: {line}");
+    assert!(line.ends_with(" 1 mismatches"), "{name}: {line}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The options-policy fixtures (model format version 5, golden format version 3).
@@ -325,27 +336,10 @@ fn the_spec_alone_replays_the_options_fixtures() {
         let golden = fixture(&format!("{name}.golden"));
         let bytes = std::fs::read(&golden).unwrap();
         let want = expected_values(&bytes, usize::MAX);
-        let (ok, line) = replay(&model, &golden, u32::MAX);
-        assert!(ok, "{name}: {line}");
-        assert_eq!(
-            line,
-            format!("{want} values compared, 0 mismatches"),
-            "{name}"
-        );
-        println!("{name}: {line}");
+        replays_whole(name, &model, &golden, want);
         // Episode 0, record 0 (after the header, T and 4 f64): obs[4], u, the two
         // probabilities, greedy and sampled, then the head, whose lowest bit is flipped.
-        let at = 32 + 4 + 8 * 4 + 4 * (5 + 4);
-        let dir = std::env::temp_dir().join(format!("gairl-spec-options-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let mut flipped = bytes.clone();
-        flipped[at] ^= 1;
-        let bad = dir.join("bad.golden");
-        std::fs::write(&bad, &flipped).unwrap();
-        let (ok, line) = replay(&model, &bad, 1);
-        assert!(!ok, "{name}: a flipped head bit passed: {line}");
-        assert!(line.ends_with(" 1 mismatches"), "{name}: {line}");
-        std::fs::remove_dir_all(&dir).unwrap();
+        one_flip_is_one_mismatch(name, &model, &bytes, 32 + 4 + 8 * 4 + 4 * (5 + 4));
     }
 }
 
