@@ -564,7 +564,9 @@ mod without_options {
         let golden = include_bytes!("../../fixtures/options-separate.golden");
         assert_eq!(
             crate::golden::verify(SEPARATE, golden).err(),
-            Some(crate::golden::GoldenError::Load(LoadError::OptionsUnsupported))
+            Some(crate::golden::GoldenError::Load(
+                LoadError::OptionsUnsupported
+            ))
         );
         let v1 = include_bytes!("../../fixtures/gairl-n4.gairl");
         let g1 = include_bytes!("../../fixtures/gairl-n4.golden");

@@ -356,18 +356,10 @@ const INT8_FIXTURES: [&str; 4] = [
 
 #[test]
 fn the_spec_alone_replays_every_int8_fixture() {
-    let records = u32::MAX;
     for name in INT8_FIXTURES {
         let golden = fixture(&format!("{name}.golden"));
-        let (ok, line) = replay(&fixture(&format!("{name}.gairl")), &golden, records);
-        let want = expected_values(&std::fs::read(&golden).unwrap(), records as usize);
-        assert!(ok, "{name}: {line}");
-        assert_eq!(
-            line,
-            format!("{want} values compared, 0 mismatches"),
-            "{name}"
-        );
-        println!("{name}: {line}");
+        let want = expected_values(&std::fs::read(&golden).unwrap(), usize::MAX);
+        replays_whole(name, &fixture(&format!("{name}.gairl")), &golden, want);
     }
 }
 

@@ -283,9 +283,11 @@ fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
     std::fs::remove_dir_all(&root).unwrap();
 }
 
-/// The acrobot experiment plans what `results/acrobot-v1/run.sh` ran with the CLI: the same
-/// expert (config.toml of seed 1 equal), 20 demonstrations recorded with the run's seed, and
-/// the same adversarial runs; so a folder of CLI runs in the experiment's layout is its own.
+/// The acrobot experiment plans the CLI's recipes: its experts are `gairl expert --env
+/// acrobot-v1`'s (the committed experiment's seed-1 config.toml, and the CLI recipe with 100
+/// evaluation episodes), 20 demonstrations recorded with the run's seed, and the adversarial
+/// runs of `results/acrobot-v1/run.sh`; so a folder of CLI runs in the experiment's layout
+/// is its own.
 #[test]
 fn the_acrobot_plan_is_the_cli_recipe() {
     use gairl_trainer::adversarial::TrainConfig;
@@ -294,8 +296,15 @@ fn the_acrobot_plan_is_the_cli_recipe() {
     let read = |f: &str| std::fs::read_to_string(results.join(f)).unwrap();
     let scale = Scale::default_scale(5, 1);
     let env = EnvId::AcrobotV1;
-    let cli: ExpertConfig = toml::from_str(&read("s1-200-config.toml")).unwrap();
-    assert_eq!(scale.expert(experiment::ExpertKey::new(env, 1)), cli);
+    let committed: ExpertConfig =
+        toml::from_str(&read("experiment/expert-s1-config.toml")).unwrap();
+    let planned = scale.expert(experiment::ExpertKey::new(env, 1));
+    assert_eq!(planned, committed);
+    let cli = ExpertConfig {
+        eval_episodes: 100,
+        ..ExpertConfig::for_env(env)
+    };
+    assert_eq!(planned, cli);
     let jobs = plan::jobs(Name::Acrobot, &scale);
     assert_eq!(jobs.len(), 15);
     for algo in ["gairl", "mixgan", "optiongan"] {
