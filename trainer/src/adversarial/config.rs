@@ -6,7 +6,7 @@ use crate::env_source::EnvSource;
 use crate::grad::reward_loss::{LossKind, RewardLoss};
 use crate::limits;
 use crate::rl::adam::AdamConfig;
-use crate::rl::pg::PolicyConfig;
+use crate::rl::pg::{BaselineKind, PolicyConfig};
 use anyhow::{Context, Result, bail};
 use gairl_core::discriminator::DiscShape;
 use gairl_core::env::EnvId;
@@ -180,10 +180,12 @@ impl TrainConfig {
         TrainConfig::recipe(env, Algo::Gairl)
     }
 
-    /// The defaults of `algo` on `env`: [`TrainConfig::default`] on the discrete tasks; on
-    /// the continuous ones the policy side of their expert recipe
-    /// ([`ExpertConfig::for_env`](crate::rl::expert::ExpertConfig::for_env)), since the
-    /// policy learns the same task, only from a learned reward:
+    /// The defaults of `algo` on `env`: [`TrainConfig::default`] on CartPole and
+    /// MountainCar-v0; on Acrobot-v1 and the continuous tasks the policy side of their
+    /// expert recipe ([`ExpertConfig::for_env`](crate::rl::expert::ExpertConfig::for_env)),
+    /// since the policy learns the same task, only from a learned reward:
+    /// - Acrobot-v1: the MLP value function, GAE 0.95 and the entropy bonus 0.01 of its
+    ///   expert (the paper's linear baseline and GAE 1 on the other discrete tasks).
     /// - Pendulum-v1: batches of 2000 steps (10 episodes of 200), zoo TRPO's discount 0.9
     ///   and GAE 0.95, and 100 iterations (the expert's 50 twice over: the reward moves
     ///   under the policy); the MLP baseline comes from `auto` ([`BaselineKind::for_adversarial`](crate::rl::pg::BaselineKind::for_adversarial)).
@@ -217,7 +219,16 @@ impl TrainConfig {
                 c.batch_steps = 10_000;
                 c.policy.init_log_std = Some(0.0);
             }
-            EnvId::CartPoleV0 | EnvId::CartPoleV1 | EnvId::MountainCarV0 | EnvId::AcrobotV1 => {}
+            // The expert recipe's critic side and entropy bonus, as for the continuous
+            // tasks: on fresh seeds 6-10 the three methods came within 10% of their
+            // experts over 100 episodes in 14 of 15 runs with them, 11 of 15 with the
+            // paper's linear baseline and GAE 1 (results/acrobot-v1/methods-recipe/).
+            EnvId::AcrobotV1 => {
+                c.policy.baseline = BaselineKind::Mlp;
+                c.policy.gae_lambda = 0.95;
+                c.policy.trpo.entropy_coef = 0.01;
+            }
+            EnvId::CartPoleV0 | EnvId::CartPoleV1 | EnvId::MountainCarV0 => {}
         }
         c
     }
