@@ -369,7 +369,13 @@ mod tests {
         ends("algo", Algo::Gairl.name().into());
         ends("seed", d.seed.to_string());
         ends("importance", format!("{:?}", d.loss.importance_weight));
-        ends("entropy_coef", format!("{:?}", d.policy.trpo.entropy_coef));
+        // Acrobot's methods take their expert's entropy bonus.
+        let acrobot = TrainConfig::for_env(EnvId::AcrobotV1)
+            .policy
+            .trpo
+            .entropy_coef;
+        let entropy = format!("{:?}; acrobot-v1: {acrobot:?}", d.policy.trpo.entropy_coef);
+        ends("entropy_coef", entropy);
         ends("schedule", "fixed".into());
         ends("env", d.env.to_string());
         // The default, then each environment whose form differs from it, in `EnvId::ALL` order.
