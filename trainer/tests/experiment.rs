@@ -285,9 +285,9 @@ fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
 
 /// The acrobot experiment plans the CLI's recipes: its experts are `gairl expert --env
 /// acrobot-v1`'s (the committed experiment's seed-1 config.toml, and the CLI recipe with 100
-/// evaluation episodes), 20 demonstrations recorded with the run's seed, and the adversarial
-/// runs of `results/acrobot-v1/run.sh`; so a folder of CLI runs in the experiment's layout
-/// is its own.
+/// evaluation episodes), 20 demonstrations recorded with the run's seed, and adversarial
+/// runs with `gairl train --env acrobot-v1`'s recipe at 100 iterations of 5000 steps (the
+/// committed seed-1 configs); so a folder of CLI runs in the experiment's layout is its own.
 #[test]
 fn the_acrobot_plan_is_the_cli_recipe() {
     use gairl_trainer::adversarial::TrainConfig;
@@ -307,14 +307,25 @@ fn the_acrobot_plan_is_the_cli_recipe() {
     assert_eq!(planned, cli);
     let jobs = plan::jobs(Name::Acrobot, &scale);
     assert_eq!(jobs.len(), 15);
-    for algo in ["gairl", "mixgan", "optiongan"] {
-        let cli: TrainConfig =
-            toml::from_str(&read(&format!("irl-{algo}-s1-config.toml"))).unwrap();
+    for a in gairl_trainer::adversarial::Algo::ALL {
+        let algo = a.name();
+        let committed: TrainConfig =
+            toml::from_str(&read(&format!("experiment/{algo}-s1-config.toml"))).unwrap();
         let job = jobs
             .iter()
             .find(|j| j.name == format!("{algo}-s1"))
             .unwrap();
-        assert_eq!(job.kind, JobKind::Irl(cli), "{algo}");
+        assert_eq!(job.kind, JobKind::Irl(committed.clone()), "{algo}");
+        let mut cli = TrainConfig {
+            iterations: 100,
+            batch_steps: 5_000,
+            n_demos: 20,
+            eval_episodes: 20,
+            seed: 1,
+            ..TrainConfig::recipe(env, a)
+        };
+        cli.loss.importance_weight = 0.25;
+        assert_eq!(committed, cli, "{algo}");
     }
     // Seed by seed, each from its own seed's expert, whose 20 demonstrations it all uses.
     for (k, j) in jobs.iter().enumerate() {
