@@ -1,5 +1,8 @@
 #!/bin/bash
-# Acrobot-v1, 5 seeds (issue 12), as results/acrobot-v1/experiment/ was made.
+# Acrobot-v1, 5 seeds (issue 12), as results/acrobot-v1/experiment-linear/ was made (the
+# first experiment, with the recipes of then: recipes/expert-acrobot-v1-linear.toml for the
+# experts and the paper's linear baseline for the methods; today's experiment is one command,
+# see RESULTS.md).
 #
 # One command trains and reports everything (5 experts, then 15 runs; about 70 minutes of
 # training on one thread of a shared 2-core machine):
