@@ -633,16 +633,26 @@ fn adversarial_defaults_on_continuous_tasks_follow_the_expert_recipes() {
         let r = RewardTrainConfig::for_env(env);
         assert_eq!((r.policy, r.batch_steps), (t.policy, t.batch_steps));
     }
-    // The discrete tasks keep the one default they always had.
+    // The discrete tasks keep the one default they always had, but for Acrobot-v1's policy
+    // side, which is its expert's too (issue 12).
     for env in EnvId::DISCRETE {
         let t = TrainConfig::for_env(env);
         assert_eq!(t.env.id(), env);
+        let mut want = TrainConfig::default();
+        if env == EnvId::AcrobotV1 {
+            let e = ExpertConfig::for_env(env).policy;
+            want.policy.baseline = e.baseline;
+            want.policy.gae_lambda = e.gae_lambda;
+            want.policy.trpo.entropy_coef = e.trpo.entropy_coef;
+            assert_eq!(want.policy.baseline, BaselineKind::Mlp);
+        }
         assert_eq!(
             TrainConfig {
                 env: EnvId::CartPoleV0.into(),
                 ..t
             },
-            TrainConfig::default()
+            want,
+            "{env:?}"
         );
     }
     let f = TrainConfig::default();
