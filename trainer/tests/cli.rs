@@ -567,7 +567,8 @@ fn a_run_folder_in_use_is_refused_and_a_killed_run_leaves_it_usable() {
     std::fs::write(&stale, b"half a checkpoint").unwrap();
     // Resuming with other settings is refused, but for that reason, not the dead lock;
     // the folder was locked and cleaned first.
-    let (ok, _, err) = gairl(&["expert", "--iterations", "7", "--resume", "--out", o]);
+    // (`--iterations` alone would continue it: see `--resume`.)
+    let (ok, _, err) = gairl(&["expert", "--seed", "7", "--resume", "--out", o]);
     assert!(!ok && err.contains("different configuration"), "{err}");
     assert!(!stale.exists(), "stale temporary left behind");
     std::fs::remove_dir_all(d).unwrap();

@@ -92,6 +92,54 @@ fn interrupted_and_resumed_equals_uninterrupted() {
     std::fs::remove_dir_all(parts).unwrap();
 }
 
+/// `--resume` with more iterations continues a finished run, to the bytes of a run started
+/// with that many; fewer than it has done, or any other change, is refused.
+#[test]
+fn a_finished_run_continued_for_more_iterations_equals_a_longer_run() {
+    let (long, short) = (tmp("long"), tmp("short"));
+    let c = small();
+    expert::run(&long, &c, false).unwrap();
+    expert::run(
+        &short,
+        &ExpertConfig {
+            iterations: 2,
+            ..c.clone()
+        },
+        false,
+    )
+    .unwrap();
+    let model = |d: &PathBuf| std::fs::read(d.join("policy.gairl")).unwrap();
+    let two = model(&short);
+    let err = expert::run(
+        &short,
+        &ExpertConfig {
+            iterations: 1,
+            ..c.clone()
+        },
+        true,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("has done 2 iterations"), "{err}");
+    let err = expert::run(
+        &short,
+        &ExpertConfig {
+            seed: 9,
+            ..c.clone()
+        },
+        true,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("only --iterations"), "{err}");
+    assert!(model(&short) == two, "a refused resume changed the model");
+    let s = expert::run(&short, &c, true).unwrap();
+    assert_eq!(s.iterations, 4);
+    assert!(model(&short) == model(&long), "continued run differs");
+    std::fs::remove_dir_all(long).unwrap();
+    std::fs::remove_dir_all(short).unwrap();
+}
+
 #[test]
 fn cartpole_expert_reaches_200() {
     let out = tmp("solve");

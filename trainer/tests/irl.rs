@@ -162,7 +162,24 @@ fn training_is_deterministic_across_threads_and_resumable() {
     assert!(adversarial::run_until(&r, &c, &d, false, Some(2)).is_err());
     adversarial::run(&r, &c, &d, true).unwrap();
     assert!(bytes(&a) == bytes(&r), "the resumed run ended differently");
-    for p in [a, b, r] {
+    // A finished 2-iteration run continued to 4 (`--resume --iterations 4`) is the 4-iteration run.
+    let e = tmp("e");
+    adversarial::run(
+        &e,
+        &TrainConfig {
+            iterations: 2,
+            ..c.clone()
+        },
+        &d,
+        false,
+    )
+    .unwrap();
+    adversarial::run(&e, &c, &d, true).unwrap();
+    assert!(
+        bytes(&a) == bytes(&e),
+        "the continued run ended differently"
+    );
+    for p in [a, b, r, e] {
         std::fs::remove_dir_all(p).unwrap();
     }
 }

@@ -58,7 +58,9 @@ pub struct RunFlags {
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
-    /// Continue an interrupted run in --out.
+    /// Continue an interrupted run in --out, with the settings it was started with. With a
+    /// larger --iterations it also continues a finished run: the same bits as a run started
+    /// with that many iterations.
     #[arg(long)]
     pub resume: bool,
 }

@@ -49,7 +49,7 @@ pub struct TrainOnRewardArgs {
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
-    /// Continue an interrupted run in --out.
+    /// Continue an interrupted run in --out; with a larger --iterations, a finished one.
     #[arg(long)]
     pub resume: bool,
 }

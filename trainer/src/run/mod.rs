@@ -86,7 +86,8 @@ pub fn holds_a_run(out: &Path, resumable: bool) -> anyhow::Error {
 }
 
 /// Prepares `out` for a run: locks it, refuses to overwrite an existing run unless
-/// resuming, and returns the lock (hold it for the run) and the checkpoint to resume from.
+/// resuming (with the same configuration, or one that changes only the iterations), and
+/// returns the lock (hold it for the run) and the checkpoint to resume from.
 pub fn open<C, S>(out: &Path, resume: bool, config: &C) -> Result<(Lock, Option<Checkpoint<C, S>>)>
 where
     C: Serialize + DeserializeOwned + PartialEq + std::fmt::Debug,
@@ -109,13 +110,42 @@ where
     let bytes = std::fs::read(&ckpt).with_context(|| format!("{}: cannot read", ckpt.display()))?;
     let c: Checkpoint<C, S> = parse_checkpoint(&bytes, &ckpt)?;
     if &c.config != config {
-        bail!(
-            "{}: the run was started with a different configuration; resume with the same settings (saved in {}/config.toml)",
-            ckpt.display(),
-            out.display()
-        );
+        let Some(more) = more_iterations(&c.config, config) else {
+            bail!(
+                "{}: the run was started with a different configuration; resume with the same settings (saved in {}/config.toml), or change only --iterations to train it longer",
+                ckpt.display(),
+                out.display()
+            );
+        };
+        if more < c.iteration {
+            bail!(
+                "{}: the run has done {} iterations; to continue it, --iterations must be at least that (it is {more})",
+                ckpt.display(),
+                c.iteration
+            );
+        }
+        say(&format!(
+            "{}: continuing from iteration {} to {more}",
+            out.display(),
+            c.iteration
+        ));
     }
     Ok((lock, Some(c)))
+}
+
+/// `new`'s iteration count if `new` is `old` with only its top-level `iterations` changed.
+/// A run may be resumed for more (or fewer, but not fewer than done) iterations than it
+/// was started with: no iteration's work depends on the total, so continuing a finished
+/// 100-iteration run to 200 gives the bits of a run started with 200.
+fn more_iterations<C: Serialize>(old: &C, new: &C) -> Option<u64> {
+    let (mut old, mut new) = (
+        serde_json::to_value(old).ok()?,
+        serde_json::to_value(new).ok()?,
+    );
+    let more = new.get("iterations")?.as_u64()?;
+    old.as_object_mut()?.remove("iterations")?;
+    new.as_object_mut()?.remove("iterations");
+    (old == new).then_some(more)
 }
 
 /// Checks a restored iteration count and log length against the configured iterations.
