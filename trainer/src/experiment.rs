@@ -279,6 +279,22 @@ impl Job {
             JobKind::Irl(c) => toml::from_str::<TrainConfig>(text).is_ok_and(|t| &t == c),
         }
     }
+
+    /// Whether the `config.toml` text describes this job with fewer iterations: a run the
+    /// experiment trains on from its checkpoint when its recipe's budget grew (to the bits
+    /// of a run started with the new budget, as `--resume --iterations` does).
+    fn is_shorter(&self, text: &str) -> bool {
+        match &self.kind {
+            JobKind::Bc(_) => false,
+            JobKind::Irl(c) => toml::from_str::<TrainConfig>(text).is_ok_and(|t| {
+                t.iterations < c.iterations
+                    && &TrainConfig {
+                        iterations: c.iterations,
+                        ..t
+                    } == c
+            }),
+        }
+    }
 }
 
 /// Where a run stands before the experiment starts.
@@ -952,6 +968,9 @@ pub fn status(root: &Path, exp: Name, job: &Job) -> Result<Status> {
     if dir.join("summary.json").exists() {
         let text = std::fs::read_to_string(&cfg)
             .with_context(|| format!("{}: cannot read", cfg.display()))?;
+        if job.is_shorter(&text) && dir.join(run::CHECKPOINT).exists() {
+            return Ok(Status::Partial);
+        }
         if !job.matches(&text) {
             bail!(
                 "{} holds a finished run with other settings (see its config.toml); delete it or choose another --out",
@@ -989,6 +1008,12 @@ pub fn status(root: &Path, exp: Name, job: &Job) -> Result<Status> {
 
 /// Trains `job` into `dir` (resuming it if `resume`); returns its headline evaluation.
 fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalResult> {
+    // A run trained on past its old budget is unfinished until it writes a new summary.
+    let summary = dir.join("summary.json");
+    if resume && summary.exists() {
+        std::fs::remove_file(&summary)
+            .with_context(|| format!("{}: cannot remove", summary.display()))?;
+    }
     match &job.kind {
         JobKind::Irl(c) => Ok(adversarial::run(dir, c, demos, resume)?.eval),
         JobKind::Bc(b) => bc_run::run(dir, job.env(), b, demos),

@@ -3,7 +3,7 @@
 //! skips finished runs when invoked again.
 
 use gairl_core::env::EnvId;
-use gairl_trainer::adversarial;
+use gairl_trainer::adversarial::{self, TrainConfig};
 use gairl_trainer::experiment::{self, JobKind, Name, Options, Scale, plan};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -116,6 +116,21 @@ fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
     assert!(adversarial::run_until(&partial, cfg, &cp.demos, false, Some(3)).is_err());
     assert_eq!(
         experiment::status(&root, Name::Table1, &job).unwrap(),
+        experiment::Status::Partial
+    );
+    // A run finished on a smaller budget, to be trained on to the plan's.
+    let short_job = jobs.iter().find(|j| j.name == "cartpole-gairl-s1").unwrap();
+    let JobKind::Irl(short_cfg) = &short_job.kind else {
+        panic!("not an adversarial run")
+    };
+    let short = root.join("table1").join(&short_job.name);
+    let budget = TrainConfig {
+        iterations: 2,
+        ..short_cfg.clone()
+    };
+    adversarial::run(&short, &budget, &cp.demos, false).unwrap();
+    assert_eq!(
+        experiment::status(&root, Name::Table1, short_job).unwrap(),
         experiment::Status::Partial
     );
 
@@ -257,6 +272,13 @@ fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
         std::fs::read(fresh.join("model.gairl")).unwrap()
             == std::fs::read(partial.join("model.gairl")).unwrap(),
         "the resumed run differs from an uninterrupted one"
+    );
+    std::fs::remove_dir_all(&fresh).unwrap();
+    adversarial::run(&fresh, short_cfg, &cp.demos, false).unwrap();
+    assert!(
+        std::fs::read(fresh.join("model.gairl")).unwrap()
+            == std::fs::read(short.join("model.gairl")).unwrap(),
+        "the run trained on from a smaller budget differs from one started with the plan's"
     );
     std::fs::remove_dir_all(&fresh).unwrap();
 
