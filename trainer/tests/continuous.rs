@@ -634,13 +634,15 @@ fn adversarial_defaults_on_continuous_tasks_follow_the_expert_recipes() {
         assert_eq!((r.policy, r.batch_steps), (t.policy, t.batch_steps));
     }
     // The discrete tasks keep the one default they always had, but for Acrobot-v1's policy
-    // side, which is its expert's too (issue 12).
+    // side and budget, which are its expert's too (issue 12).
     for env in EnvId::DISCRETE {
         let t = TrainConfig::for_env(env);
         assert_eq!(t.env.id(), env);
         let mut want = TrainConfig::default();
         if env == EnvId::AcrobotV1 {
-            let e = ExpertConfig::for_env(env).policy;
+            let expert = ExpertConfig::for_env(env);
+            (want.iterations, want.batch_steps) = (expert.iterations, expert.batch_steps);
+            let e = expert.policy;
             want.policy.baseline = e.baseline;
             want.policy.gae_lambda = e.gae_lambda;
             want.policy.trpo.entropy_coef = e.trpo.entropy_coef;

@@ -308,7 +308,7 @@ fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
 /// The acrobot experiment plans the CLI's recipes: its experts are `gairl expert --env
 /// acrobot-v1`'s (the committed experiment's seed-1 config.toml, and the CLI recipe with 100
 /// evaluation episodes), 20 demonstrations recorded with the run's seed, and adversarial
-/// runs with `gairl train --env acrobot-v1`'s recipe at 100 iterations of 5000 steps (the
+/// runs with `gairl train --env acrobot-v1`'s recipe (200 iterations of 5000 steps; the
 /// committed seed-1 configs); so a folder of CLI runs in the experiment's layout is its own.
 #[test]
 fn the_acrobot_plan_is_the_cli_recipe() {
@@ -339,8 +339,6 @@ fn the_acrobot_plan_is_the_cli_recipe() {
             .unwrap();
         assert_eq!(job.kind, JobKind::Irl(committed.clone()), "{algo}");
         let mut cli = TrainConfig {
-            iterations: 100,
-            batch_steps: 5_000,
             n_demos: 20,
             eval_episodes: 20,
             seed: 1,

@@ -185,7 +185,8 @@ impl TrainConfig {
     /// expert recipe ([`ExpertConfig::for_env`](crate::rl::expert::ExpertConfig::for_env)),
     /// since the policy learns the same task, only from a learned reward:
     /// - Acrobot-v1: the MLP value function, GAE 0.95 and the entropy bonus 0.01 of its
-    ///   expert (the paper's linear baseline and GAE 1 on the other discrete tasks).
+    ///   expert (the paper's linear baseline and GAE 1 on the other discrete tasks), and
+    ///   its budget: 200 iterations of 5000 steps.
     /// - Pendulum-v1: batches of 2000 steps (10 episodes of 200), zoo TRPO's discount 0.9
     ///   and GAE 0.95, and 100 iterations (the expert's 50 twice over: the reward moves
     ///   under the policy); the MLP baseline comes from `auto` ([`BaselineKind::for_adversarial`](crate::rl::pg::BaselineKind::for_adversarial)).
@@ -222,8 +223,11 @@ impl TrainConfig {
             // The expert recipe's critic side and entropy bonus, as for the continuous
             // tasks: on fresh seeds 6-10 the three methods came within 10% of their
             // experts over 100 episodes in 14 of 15 runs with them, 11 of 15 with the
-            // paper's linear baseline and GAE 1 (results/acrobot-v1/methods-recipe/).
+            // paper's linear baseline and GAE 1; and in 15 of 15 with the expert's budget
+            // of 200 iterations of 5000 steps (results/acrobot-v1/methods-recipe/).
             EnvId::AcrobotV1 => {
+                c.iterations = 200;
+                c.batch_steps = 5_000;
                 c.policy.baseline = BaselineKind::Mlp;
                 c.policy.gae_lambda = 0.95;
                 c.policy.trpo.entropy_coef = 0.01;

@@ -207,7 +207,7 @@ impl Scale {
                 },
             },
             acrobot: TaskScale {
-                iterations: 100,
+                iterations: 200,
                 batch_steps: 5_000,
                 n_demos: 20,
                 eval_episodes: 20,

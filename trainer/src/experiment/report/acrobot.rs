@@ -131,20 +131,25 @@ fn curve_figure(scale: &Scale) -> CurveFigure {
 
 fn settings(scale: &Scale) -> String {
     let t = &scale.acrobot;
+    let baseline = |b| match b {
+        crate::rl::pg::BaselineKind::Mlp => "an MLP",
+        _ => "the linear",
+    };
+    let methods = crate::adversarial::TrainConfig::for_env(EnvId::AcrobotV1).policy;
     format!(
-        "Settings: one TRPO expert per seed ({} iterations of {}-step batches, {} baseline, GAE lambda {}, entropy bonus {}, the policy of the best batch kept, evaluated over {} episodes), {} demonstrations recorded from it with the seed (sampled actions); GAIRL, MixGan and OptionGan from those demonstrations' states with the same seed: {} iterations of {}-step batches, window 4, importance 0.25, evaluated over {} episodes. The target of issue 12: experts ≥ {EXPERT_TARGET} (rl-baselines3-zoo's TRPO: -83.1 ± 18.6 after 100k steps, with observation normalisation) and the methods within 10% of the expert.\n\n",
+        "Settings: one TRPO expert per seed ({} iterations of {}-step batches, {} baseline, GAE lambda {}, entropy bonus {}, the policy of the best batch kept, evaluated over {} episodes), {} demonstrations recorded from it with the seed (sampled actions); GAIRL, MixGan and OptionGan from those demonstrations' states with the same seed: {} iterations of {}-step batches, window 4, importance 0.25, the expert's policy side ({} baseline, GAE lambda {}, entropy bonus {}), evaluated over {} episodes. The target of issue 12: experts ≥ {EXPERT_TARGET} (rl-baselines3-zoo's TRPO: -83.1 ± 18.6 after 100k steps, with observation normalisation) and the methods within 10% of the expert.\n\n",
         t.expert.iterations,
         t.expert.batch_steps,
-        match t.expert.policy.baseline {
-            crate::rl::pg::BaselineKind::Mlp => "an MLP",
-            _ => "the linear",
-        },
+        baseline(t.expert.policy.baseline),
         t.expert.policy.gae_lambda,
         t.expert.policy.trpo.entropy_coef,
         t.expert.eval_episodes,
         t.n_demos,
         t.iterations,
         t.batch_steps,
+        baseline(methods.baseline),
+        methods.gae_lambda,
+        methods.trpo.entropy_coef,
         t.eval_episodes,
     )
 }
