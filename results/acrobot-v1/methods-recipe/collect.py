@@ -11,7 +11,8 @@ here = os.path.dirname(os.path.abspath(__file__))
 SEEDS = range(6, 11)
 METHODS = [("gairl", "GAIRL"), ("mixgan", "MixGan"), ("optiongan", "OptionGan")]
 VARIANTS = [("base", "paper's policy side: linear baseline, GAE 1.0"),
-            ("cand", "expert recipe's policy side: MLP baseline, GAE 0.95, entropy 0.01")]
+            ("cand", "expert recipe's policy side: MLP baseline, GAE 0.95, entropy 0.01"),
+            ("long", "cand with 200 iterations (the expert's budget) instead of 100")]
 
 
 def evaluate(model, episodes, seed):
