@@ -26,6 +26,22 @@ fn the_fast_cartpole_v1_expert_recipe_is_the_default_but_its_own_keys() {
 }
 
 #[test]
+fn the_fast_mountaincar_expert_recipe_is_the_default_but_its_own_keys() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../recipes/expert-mountaincar-v0-fast.toml");
+    let bytes = std::fs::read(&path).unwrap();
+    let c = expert_config_from_bytes(&bytes, &path, None).unwrap();
+    c.validate().unwrap();
+    let mut want = ExpertConfig::for_env(EnvId::MountainCarV0);
+    want.target = Some(-110.0);
+    want.policy.trpo.fvp_subsample = 5;
+    assert_eq!(c, want);
+    // Table 1's expert recipe is untouched.
+    let table1 = ExpertConfig::for_env(EnvId::MountainCarV0);
+    assert_eq!((table1.target, table1.policy.trpo.fvp_subsample), (None, 1));
+}
+
+#[test]
 fn the_acrobot_default_is_the_critic_recipe_and_the_linear_one_is_the_old_default() {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../recipes/expert-acrobot-v1-linear.toml");
