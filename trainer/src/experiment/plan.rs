@@ -206,9 +206,10 @@ impl Scale {
                     ..ExpertConfig::for_env(EnvId::MountainCarV0)
                 },
             },
+            // `gairl train --env acrobot-v1`'s budget, as the continuous tasks take theirs.
             acrobot: TaskScale {
-                iterations: 200,
-                batch_steps: 5_000,
+                iterations: TrainConfig::for_env(EnvId::AcrobotV1).iterations,
+                batch_steps: TrainConfig::for_env(EnvId::AcrobotV1).batch_steps,
                 n_demos: 20,
                 eval_episodes: 20,
                 expert: ExpertConfig {
