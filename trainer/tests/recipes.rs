@@ -7,13 +7,20 @@ use gairl_trainer::cli::expert_config_from_bytes;
 use gairl_trainer::rl::expert::ExpertConfig;
 use std::path::Path;
 
-#[test]
-fn the_fast_cartpole_v1_expert_recipe_is_the_default_but_its_own_keys() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../recipes/expert-cartpole-v1-fast.toml");
+/// The named recipe `recipes/NAME`, loaded as `--config` loads it and validated.
+fn recipe(name: &str) -> ExpertConfig {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../recipes")
+        .join(name);
     let bytes = std::fs::read(&path).unwrap();
     let c = expert_config_from_bytes(&bytes, &path, None).unwrap();
     c.validate().unwrap();
+    c
+}
+
+#[test]
+fn the_fast_cartpole_v1_expert_recipe_is_the_default_but_its_own_keys() {
+    let c = recipe("expert-cartpole-v1-fast.toml");
     let mut want = ExpertConfig::for_env(EnvId::CartPoleV1);
     want.iterations = 200;
     want.batch_steps = 2000;
@@ -27,11 +34,7 @@ fn the_fast_cartpole_v1_expert_recipe_is_the_default_but_its_own_keys() {
 
 #[test]
 fn the_fast_mountaincar_expert_recipe_is_the_default_but_its_own_keys() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../recipes/expert-mountaincar-v0-fast.toml");
-    let bytes = std::fs::read(&path).unwrap();
-    let c = expert_config_from_bytes(&bytes, &path, None).unwrap();
-    c.validate().unwrap();
+    let c = recipe("expert-mountaincar-v0-fast.toml");
     let mut want = ExpertConfig::for_env(EnvId::MountainCarV0);
     want.target = Some(-110.0);
     want.policy.trpo.fvp_subsample = 5;
@@ -43,11 +46,7 @@ fn the_fast_mountaincar_expert_recipe_is_the_default_but_its_own_keys() {
 
 #[test]
 fn the_acrobot_default_is_the_critic_recipe_and_the_linear_one_is_the_old_default() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../recipes/expert-acrobot-v1-linear.toml");
-    let bytes = std::fs::read(&path).unwrap();
-    let old = expert_config_from_bytes(&bytes, &path, None).unwrap();
-    old.validate().unwrap();
+    let old = recipe("expert-acrobot-v1-linear.toml");
     // The default before issue 12's critic recipe: what made the first Acrobot experts.
     let want_old = ExpertConfig {
         env: EnvId::AcrobotV1.into(),
