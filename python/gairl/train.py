@@ -13,7 +13,8 @@ action space: the trainer's user-environment path takes discrete actions only.
 
 Each function runs the trainer exactly as the ``gairl`` CLI does (the same folder
 ``out``: ``config.toml``, checkpoint, model, ``log.csv``/``log.jsonl``, ``summary.json``;
-resumable with ``resume=True``), with the GIL released. Ctrl-C stops the run cleanly: the
+resumable with ``resume=True``, which also trains a finished run on when only its
+``iterations`` grew, to the bits of a run started with that many), with the GIL released. Ctrl-C stops the run cleanly: the
 iteration in progress finishes, the checkpoint is saved, and ``KeyboardInterrupt`` reaches
 the caller (``resume=True`` continues it bit for bit). ``progress``, if given, is called
 with the newest log row (a dict) after each iteration (at most once per iteration; rows may
