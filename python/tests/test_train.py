@@ -3,7 +3,6 @@ objects, refusing bad input, and stopped cleanly (then resumed) by Ctrl-C."""
 
 import os
 import signal
-import threading
 
 import numpy as np
 import pytest
@@ -105,16 +104,23 @@ def test_bad_input_is_refused(expert, tmp_path):
 
 
 def test_ctrl_c_stops_cleanly_and_the_run_resumes_bit_for_bit(tmp_path):
-    config = {"iterations": 40, "batch_steps": 400, "eval_episodes": 2}
+    config = {"iterations": 100, "batch_steps": 400, "eval_episodes": 2}
     whole, _ = gairl.train.expert("CartPole-v0", tmp_path / "whole", seed=3, config=config)
-    timer = threading.Timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
+    sent = []
+
+    def ctrl_c(row):
+        # A real SIGINT, sent once training has logged its first row: a timer raced the
+        # run, which now takes about as long as the timer did.
+        if not sent:
+            sent.append(row["iteration"])
+            os.kill(os.getpid(), signal.SIGINT)
+
     with pytest.raises(KeyboardInterrupt):
-        gairl.train.expert("CartPole-v0", tmp_path / "cut", seed=3, config=config)
-    timer.join()
+        gairl.train.expert("CartPole-v0", tmp_path / "cut", seed=3, config=config, progress=ctrl_c)
+    assert sent
     assert not (tmp_path / "cut" / "policy.gairl").exists()
     resumed, log = gairl.train.expert("CartPole-v0", tmp_path / "cut", seed=3, config=config, resume=True)
-    assert len(log) == 40
+    assert len(log) == 100
     assert resumed.to_bytes() == whole.to_bytes()
     # Python still handles Ctrl-C after training.
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
