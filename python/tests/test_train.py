@@ -103,7 +103,16 @@ def test_bad_input_is_refused(expert, tmp_path):
         assert not (tmp_path / name / "model.gairl").exists()
 
 
-def test_ctrl_c_stops_cleanly_and_the_run_resumes_bit_for_bit(tmp_path):
+@pytest.fixture
+def python_handles_ctrl_c():
+    """Python's own SIGINT handler, whatever the harness inherited: a background job of a
+    non-interactive shell starts Python with SIGINT ignored, and then no Ctrl-C arrives."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_ctrl_c_stops_cleanly_and_the_run_resumes_bit_for_bit(tmp_path, python_handles_ctrl_c):
     config = {"iterations": 100, "batch_steps": 400, "eval_episodes": 2}
     whole, _ = gairl.train.expert("CartPole-v0", tmp_path / "whole", seed=3, config=config)
     sent = []
