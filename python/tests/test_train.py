@@ -118,8 +118,8 @@ def test_ctrl_c_stops_cleanly_and_the_run_resumes_bit_for_bit(tmp_path, python_h
     sent = []
 
     def ctrl_c(row):
-        # A real SIGINT, sent once training has logged its first row: a timer raced the
-        # run, which now takes about as long as the timer did.
+        # A real SIGINT, sent once training has logged its first row, so that it lands
+        # during the run (a timer could fire before or after it).
         if not sent:
             sent.append(row["iteration"])
             os.kill(os.getpid(), signal.SIGINT)

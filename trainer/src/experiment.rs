@@ -286,13 +286,8 @@ impl Job {
     fn is_shorter(&self, text: &str) -> bool {
         match &self.kind {
             JobKind::Bc(_) => false,
-            JobKind::Irl(c) => toml::from_str::<TrainConfig>(text).is_ok_and(|t| {
-                t.iterations < c.iterations
-                    && &TrainConfig {
-                        iterations: c.iterations,
-                        ..t
-                    } == c
-            }),
+            JobKind::Irl(c) => toml::from_str::<TrainConfig>(text)
+                .is_ok_and(|t| run::more_iterations(&t, c).is_some_and(|n| t.iterations < n)),
         }
     }
 }

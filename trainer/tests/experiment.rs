@@ -265,22 +265,24 @@ fn every_quick_experiment_writes_its_outputs_resumes_and_skips_finished_runs() {
     // Identical settings in two experiments are trained once.
     assert!(reports[1].reused > 0, "mountaincar reuses table1's runs");
 
-    // The interrupted run was resumed and ended as an uninterrupted one does.
-    let fresh = tmp("fresh");
-    adversarial::run(&fresh, cfg, &cp.demos, false).unwrap();
+    // The interrupted run was resumed and ended as an uninterrupted one does, and the
+    // shorter run was trained on to the bits of one started with the plan's budget.
+    let is_a_fresh_run = |cfg: &TrainConfig, dir: &Path| {
+        let fresh = tmp("fresh");
+        adversarial::run(&fresh, cfg, &cp.demos, false).unwrap();
+        let same = std::fs::read(fresh.join("model.gairl")).unwrap()
+            == std::fs::read(dir.join("model.gairl")).unwrap();
+        std::fs::remove_dir_all(&fresh).unwrap();
+        same
+    };
     assert!(
-        std::fs::read(fresh.join("model.gairl")).unwrap()
-            == std::fs::read(partial.join("model.gairl")).unwrap(),
+        is_a_fresh_run(cfg, &partial),
         "the resumed run differs from an uninterrupted one"
     );
-    std::fs::remove_dir_all(&fresh).unwrap();
-    adversarial::run(&fresh, short_cfg, &cp.demos, false).unwrap();
     assert!(
-        std::fs::read(fresh.join("model.gairl")).unwrap()
-            == std::fs::read(short.join("model.gairl")).unwrap(),
+        is_a_fresh_run(short_cfg, &short),
         "the run trained on from a smaller budget differs from one started with the plan's"
     );
-    std::fs::remove_dir_all(&fresh).unwrap();
 
     // A second invocation (through the binary) trains nothing and leaves the runs alone.
     let summary = partial.join("summary.json");

@@ -137,7 +137,7 @@ where
 /// A run may be resumed for more (or fewer, but not fewer than done) iterations than it
 /// was started with: no iteration's work depends on the total, so continuing a finished
 /// 100-iteration run to 200 gives the bits of a run started with 200.
-fn more_iterations<C: Serialize>(old: &C, new: &C) -> Option<u64> {
+pub fn more_iterations<C: Serialize>(old: &C, new: &C) -> Option<u64> {
     let (mut old, mut new) = (
         serde_json::to_value(old).ok()?,
         serde_json::to_value(new).ok()?,
