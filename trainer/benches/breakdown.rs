@@ -64,7 +64,7 @@ fn main() -> Result<()> {
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work)?;
     println!(
-        "ms per iteration ({iterations} iterations, {threads} thread(s)); fvp is part of cg\n{:<28} {:>7} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} {:>6} {:>6} | {:>7} {:>8}",
+        "ms per iteration ({iterations} iterations, {threads} thread(s)); fvp is part of cg; basel runs beside grad, cg and lsrch when a thread is free\n{:<28} {:>7} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} {:>6} {:>6} | {:>7} {:>8}",
         "run",
         "rollout",
         "disc",

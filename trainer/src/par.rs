@@ -35,6 +35,16 @@ where
     total
 }
 
+/// Runs `a` and `b`, side by side when a thread is free, and returns both results. Each
+/// computes what it would alone (neither sees the other's data), so the results do not
+/// depend on the thread count.
+pub fn join<A: Send, B: Send>(
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    rayon::join(a, b)
+}
+
 /// Runs `f` on a pool of exactly `threads` threads (0 = rayon's default).
 pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
     match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {

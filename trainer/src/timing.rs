@@ -31,7 +31,9 @@ pub struct IterTimes {
     pub fvps: u64,
     /// TRPO: the backtracking line search.
     pub line_search_s: f64,
-    /// Refitting the baseline (linear or MLP) on the batch.
+    /// Refitting the baseline (linear or MLP) on the batch. The fit runs beside the TRPO
+    /// step when a second thread is free, so on more than one thread its time overlaps the
+    /// step's parts (which then add up to more than the iteration took).
     pub baseline_s: f64,
     /// Writing the checkpoint after the iteration.
     pub checkpoint_s: f64,
@@ -54,7 +56,8 @@ impl IterTimes {
     }
 
     /// The parts' sum (the Fisher-vector products are inside `cg_s`, so they are not added
-    /// again).
+    /// again): the iteration's time on one thread; on more, the baseline's fit overlaps the
+    /// TRPO step (see `baseline_s`).
     pub fn total_s(&self) -> f64 {
         self.rollout_s
             + self.disc_s

@@ -5,6 +5,7 @@
 use crate::data::rollout::{Actor, Path};
 use crate::env_source::EnvSource;
 use crate::grad::init;
+use crate::par;
 use crate::rl::baseline::{LinearBaseline, discounted_returns, gae, normalise};
 use crate::rl::obs_norm::{InputMap, ObsNorm};
 use crate::rl::trpo::{self, PolicyBatch, TrpoConfig, TrpoStats};
@@ -406,28 +407,47 @@ impl PolicyLearner {
             normalise(&mut batch.advantages);
         }
         let advantages_s = laps.lap();
-        let (stats, mut times) = match (&self.gaussian, &self.options) {
-            (None, Some(o)) => {
-                let heads: Vec<u32> = paths.iter().flat_map(|p| p.heads.iter().copied()).collect();
-                trpo_options::update_timed(o, &mut self.params, &batch, &heads, &c.trpo)
-            }
-            (None, None) => trpo::update_timed(&self.shape, &mut self.params, &batch, &c.trpo),
-            (Some(g), _) => {
-                let batch = GaussianBatch {
-                    obs: batch.obs,
-                    actions: continuous,
-                    advantages: batch.advantages,
-                };
-                trpo_gaussian::update_timed(g, &mut self.params, &batch, &c.trpo)
-            }
-        };
-        laps.lap();
-        match &mut self.value_net {
-            Some(v) => v.fit(paths, &returns),
-            None => self.baseline.fit(paths, &returns, d),
-        }
+        // The TRPO step and the baseline's refit read disjoint state (the step the new
+        // advantages, the fit the returns), so they run side by side when a thread is free;
+        // the fit's time then overlaps the step's.
+        let PolicyLearner {
+            config,
+            shape,
+            params,
+            baseline,
+            value_net,
+            gaussian,
+            options,
+            ..
+        } = self;
+        let ((stats, mut times), baseline_s) = par::join(
+            || match (&*gaussian, &*options) {
+                (None, Some(o)) => {
+                    let heads: Vec<u32> =
+                        paths.iter().flat_map(|p| p.heads.iter().copied()).collect();
+                    trpo_options::update_timed(o, params, &batch, &heads, &config.trpo)
+                }
+                (None, None) => trpo::update_timed(shape, params, &batch, &config.trpo),
+                (Some(g), _) => {
+                    let batch = GaussianBatch {
+                        obs: batch.obs,
+                        actions: continuous,
+                        advantages: batch.advantages,
+                    };
+                    trpo_gaussian::update_timed(g, params, &batch, &config.trpo)
+                }
+            },
+            || {
+                let mut fit = Laps::start();
+                match value_net {
+                    Some(v) => v.fit(paths, &returns),
+                    None => baseline.fit(paths, &returns, d),
+                }
+                fit.lap()
+            },
+        );
         times.advantages_s = advantages_s;
-        times.baseline_s = laps.lap();
+        times.baseline_s = baseline_s;
         (stats, times)
     }
 }

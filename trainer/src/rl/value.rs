@@ -12,6 +12,7 @@
 //! streams, so fits are bit-identical whatever the thread count and across resumes.
 
 use crate::data::rollout::Path;
+use crate::grad::linalg::{add_column_sums, gemm_nn, gemm_tn};
 use crate::rl::adam::{Adam, AdamConfig};
 use crate::rng::{Purpose, Streams};
 use serde::{Deserialize, Serialize};
@@ -91,81 +92,132 @@ pub struct MlpBaseline {
     pub seed: u64,
 }
 
-/// One sample's activations and back-propagated errors, reused from sample to sample.
-struct Trace {
+/// The rows of [`Passes`]: a minibatch's samples, or a path's steps at a time in
+/// [`MlpBaseline::predict`].
+const PREDICT_ROWS: usize = 256;
+
+/// The network's weights widened to f64 (an exact conversion) for the batched products,
+/// `W2` also transposed for the backward pass; refreshed after every Adam step.
+struct Weights {
+    w1: Vec<f64>,
+    b1: Vec<f64>,
+    w2: Vec<f64>,
+    w2t: Vec<f64>,
+    b2: Vec<f64>,
+    w3: Vec<f64>,
+    b3: f64,
+}
+
+impl Weights {
+    fn new(params: &[f32], n_in: usize, h: usize) -> Self {
+        let wide = |v: &[f32]| v.iter().map(|&x| x as f64).collect::<Vec<f64>>();
+        let (w1, rest) = params.split_at(n_in * h);
+        let (b1, rest) = rest.split_at(h);
+        let (w2, rest) = rest.split_at(h * h);
+        let (b2, rest) = rest.split_at(h);
+        let (w3, b3) = rest.split_at(h);
+        let w2t = (0..h * h).map(|k| w2[(k % h) * h + k / h] as f64).collect();
+        Weights {
+            w1: wide(w1),
+            b1: wide(b1),
+            w2: wide(w2),
+            w2t,
+            b2: wide(b2),
+            w3: wide(w3),
+            b3: b3.first().map_or(0.0, |&b| b as f64),
+        }
+    }
+}
+
+/// Forward and backward passes over `rows` samples at once (row `s` of each matrix is
+/// sample `s`), as the products of [`crate::grad::linalg`]: every value is the sum the
+/// one-sample loop computes, in its order (each output's terms by ascending input, each
+/// gradient's by ascending sample, from zero), so a fit has the bits of that loop; only
+/// independent outputs are computed side by side. Buffers are reused from call to call.
+struct Passes {
+    n_in: usize,
+    h: usize,
+    rows: usize,
     x: Vec<f64>,
     h1: Vec<f64>,
     h2: Vec<f64>,
+    out: Vec<f64>,
+    e: Vec<f64>,
     d1: Vec<f64>,
     d2: Vec<f64>,
-    out: f64,
 }
 
-impl Trace {
-    fn new(hidden: usize) -> Self {
-        Trace {
+impl Passes {
+    fn new(n_in: usize, h: usize) -> Self {
+        Passes {
+            n_in,
+            h,
+            rows: 0,
             x: Vec::new(),
-            h1: vec![0.0; hidden],
-            h2: vec![0.0; hidden],
-            d1: vec![0.0; hidden],
-            d2: vec![0.0; hidden],
-            out: 0.0,
+            h1: Vec::new(),
+            h2: Vec::new(),
+            out: Vec::new(),
+            e: Vec::new(),
+            d1: Vec::new(),
+            d2: Vec::new(),
         }
+    }
+
+    /// `h1 = tanh(b1 + x W1)`, `h2 = tanh(b2 + h1 W2)`, `out = b3 + h2 w3`.
+    fn forward(&mut self, w: &Weights) {
+        self.rows = self.x.len() / self.n_in;
+        let (m, n_in, h) = (self.rows, self.n_in, self.h);
+        dense_tanh(m, n_in, &self.x, &w.w1, &w.b1, &mut self.h1);
+        dense_tanh(m, h, &self.h1, &w.w2, &w.b2, &mut self.h2);
+        self.out.clear();
+        self.out.resize(m, w.b3);
+        gemm_nn(m, 1, h, &self.h2, h, &w.w3, 1, &mut self.out, 1);
+    }
+
+    /// Adds `d loss / d params` of `loss = sum_s 0.5 (out_s - y_s)^2` to `grad` (laid out
+    /// as [`MlpBaseline::params`]), after [`Passes::forward`].
+    fn backward(&mut self, w: &Weights, y: &[f64], grad: &mut [f64]) {
+        let (m, n_in, h) = (self.rows, self.n_in, self.h);
+        self.e.clear();
+        self.e.extend(self.out.iter().zip(y).map(|(&o, &y)| o - y));
+        self.d2.clear();
+        for (row, &e) in self.h2.chunks_exact(h).zip(&self.e) {
+            let back = row.iter().zip(&w.w3);
+            self.d2.extend(back.map(|(&a, &w3)| e * w3 * (1.0 - a * a)));
+        }
+        let (g1, rest) = grad.split_at_mut(n_in * h);
+        let (gb1, rest) = rest.split_at_mut(h);
+        let (g2, rest) = rest.split_at_mut(h * h);
+        let (gb2, rest) = rest.split_at_mut(h);
+        let (g3, gb3) = rest.split_at_mut(h);
+        gemm_tn(h, 1, m, &self.h2, h, &self.e, 1, g3, 1);
+        for &e in &self.e {
+            gb3[0] += e;
+        }
+        gemm_tn(h, h, m, &self.h1, h, &self.d2, h, g2, h);
+        add_column_sums(m, h, &self.d2, h, gb2);
+        self.d1.clear();
+        self.d1.resize(m * h, 0.0);
+        gemm_nn(m, h, h, &self.d2, h, &w.w2t, h, &mut self.d1, h);
+        for (d, &a) in self.d1.iter_mut().zip(&self.h1) {
+            *d *= 1.0 - a * a;
+        }
+        gemm_tn(n_in, h, m, &self.x, n_in, &self.d1, h, g1, h);
+        add_column_sums(m, h, &self.d1, h, gb1);
     }
 }
 
-/// `out = tanh(b + x W)` for `W` of `x.len()` rows and `out.len()` columns, summed in row
-/// order.
-fn tanh_dense(x: &[f64], w: &[f32], b: &[f32], out: &mut [f64]) {
-    let h = out.len();
-    for (o, &bj) in out.iter_mut().zip(b) {
-        *o = bj as f64;
+/// `out = tanh(b + x W)` for the `m` rows of `x` (`k` values each) and `W` of `k` rows of
+/// `b.len()`: each output starts from its bias and adds its terms by ascending row of `W`.
+fn dense_tanh(m: usize, k: usize, x: &[f64], w: &[f64], b: &[f64], out: &mut Vec<f64>) {
+    let h = b.len();
+    out.clear();
+    for _ in 0..m {
+        out.extend_from_slice(b);
     }
-    for (i, &xi) in x.iter().enumerate() {
-        for (o, &wij) in out.iter_mut().zip(&w[i * h..(i + 1) * h]) {
-            *o += xi * wij as f64;
-        }
-    }
+    gemm_nn(m, h, k, x, k, w, h, out, h);
     for o in out.iter_mut() {
         *o = libm::tanh(*o);
-    }
-}
-
-/// `d1[i] = (1 - h1[i]^2) * sum_j W[i][j] d2[j]` (the sum over `j` in order): the error
-/// back through a dense layer of `W` (`h1.len()` rows of `d2.len()`) and the tanh that made
-/// `h1`.
-///
-/// Rows go four at a time: four independent sums, each still over `j` in order (the bits
-/// of one row at a time), so the adds overlap instead of each waiting on the last; one
-/// row's chain of dependent adds was most of a fit's time.
-fn tanh_back(w: &[f32], d2: &[f64], h1: &[f64], d1: &mut [f64]) {
-    let out = d2.len();
-    let rows = h1.len().min(d1.len());
-    let grouped = rows / 4 * 4;
-    let (w4, w1) = w[..rows * out].split_at(grouped * out);
-    for (r, wr) in w4.chunks_exact(4 * out).enumerate() {
-        let (r0, rest) = wr.split_at(out);
-        let (r1, rest) = rest.split_at(out);
-        let (r2, r3) = rest.split_at(out);
-        let mut s = [0.0f64; 4];
-        for ((((&dj, &a), &b), &c), &e) in d2.iter().zip(r0).zip(r1).zip(r2).zip(r3) {
-            s[0] += a as f64 * dj;
-            s[1] += b as f64 * dj;
-            s[2] += c as f64 * dj;
-            s[3] += e as f64 * dj;
-        }
-        for (k, sk) in s.into_iter().enumerate() {
-            let i = 4 * r + k;
-            d1[i] = sk * (1.0 - h1[i] * h1[i]);
-        }
-    }
-    for (k, row) in w1.chunks_exact(out.max(1)).enumerate() {
-        let i = grouped + k;
-        let back = row
-            .iter()
-            .zip(d2)
-            .fold(0.0f64, |acc, (&wij, &dj)| acc + wij as f64 * dj);
-        d1[i] = back * (1.0 - h1[i] * h1[i]);
     }
 }
 
@@ -225,8 +277,8 @@ impl MlpBaseline {
         n_in * h + h + h * h + h + h + 1
     }
 
+    /// Appends the network's input for observation `obs` at step `t` to `x`.
     fn input(&self, obs: &[f32], t: usize, x: &mut Vec<f64>) {
-        x.clear();
         for (k, &o) in obs.iter().enumerate() {
             let o = (o as f64).clamp(-10.0, 10.0);
             let shift = self.input_shift.get(k).copied().unwrap_or(0.0);
@@ -236,62 +288,12 @@ impl MlpBaseline {
         x.push(t as f64 / 100.0);
     }
 
-    /// Fills `tr.h1`, `tr.h2` and `tr.out` from `tr.x`.
-    fn forward(&self, tr: &mut Trace) {
-        let h = self.config.hidden;
-        let n_in = tr.x.len();
-        let (w1, rest) = self.params.split_at(n_in * h);
-        let (b1, rest) = rest.split_at(h);
-        let (w2, rest) = rest.split_at(h * h);
-        let (b2, rest) = rest.split_at(h);
-        let (w3, b3) = rest.split_at(h);
-        tanh_dense(&tr.x, w1, b1, &mut tr.h1);
-        tanh_dense(&tr.h1, w2, b2, &mut tr.h2);
-        tr.out = tr
-            .h2
-            .iter()
-            .zip(w3)
-            .fold(b3[0] as f64, |acc, (&a, &w)| acc + a * w as f64);
+    fn weights(&self) -> Weights {
+        Weights::new(&self.params, self.obs_dim + 1, self.config.hidden)
     }
 
-    /// Adds `d loss / d params` for `loss = 0.5 * (out - y)^2` to `grad`, after
-    /// [`MlpBaseline::forward`] on `tr`.
-    fn backward(&self, tr: &mut Trace, y: f64, grad: &mut [f64]) {
-        let h = self.config.hidden;
-        let n_in = tr.x.len();
-        let e = tr.out - y;
-        let p = &self.params;
-        let o_w2 = n_in * h + h;
-        let o_w3 = o_w2 + h * h + h;
-        let Trace {
-            x, h1, h2, d1, d2, ..
-        } = tr;
-        // Output layer.
-        for j in 0..h {
-            grad[o_w3 + j] += e * h2[j];
-            d2[j] = e * p[o_w3 + j] as f64 * (1.0 - h2[j] * h2[j]);
-        }
-        grad[o_w3 + h] += e;
-        // Second hidden layer: its weight gradients, then the errors back to `h1`.
-        for (i, &hi) in h1.iter().enumerate() {
-            let row = &mut grad[o_w2 + i * h..o_w2 + (i + 1) * h];
-            for (g, &dj) in row.iter_mut().zip(d2.iter()) {
-                *g += hi * dj;
-            }
-        }
-        tanh_back(&p[o_w2..o_w2 + h * h], d2, h1, d1);
-        for j in 0..h {
-            grad[o_w2 + h * h + j] += d2[j];
-        }
-        // First hidden layer.
-        for i in 0..n_in {
-            for j in 0..h {
-                grad[i * h + j] += x[i] * d1[j];
-            }
-        }
-        for j in 0..h {
-            grad[n_in * h + j] += d1[j];
-        }
+    fn passes(&self) -> Passes {
+        Passes::new(self.obs_dim + 1, self.config.hidden)
     }
 
     /// Value predictions for each step `0..=T` of `path` (0 before the first fit).
@@ -300,14 +302,19 @@ impl MlpBaseline {
             return vec![0.0; path.len() + 1];
         }
         let d = self.obs_dim;
-        let mut tr = Trace::new(self.config.hidden);
-        (0..=path.len())
-            .map(|t| {
-                self.input(&path.obs[t * d..(t + 1) * d], t, &mut tr.x);
-                self.forward(&mut tr);
-                self.y_mean + self.y_std * tr.out
-            })
-            .collect()
+        let w = self.weights();
+        let mut passes = self.passes();
+        let mut values = Vec::with_capacity(path.len() + 1);
+        let steps: Vec<usize> = (0..=path.len()).collect();
+        for rows in steps.chunks(PREDICT_ROWS) {
+            passes.x.clear();
+            for &t in rows {
+                self.input(&path.obs[t * d..(t + 1) * d], t, &mut passes.x);
+            }
+            passes.forward(&w);
+            values.extend(passes.out.iter().map(|o| self.y_mean + self.y_std * o));
+        }
+        values
     }
 
     /// Fits to `returns[p][t]`, the discounted return from step `t` of path `p`.
@@ -353,19 +360,24 @@ impl MlpBaseline {
         self.y_std = libm::sqrt(var).max(1e-6);
         let mut order: Vec<usize> = (0..samples.len()).collect();
         let mut grad = vec![0.0; self.params.len()];
-        let mut tr = Trace::new(self.config.hidden);
+        let mut passes = self.passes();
+        let mut targets = Vec::with_capacity(self.config.minibatch);
         for epoch in 0..self.config.epochs {
             Streams::new(self.seed)
                 .get(Purpose::ValueFit, self.fits, epoch as u64)
                 .shuffle(&mut order);
             for mb in order.chunks(self.config.minibatch) {
-                grad.iter_mut().for_each(|g| *g = 0.0);
+                passes.x.clear();
+                targets.clear();
                 for &s in mb {
                     let (k, t, y) = samples[s];
-                    self.input(&paths[k].obs[t * d..(t + 1) * d], t, &mut tr.x);
-                    self.forward(&mut tr);
-                    self.backward(&mut tr, (y - self.y_mean) / self.y_std, &mut grad);
+                    self.input(&paths[k].obs[t * d..(t + 1) * d], t, &mut passes.x);
+                    targets.push((y - self.y_mean) / self.y_std);
                 }
+                let w = self.weights();
+                passes.forward(&w);
+                grad.iter_mut().for_each(|g| *g = 0.0);
+                passes.backward(&w, &targets, &mut grad);
                 let m = mb.len() as f64;
                 grad.iter_mut().for_each(|g| *g /= m);
                 self.adam.step(&mut self.params, &grad);
@@ -378,6 +390,7 @@ impl MlpBaseline {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grad::cpu::{self, CpuPath};
 
     fn path(obs: Vec<f32>, len: usize) -> Path {
         Path {
@@ -391,56 +404,124 @@ mod tests {
         }
     }
 
-    #[test]
-    fn tanh_back_in_fours_equals_one_row_at_a_time() {
-        for (rows, out) in [(1, 1), (3, 5), (4, 4), (7, 3), (64, 64), (65, 9)] {
-            let w: Vec<f32> = (0..rows * out)
-                .map(|k| ((k * 37 % 101) as f32 - 50.0) / 37.0)
-                .collect();
-            let d2: Vec<f64> = (0..out)
-                .map(|j| ((j * 13 % 17) as f64 - 8.0) / 3.0)
-                .collect();
-            let h1: Vec<f64> = (0..rows)
-                .map(|i| ((i * 7 % 11) as f64 - 5.0) / 6.0)
-                .collect();
-            let mut d1 = vec![0.0; rows];
-            tanh_back(&w, &d2, &h1, &mut d1);
-            for i in 0..rows {
-                let mut back = 0.0;
-                for j in 0..out {
-                    back += w[i * out + j] as f64 * d2[j];
-                }
-                let want = back * (1.0 - h1[i] * h1[i]);
-                assert_eq!(d1[i].to_bits(), want.to_bits(), "{rows}x{out} row {i}");
+    /// The one-sample loop (the fit before the batched passes): `sample`'s output and its
+    /// gradient added to `grad`, each sum in the order the passes must keep.
+    fn one_sample(v: &MlpBaseline, x: &[f64], y: f64, grad: &mut [f64]) -> f64 {
+        let (h, n_in, p) = (v.config.hidden, x.len(), &v.params);
+        let dense = |x: &[f64], w: &[f32], b: &[f32]| -> Vec<f64> {
+            (0..b.len())
+                .map(|j| {
+                    let mut o = b[j] as f64;
+                    for (i, &xi) in x.iter().enumerate() {
+                        o += xi * w[i * b.len() + j] as f64;
+                    }
+                    libm::tanh(o)
+                })
+                .collect()
+        };
+        let (o_b1, o_w2) = (n_in * h, n_in * h + h);
+        let (o_b2, o_w3) = (o_w2 + h * h, o_w2 + h * h + h);
+        let h1 = dense(x, &p[..o_b1], &p[o_b1..o_w2]);
+        let h2 = dense(&h1, &p[o_w2..o_b2], &p[o_b2..o_w3]);
+        let out = (0..h).fold(p[o_w3 + h] as f64, |acc, j| {
+            acc + h2[j] * p[o_w3 + j] as f64
+        });
+        let e = out - y;
+        let mut d2 = vec![0.0; h];
+        for j in 0..h {
+            grad[o_w3 + j] += e * h2[j];
+            d2[j] = e * p[o_w3 + j] as f64 * (1.0 - h2[j] * h2[j]);
+        }
+        grad[o_w3 + h] += e;
+        for i in 0..h {
+            for j in 0..h {
+                grad[o_w2 + i * h + j] += h1[i] * d2[j];
             }
         }
+        let d1: Vec<f64> = (0..h)
+            .map(|i| {
+                let back = (0..h).fold(0.0, |acc, j| acc + p[o_w2 + i * h + j] as f64 * d2[j]);
+                back * (1.0 - h1[i] * h1[i])
+            })
+            .collect();
+        for j in 0..h {
+            grad[o_b2 + j] += d2[j];
+            grad[o_b1 + j] += d1[j];
+        }
+        for i in 0..n_in {
+            for j in 0..h {
+                grad[i * h + j] += x[i] * d1[j];
+            }
+        }
+        out
     }
 
-    #[test]
-    fn gradients_match_finite_differences() {
+    fn toy_net(hidden: usize, obs_dim: usize) -> MlpBaseline {
         let mut v = MlpBaseline::new(
             ValueConfig {
-                hidden: 5,
+                hidden,
                 ..ValueConfig::default()
             },
-            3,
+            obs_dim,
             &Streams::new(4),
         );
         // Non-zero biases too.
         for (i, p) in v.params.iter_mut().enumerate() {
             *p += 0.01 * (i % 7) as f32;
         }
+        v
+    }
+
+    /// `rows` inputs of `n_in` values (over a wide range, so that any change of summation
+    /// order shows in the bits) and their targets.
+    fn toy_rows(rows: usize, n_in: usize) -> (Vec<f64>, Vec<f64>) {
+        let x = (0..rows * n_in)
+            .map(|k| libm::sin(k as f64 * 0.917) * libm::exp(libm::cos(k as f64 * 3.1)))
+            .collect();
+        let y = (0..rows).map(|s| libm::cos(s as f64 * 1.3) * 2.0).collect();
+        (x, y)
+    }
+
+    #[test]
+    fn batched_passes_have_the_bits_of_the_one_sample_loop() {
+        for cpu in CpuPath::ALL.into_iter().filter(|c| c.available()) {
+            for (hidden, obs_dim, rows) in [(5, 3, 1), (13, 2, 7), (64, 2, 64), (64, 6, 65)] {
+                let v = toy_net(hidden, obs_dim);
+                let (x, y) = toy_rows(rows, obs_dim + 1);
+                let mut want = vec![0.0; v.params.len()];
+                let want_out: Vec<f64> = x
+                    .chunks(obs_dim + 1)
+                    .zip(&y)
+                    .map(|(x, &y)| one_sample(&v, x, y, &mut want))
+                    .collect();
+                let (mut passes, mut got) = (v.passes(), vec![0.0; v.params.len()]);
+                passes.x = x;
+                cpu::with_path(cpu, || {
+                    passes.forward(&v.weights());
+                    passes.backward(&v.weights(), &y, &mut got);
+                });
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                let case = format!("{cpu:?} hidden {hidden}, {rows} rows");
+                assert_eq!(bits(&passes.out), bits(&want_out), "{case}: outputs");
+                assert_eq!(bits(&got), bits(&want), "{case}: gradient");
+            }
+        }
+    }
+
+    #[test]
+    fn gradients_match_finite_differences() {
+        let v = toy_net(5, 3);
         let x = vec![0.3, -1.2, 0.7, 0.05];
         let y = 0.4;
-        let trace = |v: &MlpBaseline| {
-            let mut tr = Trace::new(v.config.hidden);
-            tr.x = x.clone();
-            v.forward(&mut tr);
-            tr
+        let out = |v: &MlpBaseline| {
+            let mut passes = v.passes();
+            passes.x = x.clone();
+            passes.forward(&v.weights());
+            passes
         };
         let mut grad = vec![0.0; v.params.len()];
-        v.backward(&mut trace(&v), y, &mut grad);
-        let loss = |v: &MlpBaseline| 0.5 * (trace(v).out - y).powi(2);
+        out(&v).backward(&v.weights(), &[y], &mut grad);
+        let loss = |v: &MlpBaseline| 0.5 * (out(v).out[0] - y).powi(2);
         for (i, &g) in grad.iter().enumerate() {
             let h = 1e-2f32;
             let mut a = v.clone();
