@@ -1003,12 +1003,8 @@ pub fn status(root: &Path, exp: Name, job: &Job) -> Result<Status> {
 
 /// Trains `job` into `dir` (resuming it if `resume`); returns its headline evaluation.
 fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalResult> {
-    // A run trained on past its old budget is unfinished until it writes a new summary.
-    let summary = dir.join("summary.json");
-    if resume && summary.exists() {
-        std::fs::remove_file(&summary)
-            .with_context(|| format!("{}: cannot remove", summary.display()))?;
-    }
+    // A run trained on past its old budget loses its old summary once the trainer has
+    // accepted the continuation (`run::driver`), not before: a refused one keeps it.
     match &job.kind {
         JobKind::Irl(c) => Ok(adversarial::run(dir, c, demos, resume)?.eval),
         JobKind::Bc(b) => bc_run::run(dir, job.env(), b, demos),

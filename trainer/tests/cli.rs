@@ -787,10 +787,26 @@ fn resume_refuses_other_demonstrations() {
     assert!(ok, "{err}");
     let (ok, _, err) = train(&["--resume"]);
     assert!(ok, "{err}");
-    // Other episodes under the same name: refused.
+    // Other episodes under the same name: refused, as a plain resume and as a continuation
+    // to more iterations, and the refusal leaves the run's files as they were.
     record_demos(&demos, "2", "1");
+    let files = [
+        "config.toml",
+        "summary.json",
+        "checkpoint.json",
+        "model.gairl",
+    ];
+    let read = || files.map(|f| std::fs::read(out.join(f)).unwrap());
+    let before = read();
     let (ok, _, err) = train(&["--resume"]);
     assert!(!ok && err.contains("demonstrations changed"), "{err}");
+    let mut longer = vec!["train", "--demos", demos.to_str().unwrap()];
+    longer.extend_from_slice(&SHORT_TRAIN);
+    longer[4] = "4"; // the value of SHORT_TRAIN's --iterations
+    longer.extend_from_slice(&["--out", out.to_str().unwrap(), "--resume"]);
+    let (ok, _, err) = gairl(&longer);
+    assert!(!ok && err.contains("demonstrations changed"), "{err}");
+    assert!(before == read(), "a refused resume changed the run's files");
     std::fs::remove_dir_all(d).unwrap();
 }
 

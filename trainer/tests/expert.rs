@@ -133,6 +133,10 @@ fn a_finished_run_continued_for_more_iterations_equals_a_longer_run() {
     .to_string();
     assert!(err.contains("only --iterations"), "{err}");
     assert!(model(&short) == two, "a refused resume changed the model");
+    // A continuation interrupted before its end leaves no summary: the run is unfinished.
+    assert!(short.join("summary.json").exists());
+    assert!(expert::run_until(&short, &c, true, Some(3)).is_err());
+    assert!(!short.join("summary.json").exists(), "stale summary kept");
     let s = expert::run(&short, &c, true).unwrap();
     assert_eq!(s.iterations, 4);
     assert!(model(&short) == model(&long), "continued run differs");

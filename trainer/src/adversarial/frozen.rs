@@ -260,7 +260,7 @@ pub fn run_in(
         iterations,
         time,
     };
-    fsio::write_json(&out.join("summary.json"), &summary)?;
+    fsio::write_json(&out.join(run::SUMMARY), &summary)?;
     Ok(summary)
 }
 

@@ -231,7 +231,7 @@ impl<'a> Adversarial<'a> {
             time,
             target,
         };
-        fsio::write_json(&out.join("summary.json"), &summary)?;
+        fsio::write_json(&out.join(run::SUMMARY), &summary)?;
         Ok(summary)
     }
 

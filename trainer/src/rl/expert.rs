@@ -542,7 +542,7 @@ impl Expert<'_> {
             time,
             target,
         };
-        fsio::write_json(&out.join("summary.json"), &summary)?;
+        fsio::write_json(&out.join(run::SUMMARY), &summary)?;
         Ok(summary)
     }
 }

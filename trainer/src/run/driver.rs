@@ -4,7 +4,7 @@
 //! on Ctrl-C, and write the logs. A method says only what one iteration does ([`Method`]).
 
 use super::{Checkpoint, Lock, Resumable};
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use serde::{Serialize, de::DeserializeOwned};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -99,17 +99,21 @@ pub fn train<M: Method>(
 ) -> Result<Trained<M::State>> {
     let (lock, restored): (_, Option<Checkpoint<M::Config, M::State>>) =
         super::open(out, resume, method.config())?;
+    // `open` has checked the state against the configuration (`Resumable`); the method's
+    // own checks come before anything is written, so that a refused resume changes nothing.
+    if let Some(c) = &restored {
+        method.check_resumed(&c.state)?;
+    }
     method.write_config(out)?;
     let (mut it, mut state, before) = match restored {
-        // `open` has checked the state against the configuration (`Resumable`).
-        Some(c) => {
-            method.check_resumed(&c.state)?;
-            (c.iteration, c.state, c.elapsed_s)
-        }
+        Some(c) => (c.iteration, c.state, c.elapsed_s),
         None => (0, method.initial_state(), 0.0),
     };
     let clock = Clock::new(before);
     let total = method.iterations();
+    if it > 0 && it < total && !method.target_reached(&state) {
+        remove_stale_summary(out)?;
+    }
     let pb = super::progress(total, &method.label());
     pb.set_position(it);
     // When the last checkpoint started, and what it took.
@@ -151,6 +155,19 @@ pub fn train<M: Method>(
         logs_s: t0.elapsed().as_secs_f64(),
         lock,
     })
+}
+
+/// A finished run trained on past its old budget is unfinished until it writes a new
+/// summary: its old one goes before the first new iteration, so that an interruption is
+/// not taken for the end (the experiment reads a summary as "done").
+fn remove_stale_summary(out: &Path) -> Result<()> {
+    let summary = out.join(super::SUMMARY);
+    match std::fs::remove_file(&summary) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(e).with_context(|| format!("{}: cannot remove", summary.display()))
+        }
+        _ => Ok(()),
+    }
 }
 
 #[cfg(test)]

@@ -35,6 +35,10 @@ pub struct Checkpoint<C, S> {
     pub state: S,
 }
 
+/// Name of the summary a finished run writes into its folder (what the experiment reads
+/// as "done").
+pub const SUMMARY: &str = "summary.json";
+
 /// Name of the lock file inside a run folder.
 pub const LOCK: &str = ".lock";
 
