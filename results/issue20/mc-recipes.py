@@ -3,7 +3,7 @@
 time and steps to the first batch at -110 and of the whole run, and the failed episodes
 (return -200: the flag never reached) of each seed's 200 sampled episodes.
   python3 mc-recipes.py OUT"""
-import json, statistics as st, sys
+import csv, json, statistics as st, sys
 
 out = sys.argv[1]
 print("| recipe | reached -110 | median s to first batch >= -110 | median steps to it | median run s | mean of 200 sampled episodes (median over seeds) | failed episodes of 2000 (per seed) |")
@@ -14,7 +14,8 @@ for r, name in [("paper", "today's (200 x 10000, every iteration)"), ("fast", "f
         d = f"{out}/{r}_s{s}"
         summ = json.load(open(f"{d}/summary.json"))
         ev = json.load(open(f"{d}/eval200.json"))
-        log = [json.loads(l) for l in open(f"{d}/log.jsonl")]
+        log = [{k: float(v) for k, v in row.items() if k in ("iteration", "steps", "return_mean", "wall_time_s")}
+               for row in csv.DictReader(open(f"{d}/log.csv"))]
         hit = next((x for x in log if x["return_mean"] >= -110), None)
         rows.append(dict(
             hit_s=hit["wall_time_s"] if hit else None,
