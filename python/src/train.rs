@@ -258,6 +258,7 @@ fn run_interruptibly<'py, T: Send>(
 fn python_words(message: &str) -> String {
     message
         .replace("--resume", "resume=True")
+        .replace("--iterations", "the config's iterations")
         .replace("--out", "out")
         .replace("--demos", "demos")
 }

@@ -99,6 +99,13 @@ def test_bad_input_is_refused(expert, tmp_path):
     with pytest.raises(ValueError, match="done already holds a run; pass resume=True"):
         gairl.train.expert("CartPole-v0", tmp_path / "done", seed=5, config=dict(SMALL, iterations=1))
     assert (tmp_path / "done" / "policy.gairl").read_bytes() == before
+    # Resumed with other settings or fewer iterations: refused in Python's words.
+    with pytest.raises(ValueError, match="change only the config's iterations"):
+        gairl.train.expert("CartPole-v0", tmp_path / "done", seed=5, config=dict(SMALL, iterations=1), resume=True)
+    gairl.train.expert("CartPole-v0", tmp_path / "two", config=dict(SMALL, iterations=2))
+    with pytest.raises(ValueError, match="has done 2 iterations; to continue it, the config's iterations must"):
+        gairl.train.expert("CartPole-v0", tmp_path / "two", config=dict(SMALL, iterations=1), resume=True)
+    assert (tmp_path / "done" / "policy.gairl").read_bytes() == before
     for name in "abcdefgh":
         assert not (tmp_path / name / "model.gairl").exists()
 
