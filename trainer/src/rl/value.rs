@@ -92,8 +92,7 @@ pub struct MlpBaseline {
     pub seed: u64,
 }
 
-/// The rows of [`Passes`]: a minibatch's samples, or a path's steps at a time in
-/// [`MlpBaseline::predict`].
+/// Steps of a path that [`MlpBaseline::predict`] runs through [`Passes`] at a time.
 const PREDICT_ROWS: usize = 256;
 
 /// The network's weights widened to f64 (an exact conversion) for the batched products,
@@ -110,22 +109,39 @@ struct Weights {
 
 impl Weights {
     fn new(params: &[f32], n_in: usize, h: usize) -> Self {
-        let wide = |v: &[f32]| v.iter().map(|&x| x as f64).collect::<Vec<f64>>();
+        let mut w = Weights {
+            w1: Vec::new(),
+            b1: Vec::new(),
+            w2: Vec::new(),
+            w2t: Vec::new(),
+            b2: Vec::new(),
+            w3: Vec::new(),
+            b3: 0.0,
+        };
+        w.load(params, n_in, h);
+        w
+    }
+
+    /// Refills these weights from `params` (their buffers are reused).
+    fn load(&mut self, params: &[f32], n_in: usize, h: usize) {
+        let wide = |to: &mut Vec<f64>, v: &[f32]| {
+            to.clear();
+            to.extend(v.iter().map(|&x| x as f64));
+        };
         let (w1, rest) = params.split_at(n_in * h);
         let (b1, rest) = rest.split_at(h);
         let (w2, rest) = rest.split_at(h * h);
         let (b2, rest) = rest.split_at(h);
         let (w3, b3) = rest.split_at(h);
-        let w2t = (0..h * h).map(|k| w2[(k % h) * h + k / h] as f64).collect();
-        Weights {
-            w1: wide(w1),
-            b1: wide(b1),
-            w2: wide(w2),
-            w2t,
-            b2: wide(b2),
-            w3: wide(w3),
-            b3: b3.first().map_or(0.0, |&b| b as f64),
-        }
+        wide(&mut self.w1, w1);
+        wide(&mut self.b1, b1);
+        wide(&mut self.w2, w2);
+        self.w2t.clear();
+        self.w2t
+            .extend((0..h * h).map(|k| w2[(k % h) * h + k / h] as f64));
+        wide(&mut self.b2, b2);
+        wide(&mut self.w3, w3);
+        self.b3 = b3.first().map_or(0.0, |&b| b as f64);
     }
 }
 
@@ -305,10 +321,9 @@ impl MlpBaseline {
         let w = self.weights();
         let mut passes = self.passes();
         let mut values = Vec::with_capacity(path.len() + 1);
-        let steps: Vec<usize> = (0..=path.len()).collect();
-        for rows in steps.chunks(PREDICT_ROWS) {
+        for start in (0..=path.len()).step_by(PREDICT_ROWS) {
             passes.x.clear();
-            for &t in rows {
+            for t in start..(start + PREDICT_ROWS).min(path.len() + 1) {
                 self.input(&path.obs[t * d..(t + 1) * d], t, &mut passes.x);
             }
             passes.forward(&w);
@@ -361,6 +376,7 @@ impl MlpBaseline {
         let mut order: Vec<usize> = (0..samples.len()).collect();
         let mut grad = vec![0.0; self.params.len()];
         let mut passes = self.passes();
+        let mut w = self.weights();
         let mut targets = Vec::with_capacity(self.config.minibatch);
         for epoch in 0..self.config.epochs {
             Streams::new(self.seed)
@@ -374,7 +390,7 @@ impl MlpBaseline {
                     self.input(&paths[k].obs[t * d..(t + 1) * d], t, &mut passes.x);
                     targets.push((y - self.y_mean) / self.y_std);
                 }
-                let w = self.weights();
+                w.load(&self.params, d + 1, self.config.hidden);
                 passes.forward(&w);
                 grad.iter_mut().for_each(|g| *g = 0.0);
                 passes.backward(&w, &targets, &mut grad);
