@@ -183,6 +183,7 @@ impl Scale {
     /// adversarial runs use on MountainCar, GAIRL reached the expert's level by iteration
     /// 25 (seed 1); with the paper's linear baseline, 200 iterations were not enough.
     pub fn default_scale(seeds: u64, expert_seed: u64) -> Scale {
+        let acrobot = TrainConfig::for_env(EnvId::AcrobotV1);
         Scale {
             mode: "default",
             seeds: (1..=seeds).collect(),
@@ -208,8 +209,8 @@ impl Scale {
             },
             // `gairl train --env acrobot-v1`'s budget, as the continuous tasks take theirs.
             acrobot: TaskScale {
-                iterations: TrainConfig::for_env(EnvId::AcrobotV1).iterations,
-                batch_steps: TrainConfig::for_env(EnvId::AcrobotV1).batch_steps,
+                iterations: acrobot.iterations,
+                batch_steps: acrobot.batch_steps,
                 n_demos: 20,
                 eval_episodes: 20,
                 expert: ExpertConfig {
