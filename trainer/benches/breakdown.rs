@@ -2,8 +2,9 @@
 //! `cargo bench -p gairl-trainer --bench breakdown`.
 //!
 //! Runs the CartPole-v0 expert (the paper's 4000-step batches), GAIRL, MixGan and
-//! OptionGan on CartPole-v0 from 10 demonstrations of the committed fixture expert, and the
-//! MountainCar-v0 expert (10000-step batches), each for `GAIRL_BENCH_ITERS` iterations
+//! OptionGan on CartPole-v0 from 10 demonstrations of the committed fixture expert, the
+//! MountainCar-v0 expert (10000-step batches) and GAIRL on MountainCar-v0 with Table 1's
+//! settings (the MLP baseline), each for `GAIRL_BENCH_ITERS` iterations
 //! (default 5) on `GAIRL_BENCH_THREADS` threads (default 1), and prints the milliseconds
 //! per iteration of each part from the runs' own summaries (`time` in `summary.json`, the
 //! same numbers every run logs per iteration in `log.jsonl`).
@@ -111,6 +112,30 @@ fn main() -> Result<()> {
             let name = format!("{} cartpole-v0", algo.name());
             show(&name, &s.time, s.iterations, steps, s.train_time_s);
         }
+        // Table 1's MountainCar GAIRL settings (10000-step batches, 50 demonstrations, the
+        // MLP baseline), from 100 demonstrations of the committed seed-1 expert.
+        let expert = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../results/experts/mountaincar-v0-s1/policy.gairl");
+        let env = EnvId::MountainCarV0;
+        let (_, p) = model::load_policy(&expert, Some(env))?;
+        let mc = demos::record(env, &p.shape, &p.weights, 100, 1000, false, "expert".into())?;
+        let c = TrainConfig {
+            env: env.into(),
+            iterations,
+            batch_steps: 10_000,
+            n_demos: 50,
+            eval_episodes: 1,
+            ..TrainConfig::for_env(env)
+        };
+        let s = adversarial::run(&work.join("gairl-mountaincar-v0"), &c, &mc, false)?;
+        let steps = c.batch_steps * iterations as usize;
+        show(
+            "gairl mountaincar-v0",
+            &s.time,
+            s.iterations,
+            steps,
+            s.train_time_s,
+        );
         Ok(())
     })
 }
