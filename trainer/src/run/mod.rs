@@ -62,19 +62,31 @@ pub fn lock(out: &Path) -> Result<Lock> {
         .write(true)
         .open(&path)
         .with_context(|| format!("{}: cannot create lock file", path.display()))?;
-    match file.try_lock() {
-        Ok(()) => {}
-        Err(std::fs::TryLockError::WouldBlock) => bail!(
-            "{}: another gairl run is writing to this folder; wait for it or choose another --out",
-            out.display()
-        ),
-        Err(std::fs::TryLockError::Error(e)) => {
-            return Err(e).with_context(|| format!("{}: cannot lock", path.display()));
+    // A process that another thread of this one is starting holds a copy of the lock's
+    // descriptor until it has started its program, so a run that just ended here can look
+    // live for a moment: the lock is tried for up to `LOCK_WAIT` before it is refused.
+    let deadline = std::time::Instant::now() + LOCK_WAIT;
+    loop {
+        match file.try_lock() {
+            Ok(()) => break,
+            Err(std::fs::TryLockError::WouldBlock) if std::time::Instant::now() < deadline => {
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+            Err(std::fs::TryLockError::WouldBlock) => bail!(
+                "{}: another gairl run is writing to this folder; wait for it or choose another --out",
+                out.display()
+            ),
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(e).with_context(|| format!("{}: cannot lock", path.display()));
+            }
         }
     }
     fsio::remove_stale_temporaries(out)?;
     Ok(Lock { _file: file })
 }
+
+/// How long [`lock`] keeps trying a folder that another holder has locked.
+const LOCK_WAIT: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// The refusal to start a run in a folder that holds one.
 pub fn holds_a_run(out: &Path, resumable: bool) -> anyhow::Error {
@@ -285,4 +297,28 @@ pub fn progress(total: u64, what: &str) -> Bar {
 /// The path of a file in a run folder.
 pub fn file(out: &Path, name: &str) -> PathBuf {
     out.join(name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A lock let go of while [`lock`] waits is taken; one held past the wait is refused.
+    #[test]
+    fn lock_waits_briefly_for_a_holder_to_let_go() {
+        let dir = std::env::temp_dir().join(format!("gairl-lock-{}", std::process::id()));
+        let held = lock(&dir).unwrap();
+        let release = std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            drop(held);
+        });
+        let second = lock(&dir).expect("taken once the holder let go");
+        release.join().unwrap();
+        let t0 = std::time::Instant::now();
+        let err = lock(&dir).unwrap_err().to_string();
+        assert!(err.contains("another gairl run"), "{err}");
+        assert!(t0.elapsed() >= LOCK_WAIT);
+        drop(second);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
 }
