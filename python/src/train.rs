@@ -24,6 +24,7 @@ use gairl_trainer::adversarial::{self, Algo, TrainConfig};
 use gairl_trainer::api::{self, BcConfig, EnvSource, SharedUserEnv};
 use gairl_trainer::data::demos::{DemoEpisode, Demos};
 use gairl_trainer::rl::expert::{self, ExpertConfig};
+use gairl_trainer::run;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -292,7 +293,7 @@ pub fn train_expert<'py>(
     let mut progress = Progress::new(progress, &out);
     run_on(py, &target, &mut progress, || {
         expert::run_in(&out, target.source()?, &c, resume, None)?;
-        Ok(std::fs::read_to_string(out.join("summary.json"))?)
+        Ok(std::fs::read_to_string(out.join(run::SUMMARY))?)
     })
 }
 
@@ -431,7 +432,7 @@ pub fn train_irl<'py>(
             None => demos_for(env, demos_path, demos)?,
         };
         adversarial::run_in(&out, env, &c, &demos, resume, None)?;
-        Ok(std::fs::read_to_string(out.join("summary.json"))?)
+        Ok(std::fs::read_to_string(out.join(run::SUMMARY))?)
     })
 }
 
@@ -466,7 +467,7 @@ pub fn train_bc<'py>(
         } else {
             api::train_bc(&out, env, &c, &demos, eval_episodes)?;
         }
-        Ok(std::fs::read_to_string(out.join("summary.json"))?)
+        Ok(std::fs::read_to_string(out.join(run::SUMMARY))?)
     })
 }
 

@@ -212,7 +212,7 @@ pub fn train_bc_gaussian(
 /// `eval_episodes`; refused if either exists already.
 fn bc_files(out: &Path, eval_episodes: usize) -> Result<[PathBuf; 2]> {
     limits::check_count("eval_episodes", eval_episodes, limits::MAX_EVAL_EPISODES)?;
-    let files = [out.join("policy.gairl"), out.join("summary.json")];
+    let files = [out.join("policy.gairl"), out.join(run::SUMMARY)];
     if let Some(f) = files.iter().find(|f| f.exists()) {
         bail!("{} exists; choose another out folder", f.display());
     }

@@ -524,7 +524,7 @@ fn finished_experts(name: Name, opts: &Options) -> Result<Vec<Expert>> {
         .into_iter()
         .map(|key| {
             let dir = opts.out.join("experts").join(opts.scale.expert_dir(key));
-            if !dir.join("summary.json").exists() || !dir.join("demos.json").exists() {
+            if !dir.join(run::SUMMARY).exists() || !dir.join("demos.json").exists() {
                 bail!(
                     "{}: the expert is not trained yet; run `gairl experiment {} --experts-only` first (the Slurm experts job does)",
                     dir.display(),
@@ -557,7 +557,7 @@ fn plan_listing(name: Name, opts: &Options) -> Result<ExperimentReport> {
         println!("then {} runs in the variants:", runs.len());
         let exp_dir = opts.out.join(name.as_str());
         for (run, seed) in runs {
-            let done = exp_dir.join(&run).join("summary.json").exists();
+            let done = exp_dir.join(&run).join(run::SUMMARY).exists();
             let st = if done { "Done" } else { "New" };
             println!("  {run:<44} seed {seed:<3} {st}");
         }
@@ -960,7 +960,7 @@ fn commit() -> &'static str {
 pub fn status(root: &Path, exp: Name, job: &Job) -> Result<Status> {
     let dir = root.join(exp.as_str()).join(&job.name);
     let cfg = dir.join("config.toml");
-    if dir.join("summary.json").exists() {
+    if dir.join(run::SUMMARY).exists() {
         let text = std::fs::read_to_string(&cfg)
             .with_context(|| format!("{}: cannot read", cfg.display()))?;
         if job.is_shorter(&text) && dir.join(run::CHECKPOINT).exists() {
@@ -988,7 +988,7 @@ pub fn status(root: &Path, exp: Name, job: &Job) -> Result<Status> {
         let mut dirs: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
         dirs.sort();
         for d in dirs {
-            if !d.join("summary.json").exists() {
+            if !d.join(run::SUMMARY).exists() {
                 continue;
             }
             if let Ok(text) = std::fs::read_to_string(d.join("config.toml"))
@@ -1015,7 +1015,7 @@ fn execute(dir: &Path, job: &Job, demos: &Demos, resume: bool) -> Result<EvalRes
 pub fn load_result(job: &Job, dir: &Path) -> Result<RunResult> {
     match &job.kind {
         JobKind::Irl(_) => {
-            let s: TrainSummary = fsio::read_json(&dir.join("summary.json"))?;
+            let s: TrainSummary = fsio::read_json(&dir.join(run::SUMMARY))?;
             let path = dir.join("log.jsonl");
             let text = std::fs::read_to_string(&path)
                 .with_context(|| format!("{}: cannot read", path.display()))?;
@@ -1039,7 +1039,7 @@ pub fn load_result(job: &Job, dir: &Path) -> Result<RunResult> {
             })
         }
         JobKind::Bc(_) => {
-            let s: BcSummary = fsio::read_json(&dir.join("summary.json"))?;
+            let s: BcSummary = fsio::read_json(&dir.join(run::SUMMARY))?;
             Ok(RunResult {
                 job: job.clone(),
                 dir: dir.to_path_buf(),
@@ -1059,7 +1059,7 @@ pub fn ensure_expert(root: &Path, key: ExpertKey, scale: &Scale) -> Result<Exper
     let env = key.env;
     let config = scale.expert(key);
     let dir = root.join("experts").join(scale.expert_dir(key));
-    let summary_path = dir.join("summary.json");
+    let summary_path = dir.join(run::SUMMARY);
     let summary: expert::ExpertSummary = if summary_path.exists() {
         let text = std::fs::read_to_string(dir.join("config.toml"))
             .with_context(|| format!("{}: cannot read config.toml", dir.display()))?;
@@ -1166,7 +1166,7 @@ fn write_manifest(
                 Status::Reused(p) => p.clone(),
                 _ => exp_dir.join(&j.name),
             };
-            let demo_indices = fsio::read_json::<serde_json::Value>(&dir.join("summary.json"))
+            let demo_indices = fsio::read_json::<serde_json::Value>(&dir.join(run::SUMMARY))
                 .ok()
                 .and_then(|v| v.get("demo_indices").cloned());
             serde_json::json!({

@@ -198,5 +198,5 @@ fn write_logs(
     let blank = BcLogRow { step: 0, loss: 0.0 };
     let csv = csvlog::to_csv(&rows, &blank)?;
     fsio::write_atomic(&out.join("log.csv"), csv.as_bytes())?;
-    fsio::write_json(&out.join("summary.json"), summary)
+    fsio::write_json(&out.join(run::SUMMARY), summary)
 }

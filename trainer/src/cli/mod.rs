@@ -211,7 +211,7 @@ const RUN_FILES: [&str; 6] = [
     "log.csv",
     "log.jsonl",
     "curve.svg",
-    "summary.json",
+    run::SUMMARY,
     run::CHECKPOINT,
 ];
 

@@ -9,6 +9,7 @@ use crate::data::demos::Demos;
 use crate::data::eval::{self, EvalResult};
 use crate::formats::fsio;
 use crate::formats::model;
+use crate::run;
 use anyhow::{Context, Result};
 use gairl_core::env::EnvId;
 use std::path::Path;
@@ -70,6 +71,6 @@ pub fn run(dir: &Path, env: EnvId, b: &BcJob, demos: &Demos) -> Result<EvalResul
         demo_indices: idx,
         train_time_s: t.elapsed().as_secs_f64(),
     };
-    fsio::write_json(&dir.join("summary.json"), &s)?;
+    fsio::write_json(&dir.join(run::SUMMARY), &s)?;
     Ok(s.eval_greedy)
 }

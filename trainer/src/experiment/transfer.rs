@@ -46,6 +46,7 @@ use crate::env_source::EnvSource;
 use crate::formats::{fsio, plot};
 use crate::rl::expert::{self, ExpertConfig, ExpertLogRow, ExpertSummary, Keep, Shaping};
 use crate::rl::pg::BaselineKind;
+use crate::run;
 use crate::variants;
 use anyhow::{Context, Result, bail};
 use gairl_core::env::{EnvId, variant};
@@ -267,7 +268,7 @@ pub fn run_variants(
         for &seed in &scale.seeds {
             for t in sources.trained() {
                 let dir = exp_dir.join(env.name()).join(t.dir_name(seed));
-                if !dir.join("summary.json").exists() {
+                if !dir.join(run::SUMMARY).exists() {
                     let c = settings(results, sources, task, name, seed)?;
                     todo.push((env, c, t, dir));
                 }
@@ -460,7 +461,7 @@ fn read_trained(dir: &Path, t: &Trained) -> Result<(EvalResult, Vec<(u64, f64)>)
     let lines = text.lines().filter(|l| !l.trim().is_empty());
     Ok(match t {
         Trained::TruePolicyBudget | Trained::ExpertRecipe => {
-            let s: ExpertSummary = fsio::read_json(&dir.join("summary.json"))?;
+            let s: ExpertSummary = fsio::read_json(&dir.join(run::SUMMARY))?;
             let log = lines
                 .map(|l| {
                     serde_json::from_str::<ExpertLogRow>(l).map(|r| (r.iteration, r.return_mean))
@@ -469,7 +470,7 @@ fn read_trained(dir: &Path, t: &Trained) -> Result<(EvalResult, Vec<(u64, f64)>)
             (s.eval, log)
         }
         Trained::Reward(_) => {
-            let s: RewardTrainSummary = fsio::read_json(&dir.join("summary.json"))?;
+            let s: RewardTrainSummary = fsio::read_json(&dir.join(run::SUMMARY))?;
             let log = lines
                 .map(|l| {
                     serde_json::from_str::<TrainLogRow>(l).map(|r| (r.iteration, r.return_mean))

@@ -145,7 +145,7 @@ impl Weights {
     }
 }
 
-/// Forward and backward passes over `rows` samples at once (row `s` of each matrix is
+/// Forward and backward passes over the samples of `x` at once (row `s` of each matrix is
 /// sample `s`), as the products of [`crate::grad::linalg`]: every value is the sum the
 /// one-sample loop computes, in its order (each output's terms by ascending input, each
 /// gradient's by ascending sample, from zero), so a fit has the bits of that loop; only
@@ -153,7 +153,6 @@ impl Weights {
 struct Passes {
     n_in: usize,
     h: usize,
-    rows: usize,
     x: Vec<f64>,
     h1: Vec<f64>,
     h2: Vec<f64>,
@@ -168,7 +167,6 @@ impl Passes {
         Passes {
             n_in,
             h,
-            rows: 0,
             x: Vec::new(),
             h1: Vec::new(),
             h2: Vec::new(),
@@ -179,10 +177,14 @@ impl Passes {
         }
     }
 
+    /// The samples in `x`.
+    fn rows(&self) -> usize {
+        self.x.len() / self.n_in
+    }
+
     /// `h1 = tanh(b1 + x W1)`, `h2 = tanh(b2 + h1 W2)`, `out = b3 + h2 w3`.
     fn forward(&mut self, w: &Weights) {
-        self.rows = self.x.len() / self.n_in;
-        let (m, n_in, h) = (self.rows, self.n_in, self.h);
+        let (m, n_in, h) = (self.rows(), self.n_in, self.h);
         dense_tanh(m, n_in, &self.x, &w.w1, &w.b1, &mut self.h1);
         dense_tanh(m, h, &self.h1, &w.w2, &w.b2, &mut self.h2);
         self.out.clear();
@@ -193,7 +195,7 @@ impl Passes {
     /// Adds `d loss / d params` of `loss = sum_s 0.5 (out_s - y_s)^2` to `grad` (laid out
     /// as [`MlpBaseline::params`]), after [`Passes::forward`].
     fn backward(&mut self, w: &Weights, y: &[f64], grad: &mut [f64]) {
-        let (m, n_in, h) = (self.rows, self.n_in, self.h);
+        let (m, n_in, h) = (self.rows(), self.n_in, self.h);
         self.e.clear();
         self.e.extend(self.out.iter().zip(y).map(|(&o, &y)| o - y));
         self.d2.clear();
